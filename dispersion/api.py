@@ -1,0 +1,388 @@
+"""Public entry points of the dispersion engine: ω²(k), modes and D(k) as xarray objects.
+
+Units: lengths in Δp (the nearest-neighbour spacing), k in 1/Δp, densities in ρ₀,
+speeds in c₀, so ω² is in (c₀/Δp)².  ``rho_ratio`` is ρ̄/ρ₀.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from .artificial_pressure import linearised_R
+from .eos import get_eos
+from .kernels import get_kernel
+from .lattice_sums import lattice_sums, radial_tables
+from .lattices import direction_vector, get_lattice
+
+__all__ = ["omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass",
+           "MODELS", "Setup", "prepare"]
+
+#: Dispersion models: ``paper`` (eqs. 3.12–3.15 as printed), ``longitudinal``
+#: (k̂·D·k̂, R frozen) and ``full`` (every eigenvalue of D).
+MODELS = ("paper", "longitudinal", "full")
+
+_PARAM_DIMS = ("h_over_dp", "n", "eps", "rho_ratio", "gamma")
+
+
+def _param(name, value, *, low=None, strict=True):
+    arr = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
+    if arr is None or arr.ndim > 1:
+        raise ValueError(f"{name} must be a number or a 1-D array of numbers, got {value!r}")
+    if arr.size == 0:
+        raise ValueError(f"{name} is empty")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    if low is not None:
+        bad = arr <= low if strict else arr < low
+        if np.any(bad):
+            op = ">" if strict else ">="
+            raise ValueError(f"{name} must be {op} {low}, got {arr[bad][0]!r}")
+    return np.atleast_1d(arr), arr.ndim == 0
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Validated inputs and the lattice sums for one call (internal, but stable enough
+    for the critical-ε search and the solver's mode seeding)."""
+
+    kernel: object
+    lattice: object
+    eos: object
+    k: np.ndarray
+    khat: np.ndarray            # (ndir, d)
+    direction: np.ndarray       # angles (2D/1D) or vectors (3D)
+    params: dict                # name -> 1-D array
+    scalar: dict                # name -> bool (input was scalar)
+    sums: object                # LatticeSums reshaped (ndir, nk, nh, nn, ...)
+    mass: np.ndarray            # broadcast over rho_ratio
+    positive_term: bool
+    xsph: float
+
+    @property
+    def dim(self):
+        return self.lattice.dim
+
+
+def summation_mass(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, rho_ratio=1.0):
+    """Particle mass for which the summation density of the perfect lattice is ρ̄.
+
+    ``m = ρ̄ / Σ_b W(r_b)``, the sum over all lattice points including the particle
+    itself (in units ρ₀Δp^d).  With the default ``mass=None`` the engine uses
+    ``m = ρ̄ V`` (the paper's choice, natural for continuity density).
+
+    Examples
+    --------
+    >>> m = summation_mass(kernel="cubic_spline", lattice="square", h_over_dp=1.3)
+    >>> abs(m - 1.0) < 0.01          # ρ̄V = 1; the lattice sum of W is close to 1/V
+    True
+    """
+    ker = get_kernel(kernel)
+    lat = get_lattice(lattice)
+    h = float(h_over_dp)
+    off = lat.offsets(ker.radius * h)
+    total = ker.W(0.0, h, dim=lat.dim) + np.sum(ker.W(np.linalg.norm(off, axis=1), h,
+                                                      dim=lat.dim))
+    return float(rho_ratio) / float(total)
+
+
+def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, eps=0.2,
+            rho_ratio=0.95, direction=0.0, gamma=7.0, eos="tait", positive_term=True,
+            xsph=0.0, mass=None) -> Setup:
+    """Validate every input (before any work) and compute the lattice sums."""
+    ker = get_kernel(kernel)
+    lat = get_lattice(lattice)
+    eo = get_eos(eos)
+    if lat.dim not in ker.dims:
+        raise ValueError(f"kernel {ker.name!r} has no {lat.dim}D form for lattice {lat.name!r}")
+    karr = np.asarray(k, dtype=float) if not isinstance(k, (str, bytes)) else None
+    if karr is None or karr.ndim > 1 or karr.size == 0:
+        raise ValueError(f"k must be a number or a non-empty 1-D array (units 1/Δp), got {k!r}")
+    if not np.all(np.isfinite(karr)):
+        raise ValueError(f"k must be finite, got {k!r}")
+    params, scalar = {}, {"k": karr.ndim == 0}
+    for name, val, low, strict in (("h_over_dp", h_over_dp, 0.0, True), ("n", n, 0.0, False),
+                                   ("eps", eps, 0.0, False), ("rho_ratio", rho_ratio, 0.0, True),
+                                   ("gamma", gamma, 0.0, True)):
+        params[name], scalar[name] = _param(name, val, low=low, strict=strict)
+    hmin = 1.0 / ker.radius
+    if np.any(params["h_over_dp"] <= hmin):
+        bad = params["h_over_dp"][params["h_over_dp"] <= hmin][0]
+        raise ValueError(f"h_over_dp={bad!r} is too small for kernel {ker.name!r}: W(Δp) = 0 "
+                         f"unless h/Δp > {hmin:.6g} (support {ker.radius:g}h), so f = W/W(Δp) "
+                         "is undefined")
+    xs = float(xsph)
+    if not np.isfinite(xs) or xs < 0:
+        raise ValueError(f"xsph must be a finite number >= 0, got {xsph!r}")
+    if mass is not None:
+        marr = np.asarray(mass, dtype=float)
+        if marr.ndim != 0 or not np.isfinite(marr) or marr <= 0:
+            raise ValueError(f"mass must be a positive number (units ρ₀Δp^d) or None, got {mass!r}")
+    if direction is None:
+        raise ValueError("direction must be an angle (2D), a vector (3D) or 0 (1D), got None")
+    khat, scalar["direction"] = direction_vector(direction, lat.dim)
+    # --- work starts here -------------------------------------------------------------
+    kv = (khat[:, None, :] * np.atleast_1d(karr)[None, :, None]).reshape(-1, lat.dim)
+    hh, nn = np.meshgrid(params["h_over_dp"], params["n"], indexing="ij")
+    offsets = lat.offsets(ker.radius * params["h_over_dp"].max())
+    tables = radial_tables(ker, lat.dim, offsets, hh.ravel(), nn.ravel())
+    s = lattice_sums(kv, offsets, tables)
+    shp = (khat.shape[0], karr.size, hh.shape[0], hh.shape[1])
+    sums = type(s)(**{f: getattr(s, f).reshape(shp + getattr(s, f).shape[2:])
+                      for f in ("GW", "GR", "t", "tf", "SW")})
+    m = params["rho_ratio"] * lat.volume if mass is None else np.full_like(
+        params["rho_ratio"], float(mass))
+    return Setup(ker, lat, eo, np.atleast_1d(karr), khat,
+                 np.asarray(direction, dtype=float), params, scalar, sums, m,
+                 bool(positive_term), xs)
+
+
+def _coefficients(st: Setup, local_R: bool):
+    """Ā, R̄, B, κ, m, c_s² on the (eps, rho_ratio, gamma) grid, shape (ne, nr, ng)."""
+    eps = st.params["eps"][:, None, None]
+    rho = st.params["rho_ratio"][None, :, None]
+    gam = st.params["gamma"][None, None, :]
+    P = st.eos.pressure(rho, gamma=gam)
+    cs2 = st.eos.sound_speed2(rho, gamma=gam)
+    B = st.eos.B(rho, gamma=gam)
+    Rbar, kappa = linearised_R(P, rho, B, eps, positive_term=st.positive_term)
+    shape = np.broadcast_shapes(eps.shape, rho.shape, gam.shape)
+    A = np.broadcast_to(P / rho**2, shape)
+    if not local_R:
+        kappa = np.zeros(shape)
+    m = np.broadcast_to(st.mass[None, :, None], shape)
+    return (A, np.broadcast_to(Rbar, shape), np.broadcast_to(B, shape),
+            np.broadcast_to(kappa, shape), m, np.broadcast_to(cs2, shape))
+
+
+def _expand(a, ntrail):
+    """(ndir, nk, nh, nn, *trail) -> (ndir, nk, nh, nn, 1, 1, 1, *trail)."""
+    return a.reshape(a.shape[:4] + (1, 1, 1) + a.shape[4:4 + ntrail])
+
+
+def _coef(c, ntrail):
+    return c.reshape((1, 1, 1, 1) + c.shape + (1,) * ntrail)
+
+
+def _matrix(st: Setup, local_R: bool):
+    """D on the full grid: (ndir, nk, nh, nn, ne, nr, ng, d, d)."""
+    A, Rb, B, kap, m, _ = _coefficients(st, local_R)
+    s = st.sums
+    D = _coef(m, 2) * (2 * _coef(A, 2) * _expand(s.GW, 2) + _coef(Rb, 2) * _expand(s.GR, 2))
+    u = _coef(m**2 * B, 1) * _expand(s.t, 1) + _coef(m**2 * kap, 1) * _expand(s.tf, 1)
+    D = D + u[..., :, None] * _expand(s.t, 1)[..., None, :]
+    return D
+
+
+def _xsph_factor(st: Setup):
+    if st.xsph == 0.0:
+        return 1.0
+    _, _, _, _, m, _ = _coefficients(st, False)
+    rho = st.params["rho_ratio"][None, :, None]
+    return 1.0 - st.xsph * _coef(m / rho, 0) * _expand(st.sums.SW, 0)
+
+
+def _eig2(D):
+    a, b, c, d = D[..., 0, 0], D[..., 0, 1], D[..., 1, 0], D[..., 1, 1]
+    half_tr = 0.5 * (a + d)
+    disc = (0.5 * (a - d)) ** 2 + b * c
+    return half_tr, disc
+
+
+def _eigvals(D, symmetric):
+    d = D.shape[-1]
+    if d == 1:
+        return D[..., 0, :].astype(float if symmetric else complex)
+    if d == 2:
+        half_tr, disc = _eig2(D)
+        if symmetric:
+            root = np.sqrt(np.maximum(disc, 0.0))
+            return np.stack([half_tr - root, half_tr + root], axis=-1)
+        root = np.sqrt(disc.astype(complex))
+        # order by real part, then imaginary part (a complex pair: −Im first)
+        lo, hi = half_tr - root, half_tr + root
+        swap = (lo.real > hi.real) | ((lo.real == hi.real) & (lo.imag > hi.imag))
+        return np.stack([np.where(swap, hi, lo), np.where(swap, lo, hi)], axis=-1)
+    if symmetric:
+        return np.linalg.eigvalsh(0.5 * (D + np.swapaxes(D, -1, -2)))
+    w = np.linalg.eigvals(D)
+    order = np.lexsort((w.imag, w.real), axis=-1)
+    return np.take_along_axis(w, order, axis=-1)
+
+
+def _coords(st: Setup):
+    coords = {"k": ("k", st.k, {"units": "1/Δp", "long_name": "wavenumber"})}
+    if st.dim == 3:
+        coords["direction"] = ("direction", np.arange(st.khat.shape[0]))
+        coords["direction_vector"] = (("direction", "dim"), st.khat)
+    else:
+        ang = np.atleast_1d(st.direction).astype(float)
+        coords["direction"] = ("direction", ang, {"units": "rad"})
+    for name in _PARAM_DIMS:
+        coords[name] = (name, st.params[name])
+    _, _, _, _, _, cs2 = _coefficients(st, False)
+    coords["c_s"] = (("rho_ratio", "gamma"), np.sqrt(cs2[0]),
+                     {"units": "c0", "long_name": "sound speed at rho_ratio (eq. 3.10)"})
+    return coords
+
+
+def _finish(st, data, dims, attrs, name):
+    da = xr.DataArray(data, dims=dims, coords=_coords(st), name=name, attrs=attrs)
+    squeeze = [d for d in ("direction", "k") + _PARAM_DIMS if st.scalar.get(d, False)]
+    da = da.squeeze(squeeze)
+    order = [d for d in ("k", "direction") + _PARAM_DIMS if d in da.dims]
+    return da.transpose(*order, ...)
+
+
+def _attrs(st, model, local_R):
+    return {
+        "kernel": st.kernel.name, "lattice": st.lattice.name, "dim": st.dim,
+        "model": model, "local_R": int(bool(local_R)) if model == "full" else 0,
+        "eos": st.eos.name, "positive_term": int(st.positive_term), "xsph": st.xsph,
+        "mass": "rho_ratio*V" if np.allclose(st.mass, st.params["rho_ratio"] * st.lattice.volume)
+        else float(st.mass[0]),
+        "particle_volume": st.lattice.volume,
+        "units": "omega2 in (c0/dp)^2, k in 1/dp, rho0 = c0 = dp = 1",
+        "reference": "Monaghan 2000, J. Comput. Phys. 159, eqs. 3.12-3.15 (paper); DESIGN.md (D(k))",
+    }
+
+
+_DIMS7 = ("direction", "k") + _PARAM_DIMS
+
+
+def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, eps=0.2,
+           rho_ratio=0.95, direction=0.0, model="full", local_R=True, gamma=7.0,
+           eos="tait", positive_term=True, xsph=0.0, mass=None) -> xr.DataArray:
+    """ω²(k) of small oscillations of a perfect SPH lattice with artificial pressure.
+
+    Parameters
+    ----------
+    k : float or 1-D array
+        Wavenumber in units of 1/Δp (Δp = nearest-neighbour spacing).
+    kernel : str, Kernel or sympy expression
+        ``cubic_spline``, ``quintic``, ``wendland_c2``/``c4``/``c6``, ``gaussian``.
+    lattice : str
+        ``chain``, ``square``, ``hexagonal``, ``cubic``, ``bcc``, ``fcc``.
+    h_over_dp, n, eps, rho_ratio, gamma : float or 1-D array
+        Smoothing length h/Δp, artificial-pressure exponent n ≥ 0 and coefficient
+        ε ≥ 0 (eqs. 2.3–2.8), ρ̄/ρ₀, Tait exponent γ.  An array gives a dim of that name.
+    direction : float, 1-D array, 3-vector or (N, 3) array
+        Propagation angle in radians from the x axis (2D; 0 or π in 1D) or vector (3D).
+    model : {"paper", "longitudinal", "full"}
+        ``paper``: eq. (3.12) as printed, i.e. the trace (Laplacian) sums S1, S2 and the
+        longitudinal S3, R frozen.  ``longitudinal``: k̂·D·k̂ with R frozen.  ``full``:
+        every eigenvalue of D (dim ``branch``, ordered by increasing real part).
+    local_R : bool
+        ``full`` only: R linearised from the local pressure, as the algorithm
+        computes it (adds m²κ t_f tᵀ; D is then non-symmetric and ω² complex dtype).
+    eos : {"tait", "linear"}
+    positive_term : bool
+        Include the 0.01 positive-pressure term (2.9).
+    xsph : float
+        XSPH coefficient ε_X of (4.14); multiplies ω² by 1 − ε_X Σ(m/ρ̄)(1 − cos)W.
+    mass : float, optional
+        Particle mass in ρ₀Δp^d; default ρ̄V.  Use :func:`summation_mass` to match
+        a solver with summation density.
+
+    Returns
+    -------
+    xarray.DataArray
+        ω² in (c₀/Δp)² with dims ``k`` (and ``branch`` for ``full``, plus one dim per
+        array-valued parameter or direction); coordinate ``c_s`` gives the sound speed.
+
+    Examples
+    --------
+    >>> w2 = omega2([0.5, 3.0], model="full")
+    >>> w2.dims
+    ('k', 'branch')
+    >>> bool((w2.real.isel(branch=1) > 0).all())    # longitudinal branch: stable
+    True
+    >>> bool((w2.real.isel(branch=0) < 0).all())    # transverse branch under tension: not
+    True
+    """
+    if model not in MODELS:
+        raise ValueError(f"unknown model {model!r}; choose one of {MODELS}")
+    st = prepare(k, kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, eps=eps,
+                 rho_ratio=rho_ratio, direction=direction, gamma=gamma, eos=eos,
+                 positive_term=positive_term, xsph=xsph, mass=mass)
+    return _omega2(st, model, local_R)
+
+
+def _omega2(st: Setup, model: str, local_R: bool):
+    attrs = _attrs(st, model, local_R)
+    chi = _xsph_factor(st)
+    if model == "full":
+        D = _matrix(st, local_R)
+        w2 = _eigvals(D, symmetric=not local_R)
+        if not np.isscalar(chi):
+            w2 = w2 * chi[..., None]
+        return _finish(st, w2, _DIMS7 + ("branch",), attrs, "omega2")
+    A, Rb, B, _, m, _ = _coefficients(st, False)
+    s = st.sums
+    khat = st.khat.reshape(-1, 1, 1, 1, st.dim)
+    tl = _expand(np.einsum("...i,...i->...", s.t, np.broadcast_to(khat, s.t.shape)), 0)
+    if model == "paper":
+        gw = _expand(np.trace(s.GW, axis1=-2, axis2=-1), 0)
+        gr = _expand(np.trace(s.GR, axis1=-2, axis2=-1), 0)
+    else:
+        kk = khat[..., :, None] * khat[..., None, :]
+        gw = _expand(np.einsum("...ij,...ij->...", s.GW, kk), 0)
+        gr = _expand(np.einsum("...ij,...ij->...", s.GR, kk), 0)
+    w2 = _coef(m, 0) * (2 * _coef(A, 0) * gw + _coef(Rb, 0) * gr) + _coef(m**2 * B, 0) * tl**2
+    return _finish(st, w2 * chi, _DIMS7, attrs, "omega2")
+
+
+def dynamical_matrix(k, *, local_R=True, **kwargs) -> xr.DataArray:
+    """D(k) itself (dims ``…, i, j``), so that ``ξ̈ = −D ξ``; same options as :func:`omega2`.
+
+    Examples
+    --------
+    >>> D = dynamical_matrix(1.0, direction=0.3, local_R=False)
+    >>> bool(abs(D.sel(i=0, j=1) - D.sel(i=1, j=0)) < 1e-14)     # symmetric for frozen R
+    True
+    """
+    st = prepare(k, **kwargs)
+    D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
+    attrs = _attrs(st, "full", local_R)
+    return _finish(st, D, _DIMS7 + ("i", "j"), attrs, "D")
+
+
+def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
+    """Eigenvalues ω² and polarisations of D(k) (the ``full`` model).
+
+    Returns a Dataset with ``omega2`` (…, branch) and ``polarisation`` (…, branch, dim),
+    unit vectors ordered as the branches (increasing real part of ω²).
+
+    Examples
+    --------
+    >>> m = modes(np.pi, lattice="square", direction=0.0)
+    >>> [round(abs(float(x)), 6) for x in m.polarisation.real.isel(branch=1)]
+    [1.0, 0.0]
+    """
+    st = prepare(k, **kwargs)
+    D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
+    if local_R:
+        w, v = np.linalg.eig(D)
+        order = np.lexsort((w.imag, w.real), axis=-1)
+        w = np.take_along_axis(w, order, axis=-1)
+        v = np.take_along_axis(v, order[..., None, :], axis=-1)
+    else:
+        w, v = np.linalg.eigh(0.5 * (D + np.swapaxes(D, -1, -2)))
+    v = np.swapaxes(v, -1, -2)                     # (..., branch, dim)
+    attrs = _attrs(st, "full", local_R)
+    da_w = _finish(st, w, _DIMS7 + ("branch",), attrs, "omega2")
+    da_v = _finish(st, v, _DIMS7 + ("branch", "dim"), attrs, "polarisation")
+    return xr.Dataset({"omega2": da_w, "polarisation": da_v}, attrs=attrs)
+
+
+def growth_rate(w2) -> xr.DataArray:
+    """Growth rate |Im √ω²| in c₀/Δp (zero for stable real ω² ≥ 0).
+
+    Examples
+    --------
+    >>> float(growth_rate(xr.DataArray(-4.0)))
+    2.0
+    """
+    w = np.sqrt(xr.DataArray(w2).astype(complex))
+    return np.abs(w.imag)

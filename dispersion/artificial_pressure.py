@@ -1,0 +1,82 @@
+"""The artificial-pressure rule of Monaghan (2000), written once.
+
+The pair term added to P_a/ρ_a² + P_b/ρ_b² in the momentum equation (2.4) is
+``R_ab f_ab^n`` with f_ab = W(r_ab)/W(Δp) (2.3) and
+
+* R_ab = R_a + R_b, R_a = ε|P_a|/ρ_a² if P_a < 0, else 0   (2.7)–(2.8);
+* if P_a > 0 and P_b > 0: R_ab = 0.01 (P_a/ρ_a² + P_b/ρ_b²)  (2.9),
+  switchable with ``positive_term``.
+
+The solver calls :func:`pair_R` on its pair arrays; the dispersion engine
+calls :func:`linearised_R` for the uniform state, which gives R̄ and
+κ = ∂R_ab/∂ρ_b (the response of R to one particle's density).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["POSITIVE_COEFF", "particle_R", "pair_R", "linearised_R"]
+
+#: Coefficient of the small positive-pressure term, eq. (2.9).
+POSITIVE_COEFF = 0.01
+
+
+def particle_R(P, rho, eps):
+    """Per-particle R_a = ε|P_a|/ρ_a² where P_a < 0, else 0 (eq. 2.8).
+
+    Examples
+    --------
+    >>> particle_R(np.array([-1.0, 1.0]), 1.0, 0.2).tolist()
+    [0.2, 0.0]
+    """
+    P = np.asarray(P, dtype=float)
+    return np.where(P < 0, eps * np.abs(P) / np.asarray(rho, dtype=float) ** 2, 0.0)
+
+
+def pair_R(P_a, rho_a, P_b, rho_b, eps, *, positive_term=True):
+    """R_ab for arrays of pairs (eqs. 2.7–2.9).
+
+    Examples
+    --------
+    >>> pair_R(-1.0, 1.0, -1.0, 1.0, 0.2).item()
+    0.4
+    >>> pair_R(1.0, 1.0, 1.0, 1.0, 0.2).item()            # 0.01 (1 + 1)
+    0.02
+    >>> pair_R(1.0, 1.0, 1.0, 1.0, 0.2, positive_term=False).item()
+    0.0
+    """
+    P_a = np.asarray(P_a, dtype=float)
+    P_b = np.asarray(P_b, dtype=float)
+    R = particle_R(P_a, rho_a, eps) + particle_R(P_b, rho_b, eps)
+    if positive_term:
+        both = (P_a > 0) & (P_b > 0)
+        pos = POSITIVE_COEFF * (P_a / np.asarray(rho_a, float) ** 2
+                                + P_b / np.asarray(rho_b, float) ** 2)
+        R = np.where(both, pos, R)
+    return R
+
+
+def linearised_R(Pbar, rhobar, B, eps, *, positive_term=True):
+    """R̄ and κ = ∂R_ab/∂ρ_b for a uniform state (ρ̄, P̄), arrays broadcast.
+
+    Under (2.8) with P̄ < 0, R̄ = 2ε|P̄|/ρ̄² and κ = −εB; under (2.9) with P̄ > 0,
+    R̄ = 0.02 P̄/ρ̄² and κ = 0.01 B.  At P̄ = 0 exactly the rule is not
+    differentiable; R̄ = κ = 0 is returned.
+
+    Examples
+    --------
+    >>> [float(x) for x in linearised_R(-1.0, 1.0, 2.0, 0.2)]
+    [0.4, -0.4]
+    """
+    Pbar = np.asarray(Pbar, dtype=float)
+    A = Pbar / np.asarray(rhobar, dtype=float) ** 2
+    B = np.asarray(B, dtype=float)
+    eps = np.asarray(eps, dtype=float)
+    neg = Pbar < 0
+    Rbar = np.where(neg, -2 * eps * A, 0.0)
+    kappa = np.where(neg, -eps * B, 0.0)
+    if positive_term:
+        pos = Pbar > 0
+        Rbar = np.where(pos, 2 * POSITIVE_COEFF * A, Rbar)
+        kappa = np.where(pos, POSITIVE_COEFF * B, kappa)
+    return Rbar, kappa

@@ -1,0 +1,286 @@
+"""SPH smoothing kernels, each defined once as a sympy expression in q = r/h.
+
+A :class:`Kernel` holds the dimensionless shape ``w(q)`` for each spatial
+dimension it supports and its support radius in units of h.  The
+normalisation ``sigma_d`` (so that ``W(r, h) = sigma_d / h**d * w(r/h)``
+integrates to one) is computed exactly by sympy, and ``W``, ``dW/dr`` and
+``d2W/dr2`` are derived symbolically and vectorised once with
+:func:`sympy.lambdify`.  The dispersion engine and the time-domain solver both
+take their kernels from here.
+
+References
+----------
+* cubic spline M4: Monaghan & Lattanzio (1985), A&A 149, 135; the form of
+  Monaghan (2000) section 2 (support 2h).
+* quintic M6: Morris, Fox & Zhu (1997), J. Comput. Phys. 136, 214 (support 3h).
+* Wendland C2, C4, C6: Wendland (1995), Adv. Comput. Math. 4, 389; the
+  q = r/h, support-2h forms of Dehnen & Aly (2012), MNRAS 425, 1068
+  (psi_{3,k} for 2D/3D, psi_{1,k} for 1D).
+* Gaussian: Monaghan (2000) eq. (3.23), truncated at ``q = truncate`` and
+  renormalised exactly over the truncated support.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["q", "Kernel", "get_kernel", "make_kernel", "gaussian", "KERNELS"]
+
+#: The dimensionless radius r/h in every kernel expression.
+q = sp.Symbol("q", nonnegative=True)
+
+_SURFACE = {1: sp.Integer(2), 2: 2 * sp.pi, 3: 4 * sp.pi}
+
+
+@dataclass(frozen=True, eq=False)
+class Kernel:
+    """A radial SPH kernel ``W(r, h) = sigma_d / h**d * w(r / h)``.
+
+    Parameters
+    ----------
+    name : str
+        Registry name, e.g. ``"cubic_spline"``.
+    support : sympy.Rational or int
+        Support radius in units of h: ``w(q) = 0`` for ``q >= support``.
+    shapes : dict
+        ``{dim: w(q)}``, one sympy expression in :data:`q` per supported
+        dimension, valid on ``0 <= q < support`` (outside it w is taken as 0).
+    reference : str
+        Where the formula comes from.
+
+    Examples
+    --------
+    >>> k = get_kernel("cubic_spline")
+    >>> float(k.sigma(2) * sp.pi * 7 / 10)      # 10 / (7 pi) in 2D
+    1.0
+    >>> round(float(k.W(1.0, 1.0, dim=2) / k.W(1.3, 1.3, dim=2)), 6)
+    1.69
+    """
+
+    name: str
+    support: sp.Expr
+    shapes: dict
+    reference: str = ""
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def dims(self) -> tuple:
+        """Spatial dimensions this kernel is defined for."""
+        return tuple(sorted(self.shapes))
+
+    @property
+    def radius(self) -> float:
+        """Support radius in units of h, as a float."""
+        return float(self.support)
+
+    def _check_dim(self, dim):
+        if dim not in self.shapes:
+            raise ValueError(
+                f"kernel {self.name!r} has no {dim}D form; it is defined for dims {self.dims}")
+
+    def shape(self, dim: int) -> sp.Expr:
+        """The dimensionless shape w(q) as a Piecewise expression (0 outside the support)."""
+        self._check_dim(dim)
+        return sp.Piecewise((self.shapes[dim], q < self.support), (0, True))
+
+    def sigma(self, dim: int) -> sp.Expr:
+        """Exact normalisation constant sigma_d (so that the integral of W is 1)."""
+        self._check_dim(dim)
+        key = ("sigma", dim)
+        if key not in self._cache:
+            integral = sp.integrate(self.shapes[dim] * _SURFACE[dim] * q ** (dim - 1),
+                                    (q, 0, self.support))
+            self._cache[key] = sp.nsimplify(sp.simplify(1 / integral)) if integral.is_rational \
+                else sp.simplify(1 / integral)
+        return self._cache[key]
+
+    def expr(self, dim: int, derivative: int = 0) -> sp.Expr:
+        """sigma_d * d^j w / dq^j as a Piecewise sympy expression in q (h = 1)."""
+        key = ("expr", dim, derivative)
+        if key not in self._cache:
+            self._check_dim(dim)
+            inner = sp.diff(self.shapes[dim], q, derivative)
+            self._cache[key] = self.sigma(dim) * sp.Piecewise((inner, q < self.support), (0, True))
+        return self._cache[key]
+
+    def _numeric(self, dim: int, derivative: int):
+        key = ("num", dim, derivative)
+        if key not in self._cache:
+            self._check_dim(dim)
+            inner = sp.lambdify(q, sp.diff(self.shapes[dim], q, derivative), "numpy")
+            sig = float(self.sigma(dim))
+            rad = self.radius
+
+            def f(qq, inner=inner, sig=sig, rad=rad):
+                qq = np.asarray(qq, dtype=float)
+                inside = qq < rad
+                val = inner(np.where(inside, qq, 0.0))
+                return np.where(inside, sig * np.broadcast_to(val, qq.shape), 0.0)
+
+            self._cache[key] = f
+        return self._cache[key]
+
+    def w(self, qq, *, dim: int, derivative: int = 0):
+        """``sigma_d * w^(j)(q)`` evaluated on an array of q (vectorised)."""
+        return self._numeric(dim, derivative)(qq)
+
+    def W(self, r, h, *, dim: int):
+        """Kernel value W(r, h); r and h broadcast."""
+        h = np.asarray(h, dtype=float)
+        return self.w(np.asarray(r) / h, dim=dim) / h ** dim
+
+    def dW(self, r, h, *, dim: int):
+        """Radial derivative dW/dr at (r, h)."""
+        h = np.asarray(h, dtype=float)
+        return self.w(np.asarray(r) / h, dim=dim, derivative=1) / h ** (dim + 1)
+
+    def d2W(self, r, h, *, dim: int):
+        """Second radial derivative d2W/dr2 at (r, h)."""
+        h = np.asarray(h, dtype=float)
+        return self.w(np.asarray(r) / h, dim=dim, derivative=2) / h ** (dim + 2)
+
+    def all_derivatives(self, r, h, *, dim: int):
+        """``(W, dW/dr, d2W/dr2)`` in one call (one q computation)."""
+        h = np.asarray(h, dtype=float)
+        qq = np.asarray(r) / h
+        return (self.w(qq, dim=dim) / h ** dim,
+                self.w(qq, dim=dim, derivative=1) / h ** (dim + 1),
+                self.w(qq, dim=dim, derivative=2) / h ** (dim + 2))
+
+    def __repr__(self):
+        return f"Kernel({self.name!r}, support={self.support}h, dims={self.dims})"
+
+
+def make_kernel(expr, support, *, name: str = "custom", dims=(1, 2, 3), reference: str = ""):
+    """Build a :class:`Kernel` from a user's sympy expression.
+
+    Parameters
+    ----------
+    expr : sympy.Expr or dict
+        w(q) in the symbol :data:`q` (any single free symbol is renamed to q),
+        or ``{dim: expr}`` for dimension-specific forms.
+    support : number
+        Support radius in units of h (w is taken as zero beyond it).
+    name : str, optional
+        Name recorded in results.
+    dims : tuple of int, optional
+        Dimensions the expression is valid for (ignored when expr is a dict).
+
+    Examples
+    --------
+    >>> k = make_kernel((1 - q / 2) ** 4 * (2 * q + 1), 2, dims=(2, 3))
+    >>> k.sigma(2) == 7 / (4 * sp.pi)
+    True
+    """
+    shapes = dict(expr) if isinstance(expr, dict) else {int(d): expr for d in dims}
+    support = sp.nsimplify(support)
+    if not (support.is_positive and support.is_finite):
+        raise ValueError(f"kernel support must be a positive finite number, got {support!r}")
+    clean = {}
+    for d, e in shapes.items():
+        e = sp.sympify(e)
+        if int(d) not in _SURFACE:
+            raise ValueError(f"kernel dimension must be 1, 2 or 3, got {d!r}")
+        free = e.free_symbols
+        if len(free) > 1:
+            raise ValueError(f"kernel expression must depend on q alone, got symbols {free}")
+        if free and free != {q}:
+            e = e.subs(free.pop(), q)
+        clean[int(d)] = e
+    return Kernel(name=name, support=support, shapes=clean, reference=reference)
+
+
+def _cubic():
+    w = sp.Piecewise((1 - sp.Rational(3, 2) * q**2 + sp.Rational(3, 4) * q**3, q < 1),
+                     ((2 - q) ** 3 / 4, True))
+    return make_kernel(w, 2, name="cubic_spline",
+                       reference="Monaghan & Lattanzio 1985; Monaghan 2000 sec. 2")
+
+
+def _quintic():
+    w = sp.Piecewise(((3 - q) ** 5 - 6 * (2 - q) ** 5 + 15 * (1 - q) ** 5, q < 1),
+                     ((3 - q) ** 5 - 6 * (2 - q) ** 5, q < 2),
+                     ((3 - q) ** 5, True))
+    return make_kernel(w, 3, name="quintic", reference="Morris, Fox & Zhu 1997 (M6)")
+
+
+def _wendland(order):
+    s = 1 - q / 2
+    forms = {
+        2: ({1: s**3 * (sp.Rational(3, 2) * q + 1)},
+            s**4 * (2 * q + 1)),
+        4: ({1: s**5 * (2 * q**2 + sp.Rational(5, 2) * q + 1)},
+            s**6 * (sp.Rational(35, 12) * q**2 + 3 * q + 1)),
+        6: ({1: s**7 * (sp.Rational(21, 8) * q**3 + sp.Rational(19, 4) * q**2
+                        + sp.Rational(7, 2) * q + 1)},
+            s**8 * (4 * q**3 + sp.Rational(25, 4) * q**2 + 4 * q + 1)),
+    }[order]
+    shapes = {1: forms[0][1], 2: forms[1], 3: forms[1]}
+    return make_kernel(shapes, 2, name=f"wendland_c{order}",
+                       reference="Wendland 1995; Dehnen & Aly 2012 (psi_{1,k} in 1D, psi_{3,k} in 2D/3D)")
+
+
+def gaussian(truncate=3):
+    """The Gaussian kernel of Monaghan (2000) eq. (3.23), ``w = exp(-q**2)``, truncated at
+    ``q = truncate`` and renormalised exactly over the truncated support.
+
+    Examples
+    --------
+    >>> g = gaussian(3)
+    >>> abs(float(g.sigma(2) * sp.pi) - 1) < 2e-4    # close to the untruncated 1/pi
+    True
+    """
+    return make_kernel(sp.exp(-q**2), truncate, name=f"gaussian" if truncate == 3 else
+                       f"gaussian_{sp.nsimplify(truncate)}",
+                       reference="Monaghan 2000 eq. (3.23), truncated and renormalised")
+
+
+#: Registry of named kernels (built lazily by :func:`get_kernel`).
+KERNELS = {
+    "cubic_spline": _cubic,
+    "quintic": _quintic,
+    "wendland_c2": functools.partial(_wendland, 2),
+    "wendland_c4": functools.partial(_wendland, 4),
+    "wendland_c6": functools.partial(_wendland, 6),
+    "gaussian": gaussian,
+}
+
+
+@functools.lru_cache(maxsize=None)
+def _named(name):
+    return KERNELS[name]()
+
+
+def get_kernel(kernel) -> Kernel:
+    """Return a :class:`Kernel` from a registry name, a Kernel, or a sympy expression.
+
+    A bare sympy expression is taken as w(q) on a support found as its first
+    positive root, which must exist; pass :func:`make_kernel` for anything else.
+
+    Examples
+    --------
+    >>> get_kernel("wendland_c2").dims
+    (1, 2, 3)
+    """
+    if isinstance(kernel, Kernel):
+        return kernel
+    if isinstance(kernel, str):
+        if kernel not in KERNELS:
+            raise ValueError(f"unknown kernel {kernel!r}; choose one of {sorted(KERNELS)}"
+                             " or pass a sympy expression / dispersion.make_kernel(...)")
+        return _named(kernel)
+    if isinstance(kernel, sp.Expr):
+        e = kernel
+        free = e.free_symbols
+        if len(free) != 1:
+            raise ValueError(f"a kernel expression needs exactly one free symbol (q), got {free}")
+        sym = free.pop()
+        roots = sorted(r for r in sp.solve(sp.Eq(e, 0), sym) if r.is_real and r > 0)
+        if not roots:
+            raise ValueError(f"kernel expression {kernel} has no positive root to serve as "
+                             "its support; use dispersion.make_kernel(expr, support)")
+        return make_kernel(e, roots[0], name=f"custom:{kernel}")
+    raise ValueError(f"kernel must be a name, a Kernel or a sympy expression, got {kernel!r}")

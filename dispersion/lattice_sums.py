@@ -1,0 +1,117 @@
+"""The lattice sums behind every dispersion model, vectorised over k and parameters.
+
+For particle a at the origin of a perfect lattice with offsets r_b (|r_b| < support·h),
+displacement ξ_a = X e^{ik·r_a} and frozen R, the linearised SPH equations
+(Monaghan 2000 eqs. 3.1–3.3; DESIGN.md) give
+
+    D(k) = m [2Ā G_W + R̄ G_R] + m² (B t + κ t_f) tᵀ,
+
+    G_W = Σ_b (1 − cos k·r_b) Hess W(r_b),
+    G_R = Σ_b (1 − cos k·r_b) Hess ψ(r_b),   ψ = W^{n+1} / ((n+1) W(Δp)^n),
+    t   = Σ_b sin(k·r_b) ∇W(r_b),
+    t_f = Σ_b sin(k·r_b) f^n(r_b) ∇W(r_b),   f = W / W(Δp),
+
+with Ā = P̄/ρ̄², B = d(P/ρ²)/dρ, R̄ and κ = ∂R/∂ρ_b from the artificial-pressure
+rule.  D is linear in (Ā, R̄, B, κ): the critical-ε search relies on that.
+
+The radial tables depend only on (h, n); the trigonometric factors only on k.
+The sums are therefore matrix products over the offsets (``(1−cos) @ table``),
+with no Python loop over k or lattice points.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["LatticeSums", "lattice_sums", "radial_tables"]
+
+
+@dataclass(frozen=True)
+class LatticeSums:
+    """Lattice sums on a grid (kvec, param); arrays have shape (Nk, Np, ...).
+
+    ``GW``, ``GR``: (Nk, Np, d, d); ``t``, ``tf``: (Nk, Np, d); ``SW`` = Σ(1−cos)W:
+    (Nk, Np) (for the XSPH factor).
+    """
+
+    GW: np.ndarray
+    GR: np.ndarray
+    t: np.ndarray
+    tf: np.ndarray
+    SW: np.ndarray
+
+
+def radial_tables(kernel, dim, offsets, h, n):
+    """Per-offset tables for each (h, n) pair.
+
+    Parameters
+    ----------
+    kernel : Kernel
+    dim : int
+    offsets : (M, d) array
+    h, n : (Np,) arrays (h in units of Δp; the reference spacing Δp is 1)
+
+    Returns
+    -------
+    dict of arrays with leading shape (Np, M): ``W``, ``HW`` (Np, M, d, d), ``HR``,
+    ``gW`` = ∇W (Np, M, d), ``gWf`` = f^n ∇W.
+    """
+    h = np.asarray(h, dtype=float)[:, None]
+    n = np.asarray(n, dtype=float)[:, None]
+    r = np.linalg.norm(offsets, axis=1)[None, :]
+    rhat = offsets / r[0][:, None]
+    W, W1, W2 = kernel.all_derivatives(r, h, dim=dim)
+    Wdp = kernel.W(1.0, h, dim=dim)
+    f = W / Wdp
+    fn = f**n
+    # n f^{n-1} W'^2 / W(Δp), written so that it is finite (0) where W = 0
+    fnm1 = np.where(f > 0, f ** np.where(f > 0, n - 1, 0.0), 0.0)
+    psi1 = fn * W1
+    psi2 = n * fnm1 * W1**2 / Wdp + fn * W2
+    outer = rhat[:, :, None] * rhat[:, None, :]            # (M, d, d)
+    eye = np.eye(dim)
+
+    def hess(p1, p2):
+        # Hessian of a radial function: p'' r̂r̂ᵀ + (p'/r)(I − r̂r̂ᵀ)
+        return (p2 - p1 / r)[..., None, None] * outer + (p1 / r)[..., None, None] * eye
+
+    return {
+        "W": W,
+        "HW": hess(W1, W2),
+        "HR": hess(psi1, psi2),
+        "gW": W1[..., None] * rhat,
+        "gWf": psi1[..., None] * rhat,
+    }
+
+
+def lattice_sums(kvec, offsets, tables) -> LatticeSums:
+    """Contract trigonometric factors (Nk, M) with radial tables (Np, M, ...).
+
+    Examples
+    --------
+    >>> from dispersion.kernels import get_kernel
+    >>> off = np.array([[1.0], [-1.0]])
+    >>> tab = radial_tables(get_kernel("cubic_spline"), 1, off, np.array([1.0]), np.array([4.0]))
+    >>> s = lattice_sums(np.array([[np.pi]]), off, tab)
+    >>> round(float(s.GW[0, 0, 0, 0]), 12)     # 2 neighbours x (1 - cos pi) x W''(1) = 4 x 1
+    4.0
+    """
+    phase = np.asarray(kvec, dtype=float) @ offsets.T        # (Nk, M)
+    omc = 1.0 - np.cos(phase)
+    sn = np.sin(phase)
+    Np, M = tables["W"].shape
+    d = offsets.shape[1]
+
+    def contract(trig, tab):
+        flat = tab.reshape(Np, M, -1)
+        out = np.einsum("km,pmx->kpx", trig, flat, optimize=True)
+        return out.reshape((trig.shape[0], Np) + tab.shape[2:])
+
+    return LatticeSums(
+        GW=contract(omc, tables["HW"]),
+        GR=contract(omc, tables["HR"]),
+        t=contract(sn, tables["gW"]),
+        tf=contract(sn, tables["gWf"]),
+        SW=contract(omc, tables["W"][..., None])[..., 0],
+    )
