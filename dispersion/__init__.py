@@ -6,6 +6,7 @@ from .api import MODELS, dynamical_matrix, growth_rate, modes, omega2, prepare, 
 from .artificial_pressure import linearised_R, pair_R, particle_R
 from .eos import EOSES, get_eos
 from .kernels import KERNELS, Kernel, gaussian, get_kernel, make_kernel, q
+from . import limits, symbolic
 from .lattices import LATTICES, direction_vector, get_lattice
 
 __version__ = "0.1.0"
