@@ -1,1 +1,19 @@
-"""placeholder"""
+"""Compact time-domain SPH solver for the tensile-instability scenes of Monaghan (2000).
+
+Particle state as named arrays (:mod:`simulate.state`), neighbour pairs from
+:mod:`simulate.neighbours`, physics terms as pure pair-sum functions
+(:mod:`simulate.terms`), the appendix integrators (:mod:`simulate.integrators`)
+and one module per scene (:mod:`simulate.scenes`).  Kernels, EOS and the
+artificial-pressure rule come from :mod:`dispersion` (defined once).
+
+Run ``python -m simulate SCENE --help`` or :func:`run`.
+"""
+from .api import params_attrs, run, write_netcdf
+from .model import Model
+from .scenes import SCENES, get_scene, make_params
+from .solver import SimulationError, integrate
+from .state import State
+from .terms import TERMS, get_term
+
+__all__ = ["run", "write_netcdf", "params_attrs", "Model", "State", "integrate",
+           "SimulationError", "SCENES", "get_scene", "make_params", "TERMS", "get_term"]

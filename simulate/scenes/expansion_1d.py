@@ -1,0 +1,128 @@
+"""Scene: extreme 1D expansion with an exact solution (Monaghan 2000 sec. 4, Figs 9–11).
+
+Linear EOS P = c₀²(ρ − ρ₀) (4.1); particles uniformly on −L < x < L with
+v = ζ₀x and ρ = ρ₀.  The exact solution (4.2)–(4.4): ζ(t) = ζ₀/(1 + ζ₀t),
+v(x, t) = ζ(t)x (each particle keeps its initial velocity), ρ(t) = ρ₀/(1 + ζ₀t),
+P = −c₀²ρ₀ζ₀t/(1 + ζ₀t) < 0: the fluid is in tension.  Viscosity α = 1
+always on (receding pairs too), as the paper says.
+
+The paper does not say whether h follows the expansion.  By t = 2.26 the
+spacing has tripled: with h fixed (1.5Δp₀) every neighbour is beyond 2h once
+the spacing exceeds 3Δp₀ (t > 2) and SPH stops interacting.  The default is
+therefore ``h_follows=True``: h_a = (h/Δp)(m/ρ_a), the symmetric pair kernel
+W(r, (h_a + h_b)/2), and Δp of f = W/W(Δp) following as h/(h/Δp).  Both are
+run by ``studies.paper_scenes``.
+
+Seeding: a perfect chain in uniform expansion only has the free ends to seed
+the instability; in addition every particle is displaced by a uniform random
+amount of ``seed`` × Δp (default 1e-6) from ``rng_seed``.
+
+Units: any consistent set; the paper's values are the defaults (ρ₀ = 10,
+Δp = 0.1, c₀ = 1, ζ₀ = 1, so velocities are in units of c₀).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Model
+from ..state import State
+from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
+from . import Built, check_choice, check_nonneg, check_positive, param
+
+__all__ = ["Params", "build", "exact_zeta", "exact_rho", "exact_pressure"]
+
+
+@dataclass(frozen=True)
+class Params:
+    """Parameters of the 1D expansion (defaults: the paper's values)."""
+
+    eps: float = param(0.2, "artificial-pressure coefficient epsilon (2.8)")
+    n: float = param(4.0, "artificial-pressure exponent n (2.4)")
+    rho0: float = param(10.0, "reference and initial density rho0 (mass/length)")
+    c0: float = param(1.0, "sound speed c0 of the linear EOS (4.1) (length/time)")
+    zeta0: float = param(1.0, "initial velocity gradient zeta0 (1/time)")
+    dp: float = param(0.1, "initial particle spacing (length)")
+    h_over_dp: float = param(1.5, "smoothing length h/dp")
+    half_length: float = param(10.0, "particles fill -L < x < L, L in length units")
+    alpha: float = param(1.0, "viscosity alpha")
+    beta: float = param(0.0, "viscosity beta")
+    visc_always_on: bool = param(True, "viscosity on for receding pairs too (paper: yes)")
+    positive_term: bool = param(True, "0.01 positive-pressure term (2.9)")
+    h_follows: bool = param(True, "h = (h/dp) m/rho follows the expansion (else fixed)")
+    density: str = param("continuity", "continuity (3.2) or summation density")
+    kernel: str = param("cubic_spline", "kernel name (dispersion.get_kernel)")
+    integrator: str = param("leapfrog", "leapfrog (A4-A8) or midpoint")
+    dt: float = param(0.0, "fixed time step (time); 0 = CFL step")
+    cfl: float = param(0.2, "Courant number of the CFL step")
+    t_end: float = param(6.0, "end time (time)")
+    snapshot_dt: float = param(0.1, "interval between snapshots (time); 2.26, 2.94 added")
+    seed: float = param(1e-6, "random displacement amplitude (units of dp)")
+    rng_seed: int = param(0, "random seed of the displacement")
+
+
+def exact_zeta(t, zeta0=1.0):
+    """ζ(t) = ζ₀/(1 + ζ₀t), eq. (4.2)."""
+    return zeta0 / (1.0 + zeta0 * np.asarray(t, float))
+
+
+def exact_rho(t, rho0=10.0, zeta0=1.0):
+    """ρ(t) = ρ₀/(1 + ζ₀t), eq. (4.3)."""
+    return rho0 / (1.0 + zeta0 * np.asarray(t, float))
+
+
+def exact_pressure(t, rho0=10.0, zeta0=1.0, c0=1.0):
+    """P(t) = −c₀²ρ₀ζ₀t/(1 + ζ₀t), eq. (4.4)."""
+    t = np.asarray(t, float)
+    return -c0**2 * rho0 * zeta0 * t / (1.0 + zeta0 * t)
+
+
+def validate(p: Params):
+    check_positive(p, "rho0", "c0", "dp", "h_over_dp", "half_length", "cfl", "t_end",
+                   "snapshot_dt")
+    check_nonneg(p, "eps", "n", "alpha", "beta", "dt", "seed", "zeta0")
+    check_choice(p, "density", ("continuity", "summation"))
+    check_choice(p, "integrator", ("leapfrog", "midpoint"))
+    if p.h_over_dp <= 1.0 / 2.0:
+        raise ValueError(f"h_over_dp={p.h_over_dp!r} leaves W(dp) = 0 for a 2h-support kernel")
+    if 2 * p.half_length / p.dp < 4:
+        raise ValueError(f"dp={p.dp!r} gives fewer than 4 particles on -L < x < L")
+
+
+def build(p: Params) -> Built:
+    """Initial chain, the terms (density, linear EOS, momentum + AP, viscosity)."""
+    validate(p)
+    N = int(round(2 * p.half_length / p.dp))
+    x0 = -p.half_length + (np.arange(N) + 0.5) * p.dp
+    rng = np.random.default_rng(p.rng_seed)
+    x = x0 + p.seed * p.dp * rng.uniform(-1, 1, N)
+    m = np.full(N, p.rho0 * p.dp)
+    h = np.full(N, p.h_over_dp * p.dp)
+    state = State({"x": x[:, None], "v": (p.zeta0 * x0)[:, None], "rho": np.full(N, p.rho0),
+                   "m": m, "h": h, "x0": x0[:, None]})
+    dens = ContinuityDensity() if p.density == "continuity" else SummationDensity()
+    terms = (dens,
+             EquationOfState(eos="linear", rho0=p.rho0, c0=p.c0),
+             Momentum(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, positive_term=p.positive_term),
+             Viscosity(alpha=p.alpha, beta=p.beta, always_on=p.visc_always_on))
+    model = Model(kernel=p.kernel, dim=1, terms=terms,
+                  h_factor=p.h_over_dp if p.h_follows else None, skin=0.1)
+    centre = int(np.argmin(np.abs(x0 - 0.5 * p.dp)))     # the particle just right of x = 0
+
+    def diagnostics(state, ctx):
+        return {"rho_centre": float(ctx.rho[centre]), "x_centre": float(state.x[centre, 0])}
+
+    times = np.arange(0.0, p.t_end + 1e-9, p.snapshot_dt)
+    times = np.union1d(times, [t for t in (2.26, 2.94) if t <= p.t_end])
+    run = {"integrator": p.integrator, "dt": p.dt or None, "cfl": p.cfl, "t_end": p.t_end,
+           "snapshot_times": times}
+
+    def finish(ds):
+        ds["x0"] = (("particle",), x0, {"long_name": "initial position"})
+        ds["rho_exact"] = (("time",), exact_rho(ds.time.values, p.rho0, p.zeta0))
+        ds["rho_centre_exact"] = (("step",), exact_rho(ds.step_time.values, p.rho0, p.zeta0))
+        ds.attrs["centre_particle"] = np.int32(centre)
+        return ds
+
+    return Built(state, model, run, diagnostics, finish)
