@@ -95,13 +95,6 @@ class PairKernel:
             self._breaks = np.array([u for u, _ in pieces])
             self._table = (C, dC)
 
-    def _horner(self, C, idx, qq):
-        out = C[idx, 0].copy()
-        for p in range(1, C.shape[1]):
-            out *= qq
-            out += C[idx, p]
-        return out
-
     def __call__(self, r, h):
         """(W, dW/dr) at distances r with smoothing lengths h (broadcast)."""
         h = np.asarray(h, dtype=float)
@@ -111,11 +104,23 @@ class PairKernel:
             return (self.kernel.w(qq, dim=d) / h**d,
                     self.kernel.w(qq, dim=d, derivative=1) / h ** (d + 1))
         C, dC = self._table
-        # piece index: first break with q < break; q >= support → outside row
-        idx = np.searchsorted(self._breaks, qq, side="right")
-        W = self._horner(C, idx, qq) / h**d
-        dW = self._horner(dC, idx, qq) / h ** (d + 1)
-        return W, dW
+        W = np.zeros_like(qq)
+        dW = np.zeros_like(qq)
+        lower = 0.0
+        for k, upper in enumerate(self._breaks):     # a few polynomial pieces, not pairs
+            sel = (qq >= lower) & (qq < upper) if k else qq < upper
+            w = np.full_like(qq, C[k, 0])
+            for c in C[k, 1:]:
+                w *= qq
+                w += c
+            g = np.full_like(qq, dC[k, 0])
+            for c in dC[k, 1:]:
+                g *= qq
+                g += c
+            np.copyto(W, w, where=sel)
+            np.copyto(dW, g, where=sel)
+            lower = upper
+        return W / h**d, dW / h ** (d + 1)
 
     def W0(self, h):
         """W(0, h), the self-contribution to the summation density."""

@@ -58,11 +58,9 @@ def summation_density(m, W, W0, i, j):
     return m * W0 + scatter(i, j, m[j] * W, m[i] * W, n)
 
 
-def continuity_rate(m, v, gW, i, j):
-    """dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab  (eq. 3.2)."""
-    n = m.shape[0]
-    s = np.einsum("pk,pk->p", v[i] - v[j], gW)
-    return scatter(i, j, m[j] * s, m[i] * s, n)
+def continuity_rate(m, vgW, i, j):
+    """dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab  (eq. 3.2); ``vgW`` = (v_i − v_j)·∇_i W_ij."""
+    return scatter(i, j, m[j] * vgW, m[i] * vgW, m.shape[0])
 
 
 def pair_pressure_coefficient(P, rho, i, j):
@@ -80,14 +78,14 @@ def artificial_pressure_coefficient(P, rho, W, W_dp, i, j, *, eps, n, positive_t
     return R * (W / W_dp) ** n, R
 
 
-def viscosity_Pi(v, dx, r2, h, c, rho, i, j, *, alpha, beta, always_on=False):
+def viscosity_Pi(vij, dx, r2, h, c, rho, i, j, *, alpha, beta, always_on=False):
     """Monaghan's artificial viscosity Π_ab and μ_ab (Monaghan 1992 eq. 4.1).
 
     Π_ab = (−α c̄_ab μ_ab + β μ_ab²)/ρ̄_ab, μ_ab = h_ab v_ab·r_ab/(r_ab² + 0.01 h_ab²),
     applied to approaching pairs (v_ab·r_ab < 0) only, or to every pair if
     ``always_on`` (as Monaghan 2000 does for the 1D expansion).
     """
-    vr = np.einsum("pk,pk->p", v[i] - v[j], dx)
+    vr = np.einsum("pk,pk->p", vij, dx)
     mu = h * vr / (r2 + 0.01 * h**2)
     cbar = 0.5 * (c[i] + c[j])
     rbar = 0.5 * (rho[i] + rho[j])
@@ -166,6 +164,20 @@ class Context:
     def n(self):
         return self.state.n
 
+    @property
+    def vij(self):
+        """v_i − v_j per pair (computed once per evaluation)."""
+        if "vij" not in self.aux:
+            self.aux["vij"] = self.state.v[self.i] - self.state.v[self.j]
+        return self.aux["vij"]
+
+    @property
+    def vij_dot_gW(self):
+        """(v_i − v_j)·∇_i W_ij per pair (computed once per evaluation)."""
+        if "vgW" not in self.aux:
+            self.aux["vgW"] = np.einsum("pk,pk->p", self.vij, self.gW)
+        return self.aux["vgW"]
+
     def add_pair_coef(self, c):
         self.pair_coef = c if self.pair_coef is None else self.pair_coef + c
 
@@ -222,7 +234,7 @@ class ContinuityDensity(Term):
 
     def __call__(self, ctx):
         s = ctx.state
-        ctx.add_rate("rho", continuity_rate(s.m, s.v, ctx.gW, ctx.i, ctx.j))
+        ctx.add_rate("rho", continuity_rate(s.m, ctx.vij_dot_gW, ctx.i, ctx.j))
 
 
 @dataclass(frozen=True)
@@ -281,7 +293,10 @@ class Momentum(Term):
         P, rho, i, j = ctx.aux["P"], ctx.rho, ctx.i, ctx.j
         coef = pair_pressure_coefficient(P, rho, i, j)
         if self.eps > 0 or self.positive_term:
-            W_dp = ctx.kernel(ctx.h_pair / self.h_over_dp, ctx.h_pair)[0]
+            hp = ctx.h_pair
+            if hp.size and hp[0] == hp.min() == hp.max():       # uniform h: one value
+                hp = hp[:1]
+            W_dp = ctx.kernel(hp / self.h_over_dp, hp)[0]
             if self.R_from == "frozen":
                 PR, rR = ctx.state.P_R, ctx.state.rho_R
             else:
@@ -313,15 +328,14 @@ class Viscosity(Term):
         if "c" not in ctx.aux:
             raise ValueError("the viscosity term needs an equation-of-state term")
         r2 = ctx.r**2
-        Pi, mu = viscosity_Pi(ctx.state.v, ctx.dx, r2, ctx.h_pair, ctx.aux["c"], ctx.rho,
+        Pi, mu = viscosity_Pi(ctx.vij, ctx.dx, r2, ctx.h_pair, ctx.aux["c"], ctx.rho,
                               ctx.i, ctx.j, alpha=self.alpha, beta=self.beta,
                               always_on=self.always_on)
         ctx.aux["mu_max"] = float(np.max(np.abs(mu), initial=0.0))
         ctx.aux["visc"] = (self.alpha, self.beta)
         m = ctx.state.m
-        vr = np.einsum("pk,pk->p", ctx.state.v[ctx.i] - ctx.state.v[ctx.j], ctx.gW)
         # rate of work of the viscous forces (dissipation when < 0)
-        ctx.aux["P_visc"] = float(-np.sum(m[ctx.i] * m[ctx.j] * Pi * vr))
+        ctx.aux["P_visc"] = float(-np.sum(m[ctx.i] * m[ctx.j] * Pi * ctx.vij_dot_gW))
         ctx.add_pair_coef(Pi)
 
 
