@@ -206,7 +206,7 @@ def _eigvals(D, symmetric):
         return np.stack([np.where(swap, hi, lo), np.where(swap, lo, hi)], axis=-1)
     if symmetric:
         return np.linalg.eigvalsh(0.5 * (D + np.swapaxes(D, -1, -2)))
-    w = np.linalg.eigvals(D)
+    w = np.linalg.eigvals(D).astype(complex)     # complex dtype even when all are real
     order = np.lexsort((w.imag, w.real), axis=-1)
     return np.take_along_axis(w, order, axis=-1)
 
@@ -216,6 +216,8 @@ def _coords(st: Setup):
     if st.dim == 3:
         coords["direction"] = ("direction", np.arange(st.khat.shape[0]))
         coords["direction_vector"] = (("direction", "dim"), st.khat)
+        for i, ax in enumerate("xyz"):
+            coords[f"direction_{ax}"] = ("direction", st.khat[:, i])
     else:
         ang = np.atleast_1d(st.direction).astype(float)
         coords["direction"] = ("direction", ang, {"units": "rad"})
@@ -228,7 +230,9 @@ def _coords(st: Setup):
 
 
 def _finish(st, data, dims, attrs, name):
-    da = xr.DataArray(data, dims=dims, coords=_coords(st), name=name, attrs=attrs)
+    # a coordinate may only use the array's own dims (direction_vector needs "dim")
+    coords = {c: v for c, v in _coords(st).items() if set(np.atleast_1d(v[0])) <= set(dims)}
+    da = xr.DataArray(data, dims=dims, coords=coords, name=name, attrs=attrs)
     squeeze = [d for d in ("direction", "k") + _PARAM_DIMS if st.scalar.get(d, False)]
     da = da.squeeze(squeeze)
     order = [d for d in ("k", "direction") + _PARAM_DIMS if d in da.dims]
@@ -364,6 +368,7 @@ def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
     D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
     if local_R:
         w, v = np.linalg.eig(D)
+        w, v = w.astype(complex), v.astype(complex)
         order = np.lexsort((w.imag, w.real), axis=-1)
         w = np.take_along_axis(w, order, axis=-1)
         v = np.take_along_axis(v, order[..., None, :], axis=-1)

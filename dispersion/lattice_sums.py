@@ -98,7 +98,7 @@ def lattice_sums(kvec, offsets, tables) -> LatticeSums:
     4.0
     """
     phase = np.asarray(kvec, dtype=float) @ offsets.T        # (Nk, M)
-    omc = 1.0 - np.cos(phase)
+    omc = 2.0 * np.sin(0.5 * phase) ** 2          # = 1 − cos, without cancellation at small k
     sn = np.sin(phase)
     Np, M = tables["W"].shape
     d = offsets.shape[1]
