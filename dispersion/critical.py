@@ -668,6 +668,56 @@ def _check_names(name, value, valid):
     return vals, isinstance(value, str)
 
 
+def check_critical_args(*, kernel, lattice, h_over_dp, n, rho_ratio, model, direction,
+                        gamma, eps, eos, positive_term, k_points, n_directions, refine_iters):
+    """Validate every input of :func:`critical_eps` (cheaply, before any work).
+
+    Raises ValueError naming the offending value; returns the normalised lists/arrays.
+
+    Examples
+    --------
+    >>> check_critical_args(kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
+    ...     rho_ratio=0.95, model="nope", direction=None, gamma=7.0, eps=0.2, eos="tait",
+    ...     positive_term=True, k_points=8, n_directions=2, refine_iters=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown model 'nope'; choose one of ['full', 'longitudinal', 'paper']
+    """
+    from . import MODELS
+    from .kernels import KERNELS
+    from .lattices import LATTICES
+
+    kernels, k_scalar = _check_names("kernel", kernel, KERNELS)
+    lattices, l_scalar = _check_names("lattice", lattice, LATTICES)
+    models, m_scalar = _check_names("model", model, MODELS)
+    for name, v, lo in (("k_points", k_points, 2), ("n_directions", n_directions, 1),
+                        ("refine_iters", refine_iters, 0)):
+        if isinstance(v, bool) or not isinstance(v, Integral) or v < lo:
+            raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+    arrays = {}
+    for name, val in (("h_over_dp", h_over_dp), ("n", n), ("rho_ratio", rho_ratio),
+                      ("gamma", gamma), ("eps", eps)):
+        arr, scalar = api._param(name, val, low=0.0, strict=name not in ("n", "eps"))
+        arrays[name] = (arr, scalar)
+    if direction is not None:
+        darr = np.asarray(direction, dtype=float)
+        if darr.size == 0:
+            raise ValueError(f"direction is empty: {direction!r}")
+    # validate every (kernel, lattice) combination before any work (prepare checks it all)
+    for ker in kernels:
+        for lat in lattices:
+            lt = get_lattice(lat)
+            if direction is not None:
+                api.direction_vector(direction, lt.dim)
+            api.prepare(1.0, kernel=ker, lattice=lat, h_over_dp=arrays["h_over_dp"][0],
+                        n=arrays["n"][0], eps=arrays["eps"][0],
+                        rho_ratio=arrays["rho_ratio"][0], gamma=arrays["gamma"][0],
+                        eos=eos, positive_term=positive_term,
+                        direction=0.0 if lt.dim < 3 else [1.0, 0.0, 0.0])
+            get_kernel(ker)
+    return kernels, lattices, models, arrays, (k_scalar, l_scalar, m_scalar)
+
+
 def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
                  rho_ratio=0.95, model="full", direction=None, local_R=True, gamma=7.0,
                  eps=0.2, eos="tait", positive_term=True, k_points=64, n_directions=7,
@@ -719,39 +769,14 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
     >>> round(float(ds.eps_crit), 3), round(float(ds.k_crit), 3)   # paper: ≈ 0.19 at k = π
     (0.191, 3.142)
     """
-    from . import __version__, MODELS
-    from .eos import EOSES
-    from .kernels import KERNELS
-    from .lattices import LATTICES
+    from . import __version__
 
-    kernels, k_scalar = _check_names("kernel", kernel, KERNELS)
-    lattices, l_scalar = _check_names("lattice", lattice, LATTICES)
-    models, m_scalar = _check_names("model", model, MODELS)
-    for name, v, lo in (("k_points", k_points, 2), ("n_directions", n_directions, 1),
-                        ("refine_iters", refine_iters, 0)):
-        if isinstance(v, bool) or not isinstance(v, Integral) or v < lo:
-            raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
-    arrays = {}
-    for name, val in (("h_over_dp", h_over_dp), ("n", n), ("rho_ratio", rho_ratio),
-                      ("gamma", gamma), ("eps", eps)):
-        arr, scalar = api._param(name, val, low=0.0, strict=name not in ("n", "eps"))
-        arrays[name] = (arr, scalar)
-    if direction is not None:
-        darr = np.asarray(direction, dtype=float)
-        if darr.size == 0:
-            raise ValueError(f"direction is empty: {direction!r}")
-    # validate every (kernel, lattice) combination before any work (prepare checks it all)
-    for ker in kernels:
-        for lat in lattices:
-            lt = get_lattice(lat)
-            if direction is not None:
-                api.direction_vector(direction, lt.dim)
-            api.prepare(1.0, kernel=ker, lattice=lat, h_over_dp=arrays["h_over_dp"][0],
-                        n=arrays["n"][0], eps=arrays["eps"][0],
-                        rho_ratio=arrays["rho_ratio"][0], gamma=arrays["gamma"][0],
-                        eos=eos, positive_term=positive_term,
-                        direction=0.0 if lt.dim < 3 else [1.0, 0.0, 0.0])
-            get_kernel(ker)
+    kernels, lattices, models, arrays, flags = check_critical_args(
+        kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, rho_ratio=rho_ratio,
+        model=model, direction=direction, gamma=gamma, eps=eps, eos=eos,
+        positive_term=positive_term, k_points=k_points, n_directions=n_directions,
+        refine_iters=refine_iters)
+    k_scalar, l_scalar, m_scalar = flags
     # --- work ----------------------------------------------------------------------------
     dir_scalar = direction is not None and np.ndim(direction) == (1 if any(
         get_lattice(lt).dim == 3 for lt in lattices) else 0)
@@ -770,11 +795,11 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
                             n_directions=n_directions, refine_iters=refine_iters)
                 evals[f"{ker}/{lat}/{mod}"] = ds.attrs.pop("evals_per_k")
                 out_m.append(ds)
-            out_l.append(xr.concat(out_m, dim=pd_index("model", models)) if len(models) > 1
+            out_l.append(xr.concat(out_m, dim=pd_index("model", models), join="outer") if len(models) > 1
                          else out_m[0].assign_coords(model=models[0]))
-        out_k.append(xr.concat(out_l, dim=pd_index("lattice", lattices)) if len(lattices) > 1
+        out_k.append(xr.concat(out_l, dim=pd_index("lattice", lattices), join="outer") if len(lattices) > 1
                      else out_l[0].assign_coords(lattice=lattices[0]))
-    ds = (xr.concat(out_k, dim=pd_index("kernel", kernels)) if len(kernels) > 1
+    ds = (xr.concat(out_k, dim=pd_index("kernel", kernels), join="outer") if len(kernels) > 1
           else out_k[0].assign_coords(kernel=kernels[0]))
     squeeze = [name for name, (_, sc) in arrays.items() if sc]
     if dir_scalar:

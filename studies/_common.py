@@ -1,0 +1,227 @@
+"""Shared helpers of the studies: command line, output folder, atomic netCDF writes, dask chunks.
+
+Every study uses them the same way::
+
+    parser = argparse.ArgumentParser(...)
+    add_common_args(parser, name="critical_eps")
+    args = parser.parse_args(argv)
+    out = output_dir(args.out)                 # checked writable before any work
+    parts = compute_chunks(func, jobs, scheduler=args.scheduler, progress=not args.quiet)
+    atomic_to_netcdf(ds, out / "critical_eps.nc")
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+__all__ = ["add_common_args", "output_dir", "atomic_to_netcdf", "atomic_savefig",
+           "compute_chunks", "split", "float_range", "print_table"]
+
+
+def add_common_args(parser, *, name):
+    """Add ``--out``, ``--scheduler`` and ``--quiet`` to an argparse parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> p = argparse.ArgumentParser()
+    >>> add_common_args(p, name="demo")
+    >>> p.parse_args([]).out
+    'out/demo'
+    """
+    parser.add_argument("--out", default=f"out/{name}",
+                        help=f"output folder (default out/{name}/)")
+    parser.add_argument("--scheduler", default=None,
+                        help="dask scheduler: omitted = local threads; tcp://host:port = an "
+                             "existing dask.distributed cluster")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def output_dir(path) -> Path:
+    """Create the output folder and check that it is writable; ValueError otherwise.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> output_dir(tempfile.mkdtemp()).is_dir()
+    True
+    """
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=p, prefix=".write-test-")
+        os.close(fd)
+        os.remove(probe)
+    except OSError as exc:
+        raise ValueError(f"output folder {str(path)!r} is not writable: {exc}") from None
+    return p
+
+
+def _encodable(ds: xr.Dataset) -> xr.Dataset:
+    """Bools to int8 (netCDF3 has no bool), attrs to netCDF-safe types."""
+    ds = ds.copy()
+    for name, var in list(ds.variables.items()):
+        if var.dtype == bool:
+            ds[name] = var.astype(np.int8)
+        if var.dtype.kind == "U" or var.dtype == object:
+            ds[name] = var.astype(str)
+    attrs = {}
+    for k, v in ds.attrs.items():
+        if isinstance(v, (bool, np.bool_)):
+            v = int(v)
+        elif v is None:
+            v = "None"
+        elif not isinstance(v, (int, float, str, np.integer, np.floating, np.ndarray)):
+            v = repr(v)
+        attrs[k] = v
+    ds.attrs = attrs
+    for name in ds.variables:
+        ds[name].attrs = {k: (int(v) if isinstance(v, (bool, np.bool_)) else v)
+                          for k, v in ds[name].attrs.items()}
+    return ds
+
+
+def atomic_to_netcdf(ds: xr.Dataset, path) -> Path:
+    """Write ``ds`` to ``path`` atomically: a temporary file in the same folder, then
+    ``os.replace``; on any error the temporary file is removed and nothing is left.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> p = atomic_to_netcdf(xr.Dataset({"a": ("x", [True, False])}),
+    ...                      Path(tempfile.mkdtemp()) / "a.nc")
+    >>> xr.open_dataset(p, engine="scipy").a.values.tolist()
+    [1, 0]
+    """
+    path = Path(path)
+    enc = _encodable(ds)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        enc.to_netcdf(tmp, engine="scipy")
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise
+    return path
+
+
+def atomic_savefig(fig, path) -> Path:
+    """Save a matplotlib figure atomically (temporary file + ``os.replace``)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise
+    return path
+
+
+def split(values, size):
+    """Split a 1-D sequence into consecutive chunks of at most ``size``.
+
+    Examples
+    --------
+    >>> [c.tolist() for c in split([1, 2, 3, 4, 5], 2)]
+    [[1, 2], [3, 4], [5]]
+    """
+    values = np.asarray(values)
+    if size < 1:
+        raise ValueError(f"chunk size must be >= 1, got {size!r}")
+    return [values[i:i + size] for i in range(0, values.size, size)]
+
+
+def float_range(spec, name):
+    """Values from the command line: ``["start:stop:num"]`` → linspace, else the list itself.
+
+    Examples
+    --------
+    >>> float_range(["1.0:1.6:4"], "h").round(3).tolist()
+    [1.0, 1.2, 1.4, 1.6]
+    >>> float_range(["0.9", "0.95"], "rho").tolist()
+    [0.9, 0.95]
+    """
+    if spec is None or len(spec) == 0:
+        raise ValueError(f"{name} is empty")
+    if len(spec) == 1 and ":" in str(spec[0]):
+        parts = str(spec[0]).split(":")
+        try:
+            start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
+        except (ValueError, IndexError):
+            raise ValueError(f"{name}: bad range {spec[0]!r}; use start:stop:num") from None
+        if num < 1:
+            raise ValueError(f"{name} is empty: {spec[0]!r} has num < 1")
+        return np.linspace(start, stop, num)
+    try:
+        return np.asarray([float(s) for s in spec])
+    except ValueError:
+        raise ValueError(f"{name}: not numbers: {spec!r}") from None
+
+
+def compute_chunks(func, jobs, *, scheduler=None, progress=True):
+    """Run ``func(**job)`` for every job through dask and return the results in order.
+
+    ``scheduler=None`` uses dask's local threaded scheduler (no set-up);
+    ``"tcp://host:port"`` (or a ``distributed.Client``) runs on an existing
+    dask.distributed cluster.  The same jobs give the same results either way.
+
+    Examples
+    --------
+    >>> compute_chunks(lambda x: x * 2, [{"x": 1}, {"x": 2}], progress=False)
+    [2, 4]
+    """
+    import dask
+
+    tasks = [dask.delayed(func)(**job) for job in jobs]
+    if scheduler is None or scheduler in ("threads", "sync", "processes"):
+        sched = scheduler or "threads"
+        if progress:
+            from dask.diagnostics import ProgressBar
+            with ProgressBar():
+                return list(dask.compute(*tasks, scheduler=sched))
+        return list(dask.compute(*tasks, scheduler=sched))
+    from distributed import Client
+
+    if isinstance(scheduler, Client):
+        futures = scheduler.compute(tasks)
+        if progress:
+            from distributed import progress as dprogress
+            dprogress(futures)
+        return scheduler.gather(futures)
+    if not str(scheduler).startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+        raise ValueError(f"scheduler must be omitted or an address like tcp://host:port, "
+                         f"got {scheduler!r}")
+    with Client(scheduler) as client:
+        futures = client.compute(tasks)
+        if progress:
+            from distributed import progress as dprogress
+            dprogress(futures)
+        return client.gather(futures)
+
+
+def print_table(rows, headers):
+    """Print a small fixed-width table.
+
+    Examples
+    --------
+    >>> print_table([[1.3, 0.19]], ["h/dp", "eps_c"])
+    h/dp  eps_c
+     1.3   0.19
+    """
+    cells = [[f"{v:.4g}" if isinstance(v, (float, np.floating)) else str(v) for v in r]
+             for r in rows]
+    widths = [max(len(h), *(len(r[i]) for r in cells)) for i, h in enumerate(headers)]
+    print("  ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in
+                    enumerate(zip(headers, widths))).rstrip())
+    for r in cells:
+        print("  ".join(c.rjust(w) for c, w in zip(r, widths)))
