@@ -59,7 +59,7 @@ def _sums(k, kernel, lattice, h_over_dp, n, direction):
 
     def radial(rr):                           # rr: exact |r_b| / Δp
         qq = rr / hr
-        vals = [sp.simplify(sig * e.subs(q, qq)) for e in (w0, w1, w2)]
+        vals = [sp.radsimp(sp.expand(sig * e.subs(q, qq))) for e in (w0, w1, w2)]
         return (vals[0] / h**d, vals[1] / h**(d + 1), vals[2] / h**(d + 2))
 
     Wdp = radial(sp.Integer(1))[0]
@@ -71,14 +71,14 @@ def _sums(k, kernel, lattice, h_over_dp, n, direction):
     for s in lat.exact_offsets(hr * ker.support):
         rr = sp.sqrt(sp.nsimplify(sum(x**2 for x in s)))
         W, W1, W2 = radial(rr)
-        f = sp.simplify(W / Wdp)
+        f = sp.radsimp(sp.expand(W / Wdp))
         fn = f**n
         psi1 = fn * W1
         psi2 = n * f ** (n - 1) * W1**2 / Wdp + fn * W2
         rhat = s / rr
         outer = rhat.T * rhat
         r = rr * dp
-        phase = sp.simplify((kv * (s * dp).T)[0, 0])
+        phase = sp.expand((kv * (s * dp).T)[0, 0])
         omc, sn = 1 - sp.cos(phase), sp.sin(phase)
         if omc != 0:
             GW += omc * ((W2 - W1 / r) * outer + (W1 / r) * eye)
@@ -91,7 +91,8 @@ def _sums(k, kernel, lattice, h_over_dp, n, direction):
 
 
 def dynamical_matrix_symbolic(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1,
-                              n=None, direction=0, local_R=False) -> sp.Matrix:
+                              n=None, direction=0, local_R=False,
+                              simplify=True) -> sp.Matrix:
     """D(k) as an exact sympy Matrix in P̄, ρ̄, R, B (and κ if ``local_R``), n, Δp.
 
     Examples
@@ -105,11 +106,12 @@ def dynamical_matrix_symbolic(k, *, kernel="cubic_spline", lattice="square", h_o
     A = S["Pbar"] / S["rhobar"] ** 2
     D = s["m"] * (2 * A * s["GW"] + S["R"] * s["GR"])
     u = s["m"] ** 2 * (S["B"] * s["t"] + (S["kappa"] * s["tf"] if local_R else 0 * s["tf"]))
-    return sp.simplify(D + u.T * s["t"])
+    D = D + u.T * s["t"]
+    return sp.simplify(D) if simplify else D
 
 
 def omega2_symbolic(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1, n=None,
-                    direction=0, model="paper") -> sp.Expr:
+                    direction=0, model="paper", simplify=True) -> sp.Expr:
     """ω² for ``model`` = ``paper`` (eq. 3.12 as printed) or ``longitudinal`` (k̂·D·k̂),
     R frozen, as an exact sympy expression.
 
@@ -122,6 +124,8 @@ def omega2_symbolic(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1, 
     n : number or None
         None keeps n as the symbol ``n``.
     direction : sympy angle (2D) or 3-vector (3D)
+    simplify : bool
+        Run :func:`sympy.simplify` on the result (slow for many offsets).
 
     Examples
     --------
@@ -141,4 +145,5 @@ def omega2_symbolic(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1, 
     else:
         gw, gr = (kh * s["GW"] * kh.T)[0, 0], (kh * s["GR"] * kh.T)[0, 0]
     tl = (s["t"] * kh.T)[0, 0]
-    return sp.simplify(s["m"] * (2 * A * gw + S["R"] * gr) + s["m"] ** 2 * S["B"] * tl**2)
+    w2 = s["m"] * (2 * A * gw + S["R"] * gr) + s["m"] ** 2 * S["B"] * tl**2
+    return sp.simplify(w2) if simplify else w2
