@@ -1,0 +1,68 @@
+"""Command line: ``python -m simulate SCENE [--param value ...] --out FILE.nc``.
+
+The options of each scene are the fields of its ``Params`` (``--t-end``,
+``--eps`` …); ``python -m simulate SCENE --help`` lists them with units and
+defaults.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+
+from .api import run
+from .scenes import SCENES, get_scene
+from .solver import SimulationError
+
+
+def _bool(s):
+    v = str(s).strip().lower()
+    if v in ("1", "true", "yes", "on"):
+        return True
+    if v in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected a boolean (true/false), got {s!r}")
+
+
+def build_parser(scene):
+    mod = get_scene(scene)
+    p = argparse.ArgumentParser(prog=f"python -m simulate {scene}",
+                                description=(mod.__doc__ or "").strip().splitlines()[0])
+    for f in dataclasses.fields(mod.Params):
+        typ = {bool: _bool, int: int, float: float}.get(type(f.default), str)
+        p.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=typ, default=f.default,
+                       help=f"{f.metadata.get('help', '')} (default: {f.default!r})")
+    p.add_argument("--out", default=None, help="netCDF output file (written atomically)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(f"usage: python -m simulate SCENE [options] --out FILE.nc\nscenes: {', '.join(SCENES)}"
+              "\n(python -m simulate SCENE --help lists a scene's parameters)")
+        return 0
+    scene = argv[0]
+    if scene not in SCENES:
+        print(f"error: unknown scene {scene!r}; choose one of {SCENES}", file=sys.stderr)
+        return 2
+    ns = build_parser(scene).parse_args(argv[1:])
+    args = vars(ns)
+    out, quiet = args.pop("out"), args.pop("quiet")
+    try:
+        ds = run(scene, out=out, progress=not quiet, **args)
+    except SimulationError as err:
+        print(f"stopped: {err}" + (f" (last good state saved to {out})" if out else ""),
+              file=sys.stderr)
+        return 1
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(f"{scene}: {ds.attrs.get('steps_done')} steps, status {ds.attrs.get('status')}"
+          + (f", saved {out}" if out else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
