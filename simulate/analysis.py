@@ -1,6 +1,8 @@
 """Measures computed from saved Datasets: clumping, nearest-neighbour distances, mode fits."""
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy.optimize import curve_fit
 from scipy.spatial import cKDTree
@@ -61,7 +63,9 @@ def fit_omega2(t, a, *, omega2_guess):
                 return A * np.cosh(w * tt) + B * np.sinh(w * tt) + C
         w0 = np.sqrt(abs(omega2_guess)) if omega2_guess != 0 else 1.0 / max(t[-1], 1e-300)
         try:
-            popt, _ = curve_fit(f, t, y, p0=[y[0], 0.0, 0.0, w0], maxfev=20000)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")          # covariance of an exact fit
+                popt, _ = curve_fit(f, t, y, p0=[y[0], 0.0, 0.0, w0], maxfev=20000)
         except RuntimeError:
             continue
         res = float(np.sqrt(np.mean((f(t, *popt) - y) ** 2)))

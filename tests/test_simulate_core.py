@@ -1,0 +1,142 @@
+"""Solver core: neighbour search, conservation, health checks, input checks, smoke runs."""
+import os
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import dispersion
+import simulate
+from simulate.__main__ import main
+from simulate.model import Model
+from simulate.neighbours import find_pairs
+from simulate.solver import SimulationError, integrate
+from simulate.state import State
+from simulate.terms import (ContinuityDensity, EquationOfState, Momentum, SummationDensity,
+                            Term, Viscosity, get_term)
+
+
+@pytest.mark.parametrize("box", [None, [7.0, 5.5]])
+def test_neighbour_backends_agree_with_brute_force(box):
+    rng = np.random.default_rng(1)
+    x = rng.random((300, 2)) * [7.0, 5.5]
+    dx = x[:, None] - x[None]
+    if box is not None:
+        dx -= np.asarray(box) * np.round(dx / np.asarray(box))
+    r = np.sqrt((dx**2).sum(-1))
+    ii, jj = np.nonzero(np.triu(r < 1.3, 1))
+    expect = set(zip(ii.tolist(), jj.tolist()))
+    for backend in ("kdtree", "cells"):
+        i, j = find_pairs(x, 1.3, box=box, backend=backend)
+        assert np.all(i < j)
+        assert set(zip(i.tolist(), j.tolist())) == expect
+
+
+def test_summation_density_of_perfect_lattice_is_rho_bar():
+    from simulate.scenes.lattice_mode import lattice_positions
+    for lattice in ("square", "hexagonal"):
+        r0, box = lattice_positions(lattice, 8)
+        m = dispersion.summation_mass(lattice=lattice, h_over_dp=1.3, rho_ratio=0.95)
+        s = State({"x": r0, "v": 0 * r0, "rho": np.ones(len(r0)), "m": np.full(len(r0), m),
+                   "h": np.full(len(r0), 1.3)}, box=box)
+        ctx = Model(kernel="cubic_spline", dim=2, terms=(SummationDensity(),)).rates(s)
+        np.testing.assert_allclose(ctx.derived["rho"], 0.95, rtol=1e-13)
+
+
+def test_momentum_conserved_to_round_off_with_every_pair_term():
+    """Random particles, Tait EOS, artificial pressure (local R), viscosity always on,
+    variable h: total momentum stays at round-off over 50 steps."""
+    rng = np.random.default_rng(3)
+    x = rng.random((200, 2)) * 10
+    v = rng.normal(size=(200, 2)) * 0.1
+    v -= v.mean(axis=0)
+    s = State({"x": x, "v": v, "rho": 0.95 + 0.05 * rng.random(200), "m": np.ones(200),
+               "h": np.full(200, 1.3)})
+    model = Model(kernel="cubic_spline", dim=2, h_factor=1.3, terms=(
+        ContinuityDensity(), EquationOfState(), Momentum(eps=0.2),
+        Viscosity(alpha=0.5, beta=1.0, always_on=True)))
+    ds = integrate(model, s, dt=0.01, steps=50, progress=False)
+    p_scale = float(np.sum(np.abs(v)))
+    assert np.max(np.abs(ds.momentum.values)) < 1e-13 * p_scale
+
+
+@pytest.mark.parametrize("scene,kw", [
+    ("lattice_mode", dict(cells=6, mode="1", periods=0.1, steps_per_period=20)),
+    ("lattice_mode", dict(lattice="hexagonal", cells=8, mode="1,1", periods=0.1,
+                          steps_per_period=20)),
+    ("disk", dict(grid=10, steps=3)),
+    ("disk", dict(grid=10, steps=3, integrator="midpoint", density="summation", xsph=0.5)),
+    ("expansion_1d", dict(half_length=1.0, t_end=0.1)),
+    ("expansion_1d", dict(half_length=1.0, t_end=0.1, h_follows=False, density="summation")),
+])
+def test_every_scene_smoke(scene, kw, tmp_path):
+    out = tmp_path / "run.nc"
+    ds = simulate.run(scene, out=out, progress=False, **kw)
+    assert ds.attrs["status"] == "ok"
+    back = xr.open_dataset(out, engine="scipy")
+    assert set(("x", "v", "rho")) <= set(back.data_vars)
+    assert back.attrs["scene"] == scene
+    assert [p.name for p in tmp_path.iterdir()] == ["run.nc"]       # no temp file left
+    back.close()
+
+
+def test_command_line_round_trip(tmp_path, capsys):
+    out = tmp_path / "e.nc"
+    assert main(["expansion_1d", "--half-length", "1", "--t-end", "0.05", "--eps", "0",
+                 "--h-follows", "false", "--out", str(out), "--quiet"]) == 0
+    ds = xr.open_dataset(out, engine="scipy")
+    assert ds.attrs["param.eps"] == 0.0 and ds.attrs["param.h_follows"] == 0
+    ds.close()
+
+
+@pytest.mark.parametrize("scene,kw,needle", [
+    ("expansion_1d", dict(dp=-0.1), "-0.1"),
+    ("disk", dict(radius=-1.0), "-1.0"),
+    ("disk", dict(grid=0), "0"),
+    ("lattice_mode", dict(lattice="bcc"), "bcc"),
+    ("lattice_mode", dict(mode="0"), "0"),
+    ("lattice_mode", dict(cells=3), "cells=3"),
+    ("expansion_1d", dict(spacing=0.1), "spacing"),
+    ("disk", dict(dt=1.0), "dt=1.0"),                  # above the CFL bound
+])
+def test_bad_parameters_rejected(scene, kw, needle):
+    with pytest.raises(ValueError, match=needle.replace("(", r"\(")):
+        simulate.run(scene, progress=False, **kw)
+
+
+def test_unknown_scene_and_term_rejected():
+    with pytest.raises(ValueError, match="'box'"):
+        simulate.run("box")
+    with pytest.raises(ValueError, match="'gravity'"):
+        get_term("gravity")
+    with pytest.raises(ValueError, match="alpa"):
+        get_term("viscosity", alpa=1.0)
+
+
+@dataclass(frozen=True)
+class _PoisonAfter(Term):
+    """A test term that puts a NaN into the acceleration of particle 3 after t_bad."""
+
+    t_bad: float = 0.05
+    stage = "body"
+    name = "poison"
+
+    def __call__(self, ctx):
+        a = np.zeros_like(ctx.state.v)
+        if ctx.state.t > self.t_bad:
+            a[3, 0] = np.nan
+        ctx.add_rate("v", a)
+
+
+def test_nan_stops_run_with_message_and_saves_last_good_state():
+    s = State({"x": np.arange(10.0)[:, None], "v": np.zeros((10, 1)), "rho": np.ones(10),
+               "m": np.ones(10), "h": np.full(10, 1.3)})
+    model = Model(kernel="cubic_spline", dim=1,
+                  terms=(ContinuityDensity(), EquationOfState(), _PoisonAfter()))
+    with pytest.raises(SimulationError, match="particle 3") as err:
+        integrate(model, s, dt=0.01, steps=100, progress=False)
+    ds = err.value.dataset
+    assert ds.attrs["status"].startswith("stopped")
+    assert np.all(np.isfinite(ds.x.isel(time=-1).values))
+    assert 0.04 < float(ds.time[-1]) <= 0.06
