@@ -489,8 +489,9 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
             return pidx, kvec, best
         f = objective(kind, e_ref[pidx], pp, ib)
         sign = 1.0 if kind == "lo" else -1.0
-        lo = np.where(ik == 0, 0.25, ik - 1.0 + 1e-9) / k_points
-        hi = np.minimum(ik + 1.0, k_points) / k_points
+        # grid point i is s = (i + 1)/k_points: bracket [s_{i-1}, s_{i+1}] within (0, 1]
+        lo = np.where(ik == 0, 0.5, ik.astype(float)) / k_points
+        hi = np.minimum(ik + 2.0, k_points) / k_points
         u = khat[idr]
         s_b, v_b = _golden_max(lambda sv: f(u * (sv * kmax[idr])[:, None]), lo, hi,
                                refine_iters)
