@@ -26,6 +26,15 @@ MODELS = ("paper", "longitudinal", "full")
 _PARAM_DIMS = ("h_over_dp", "n", "eps", "rho_ratio", "gamma")
 
 
+def _flag(name, value):
+    """A switch must be a bool (or 0/1, as stored in netCDF attrs): a string such as "no"
+    would otherwise count as True."""
+    if isinstance(value, (bool, np.bool_)) or (isinstance(value, (int, np.integer))
+                                               and value in (0, 1)):
+        return bool(value)
+    raise ValueError(f"{name} must be True or False, got {value!r}")
+
+
 def _param(name, value, *, low=None, strict=True):
     arr = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
     if arr is None or arr.ndim > 1:
@@ -38,7 +47,7 @@ def _param(name, value, *, low=None, strict=True):
         bad = arr <= low if strict else arr < low
         if np.any(bad):
             op = ">" if strict else ">="
-            raise ValueError(f"{name} must be {op} {low}, got {arr[bad][0]!r}")
+            raise ValueError(f"{name} must be {op} {low}, got {float(arr[bad][0])!r}")
     return np.atleast_1d(arr), arr.ndim == 0
 
 
@@ -108,7 +117,7 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
         params[name], scalar[name] = _param(name, val, low=low, strict=strict)
     hmin = 1.0 / ker.radius
     if np.any(params["h_over_dp"] <= hmin):
-        bad = params["h_over_dp"][params["h_over_dp"] <= hmin][0]
+        bad = float(params["h_over_dp"][params["h_over_dp"] <= hmin][0])
         raise ValueError(f"h_over_dp={bad!r} is too small for kernel {ker.name!r}: W(Δp) = 0 "
                          f"unless h/Δp > {hmin:.6g} (support {ker.radius:g}h), so f = W/W(Δp) "
                          "is undefined")
@@ -135,7 +144,7 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
         params["rho_ratio"], float(mass))
     return Setup(ker, lat, eo, np.atleast_1d(karr), khat,
                  np.asarray(direction, dtype=float), params, scalar, sums, m,
-                 bool(positive_term), xs)
+                 _flag("positive_term", positive_term), xs)
 
 
 def _coefficients(st: Setup, local_R: bool):
@@ -307,6 +316,7 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
     """
     if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; choose one of {MODELS}")
+    _flag("local_R", local_R)
     st = prepare(k, kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, eps=eps,
                  rho_ratio=rho_ratio, direction=direction, gamma=gamma, eos=eos,
                  positive_term=positive_term, xsph=xsph, mass=mass)
@@ -346,6 +356,7 @@ def dynamical_matrix(k, *, local_R=True, **kwargs) -> xr.DataArray:
     >>> bool(abs(D.sel(i=0, j=1) - D.sel(i=1, j=0)) < 1e-14)     # symmetric for frozen R
     True
     """
+    _flag("local_R", local_R)
     st = prepare(k, **kwargs)
     D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
     attrs = _attrs(st, "full", local_R)
@@ -364,6 +375,7 @@ def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
     >>> [round(abs(float(x)), 6) for x in m.polarisation.real.isel(branch=1)]
     [1.0, 0.0]
     """
+    _flag("local_R", local_R)
     st = prepare(k, **kwargs)
     D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
     if local_R:
