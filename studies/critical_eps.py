@@ -78,7 +78,6 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
     ds = xr.concat(parts, dim="h_over_dp", data_vars="all", coords="minimal",
                    compat="override", join="outer", combine_attrs="override")
     ds.attrs["h_over_dp"] = repr(h.tolist())
-    ds.attrs["chunk"] = int(chunk)
     ds.attrs["study"] = "python -m studies.critical_eps"
     order = [d for d in ("kernel", "lattice", "model", "h_over_dp", "n", "rho_ratio",
                          "direction", "eps", "branch", "xyz") if d in ds.dims]
