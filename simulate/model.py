@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .kernel_eval import PairKernel
-from .neighbours import VerletList, minimum_image
+from .neighbours import VerletList
 from .terms import STAGES, Context, Term, pair_acceleration
 
 __all__ = ["Model"]
@@ -95,18 +95,21 @@ class Model:
         pk = self.pair_kernel
         h = self.smoothing_length(state)
         x = state.x
-        radius = pk.radius * float(np.max(h))
+        uniform = bool(h.min() == h.max())
+        radius = pk.radius * float(h.max())
         i, j = self.pairs(x, radius, state.box)
-        dx = minimum_image(x[i] - x[j], state.box)
-        r2 = np.einsum("pk,pk->p", dx, dx)
-        hp = h[i] if self.h_factor is None and np.ptp(h) == 0 else 0.5 * (h[i] + h[j])
-        inside = r2 < (pk.radius * hp) ** 2
-        if not np.all(inside):
-            i, j, dx, r2, hp = i[inside], j[inside], dx[inside], r2[inside], hp[inside]
+        xt = np.ascontiguousarray(x.T)                  # (d, N): contiguous gathers
+        dx = xt[:, i] - xt[:, j]
+        if state.box is not None:
+            box = np.asarray(state.box, float)[:, None]
+            dx -= box * np.round(dx / box)
+        r2 = np.einsum("kp,kp->p", dx, dx)
+        # pairs of the Verlet skin beyond the support stay: W = dW = 0 there
+        hp = np.full(i.shape, h[0]) if uniform else 0.5 * (h[i] + h[j])
         r = np.sqrt(r2)
-        W, dW = pk(r, hp)
+        W, dW = pk(r, h[0] if uniform else hp)
         with np.errstate(invalid="ignore", divide="ignore"):
-            gW = np.where(r[:, None] > 0, (dW / r)[:, None] * dx, 0.0)
+            gW = dx * np.where(r > 0, dW / r, 0.0)
         ctx = Context(state=state, i=i, j=j, dx=dx, r=r, W=W, dW=dW, gW=gW, h=h, h_pair=hp,
                       kernel=pk, rho=state.rho)
         ctx.aux["r_min"] = float(np.min(r, initial=np.inf))
@@ -126,6 +129,7 @@ class Model:
     @staticmethod
     def _apply_pairs(ctx):
         if ctx.pair_coef is not None:
-            ctx.add_rate("v", pair_acceleration(ctx.state.m, ctx.pair_coef, ctx.gW, ctx.i, ctx.j))
+            ctx.add_rate("v", pair_acceleration(ctx.state.m, ctx.pair_coef, ctx.gW, ctx.i, ctx.j,
+                                                m_i=ctx.m_i, m_j=ctx.m_j))
         else:
             ctx.add_rate("v", np.zeros_like(ctx.state.v))

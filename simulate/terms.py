@@ -1,8 +1,9 @@
 """SPH physics terms: pure pair-sum functions and the pluggable Term objects that use them.
 
 Every physics formula is a pure function of named arrays and the pair index
-arrays ``i < j`` (each pair once).  ``gW`` is ∇_i W_ij (shape (npair, d)); the
-gradient for j is −gW.  Pair → particle sums use :func:`scatter`
+arrays ``i < j`` (each pair once).  ``dx`` = x_i − x_j and ``gW`` = ∇_i W_ij are
+stored component-first, shape (d, npair) (contiguous per component, which is
+what makes the gathers and bincounts fast); the gradient for j is −gW.  Pair → particle sums use :func:`scatter`
 (``np.bincount``, much faster than ``np.add.at``).
 
 The :class:`Term` classes adapt those functions to the solver's evaluation
@@ -44,11 +45,11 @@ def scatter(i, j, w_i, w_j, n):
 
 
 def scatter_vec(i, j, w_i, w_j, n):
-    """:func:`scatter` for (npair, d) weights → (n, d)."""
-    d = w_i.shape[1]
+    """:func:`scatter` for (d, npair) weights → (n, d)."""
+    d = w_i.shape[0]
     out = np.empty((n, d))
     for k in range(d):                                  # over dimensions, not particles
-        out[:, k] = scatter(i, j, w_i[:, k], w_j[:, k], n)
+        out[:, k] = scatter(i, j, w_i[k], w_j[k], n)
     return out
 
 
@@ -85,7 +86,7 @@ def viscosity_Pi(vij, dx, r2, h, c, rho, i, j, *, alpha, beta, always_on=False):
     applied to approaching pairs (v_ab·r_ab < 0) only, or to every pair if
     ``always_on`` (as Monaghan 2000 does for the 1D expansion).
     """
-    vr = np.einsum("pk,pk->p", vij, dx)
+    vr = np.einsum("kp,kp->p", vij, dx)
     mu = h * vr / (r2 + 0.01 * h**2)
     cbar = 0.5 * (c[i] + c[j])
     rbar = 0.5 * (rho[i] + rho[j])
@@ -96,17 +97,24 @@ def viscosity_Pi(vij, dx, r2, h, c, rho, i, j, *, alpha, beta, always_on=False):
     return Pi, mu
 
 
-def pair_acceleration(m, coef, gW, i, j):
+def pair_acceleration(m, coef, gW, i, j, *, m_i=None, m_j=None):
     """dv_a/dt = −Σ_b m_b coef_ab ∇_a W_ab for a symmetric pair coefficient (eq. 2.1)."""
-    w = coef[:, None] * gW
-    return scatter_vec(i, j, -m[j][:, None] * w, m[i][:, None] * w, m.shape[0])
+    m_i = m[i] if m_i is None else m_i
+    m_j = m[j] if m_j is None else m_j
+    d = gW.shape[0]
+    out = np.empty((m.shape[0], d))
+    cj = -m_j * coef
+    ci = m_i * coef
+    for k in range(d):                                  # over dimensions, not particles
+        out[:, k] = scatter(i, j, cj * gW[k], ci * gW[k], m.shape[0])
+    return out
 
 
 def xsph_velocity(v, m, rho, W, i, j, *, eps_x=0.5):
     """dx_a/dt = v_a + ε_X Σ_b m_b/ρ̄_ab (v_b − v_a) W_ab  (eq. 4.14, ε_X = 0.5)."""
     rbar = 0.5 * (rho[i] + rho[j])
-    w = (eps_x * W / rbar)[:, None] * (v[j] - v[i])
-    return v + scatter_vec(i, j, m[j][:, None] * w, -m[i][:, None] * w, m.shape[0])
+    w = (eps_x * W / rbar)[None, :] * (v[j] - v[i]).T
+    return v + scatter_vec(i, j, m[j][None, :] * w, -m[i][None, :] * w, m.shape[0])
 
 
 @functools.lru_cache(maxsize=None)
@@ -146,11 +154,11 @@ class Context:
     state: object
     i: np.ndarray
     j: np.ndarray
-    dx: np.ndarray
+    dx: np.ndarray         # (d, npair) x_i − x_j (minimum image)
     r: np.ndarray
     W: np.ndarray
     dW: np.ndarray
-    gW: np.ndarray
+    gW: np.ndarray         # (d, npair) ∇_i W_ij
     h: np.ndarray          # per particle
     h_pair: np.ndarray     # per pair (symmetric mean)
     kernel: object         # PairKernel
@@ -166,17 +174,30 @@ class Context:
 
     @property
     def vij(self):
-        """v_i − v_j per pair (computed once per evaluation)."""
+        """v_i − v_j per pair, (d, npair) (computed once per evaluation)."""
         if "vij" not in self.aux:
-            self.aux["vij"] = self.state.v[self.i] - self.state.v[self.j]
+            vt = np.ascontiguousarray(self.state.v.T)
+            self.aux["vij"] = vt[:, self.i] - vt[:, self.j]
         return self.aux["vij"]
 
     @property
     def vij_dot_gW(self):
         """(v_i − v_j)·∇_i W_ij per pair (computed once per evaluation)."""
         if "vgW" not in self.aux:
-            self.aux["vgW"] = np.einsum("pk,pk->p", self.vij, self.gW)
+            self.aux["vgW"] = np.einsum("kp,kp->p", self.vij, self.gW)
         return self.aux["vgW"]
+
+    @property
+    def m_i(self):
+        if "m_i" not in self.aux:
+            self.aux["m_i"] = self.state.m[self.i]
+        return self.aux["m_i"]
+
+    @property
+    def m_j(self):
+        if "m_j" not in self.aux:
+            self.aux["m_j"] = self.state.m[self.j]
+        return self.aux["m_j"]
 
     def add_pair_coef(self, c):
         self.pair_coef = c if self.pair_coef is None else self.pair_coef + c
@@ -305,8 +326,7 @@ class Momentum(Term):
                                                     n=self.n, positive_term=self.positive_term)
             coef = coef + Rf
             # potential of the frozen-R pair force: R W^{n+1} / ((n+1) W(Δp)^n)
-            m = ctx.state.m
-            ctx.aux["E_ap"] = float(np.sum(m[i] * m[j] * Rf * ctx.W / (self.n + 1)))
+            ctx.aux["E_ap"] = float(np.sum(ctx.m_i * ctx.m_j * Rf * ctx.W / (self.n + 1)))
         ctx.add_pair_coef(coef)
 
 
@@ -333,9 +353,8 @@ class Viscosity(Term):
                               always_on=self.always_on)
         ctx.aux["mu_max"] = float(np.max(np.abs(mu), initial=0.0))
         ctx.aux["visc"] = (self.alpha, self.beta)
-        m = ctx.state.m
         # rate of work of the viscous forces (dissipation when < 0)
-        ctx.aux["P_visc"] = float(-np.sum(m[ctx.i] * m[ctx.j] * Pi * ctx.vij_dot_gW))
+        ctx.aux["P_visc"] = float(-np.sum(ctx.m_i * ctx.m_j * Pi * ctx.vij_dot_gW))
         ctx.add_pair_coef(Pi)
 
 
