@@ -1,0 +1,77 @@
+"""Benchmark of the SPH solver: pair interactions/s and particle-steps/s (disk, 1D expansion).
+
+Run ``python benchmarks/bench_simulate.py`` (about a minute).  Also times the two
+neighbour-search back-ends.  A particle-step is one particle advanced one time
+step (two rate evaluations with the predictor–corrector integrators); a pair
+interaction is one pair (within the Verlet list) in one rate evaluation.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+import simulate
+from simulate.neighbours import find_pairs
+
+
+def _time_run(scene, repeat=1, **kw):
+    simulate.run(scene, progress=False, **{**kw, **({"steps": 2} if scene == "disk" else
+                                                      {"t_end": 0.05})})
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        ds = simulate.run(scene, progress=False, **kw)
+        best = min(best, time.perf_counter() - t0)
+    return ds, best
+
+
+def _pairs_per_eval(ds, scene, **kw):
+    mod = simulate.get_scene(scene)
+    built = mod.build(simulate.make_params(mod, **kw))
+    ctx = built.model.rates(built.state)
+    return ctx.i.size
+
+
+def main():
+    cores = os.cpu_count()
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = float("nan")
+    print(f"machine: {cores} cores (load average {load:.2f} at start)")
+    rows = []
+    for scene, kw in (("disk", dict(eps=0.2)), ("disk", dict(eps=0.0)),
+                      ("expansion_1d", dict(eps=0.2))):
+        ds, t = _time_run(scene, **kw)
+        steps = int(ds.attrs["steps_done"])
+        N = ds.sizes["particle"]
+        npair = _pairs_per_eval(ds, scene, **kw)
+        evals = 2 * steps
+        rows.append((scene, kw, N, steps, t, N * steps / t, npair * evals / t,
+                     int(ds.attrs["neighbour_searches"])))
+    print(f"{'scene':14s} {'opts':12s} {'N':>6s} {'steps':>6s} {'wall s':>7s} "
+          f"{'particle-steps/s':>17s} {'pair-int/s':>11s} {'searches':>8s}")
+    for scene, kw, N, steps, t, ps, pi, ns in rows:
+        opts = ",".join(f"{k}={v}" for k, v in kw.items())
+        print(f"{scene:14s} {opts:12s} {N:6d} {steps:6d} {t:7.2f} {ps:17.3g} {pi:11.3g} {ns:8d}")
+    print("\nneighbour search (2D, radius 2.6, uniform random, density 1 per unit area):")
+    rng = np.random.default_rng(0)
+    for n in (2000, 40000):
+        L = np.sqrt(n)
+        x = rng.random((n, 2)) * L
+        for box in (None, [L, L]):
+            line = f"  N={n:6d} {'periodic' if box else 'open    '}"
+            for backend in ("kdtree", "cells"):
+                find_pairs(x, 2.6, box=box, backend=backend)
+                t0 = time.perf_counter()
+                reps = 5
+                for _ in range(reps):
+                    i, _ = find_pairs(x, 2.6, box=box, backend=backend)
+                line += f"  {backend}: {(time.perf_counter() - t0) / reps * 1e3:7.2f} ms"
+            print(line + f"  ({i.size} pairs)")
+
+
+if __name__ == "__main__":
+    main()
