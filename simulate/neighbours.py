@@ -7,10 +7,12 @@ Two interchangeable back-ends return the same pairs:
 * ``cells`` — a vectorised numpy cell list (sort by cell, half stencil, pair
   blocks built with ``np.repeat``).
 
-Measured on this machine (2 cores; 2D, 1 963 disk particles, radius 2.6Δp,
-~21 000 pairs): kdtree 1.3 ms, cells 2.4 ms per search; 40 000 particles:
-kdtree 33 ms, cells 58 ms (``benchmarks/bench_simulate.py`` prints these).
-``kdtree`` is the default.  :class:`VerletList` adds a skin so that the search
+Measured with ``benchmarks/bench_simulate.py`` on this 2-core machine (load
+≈ 2 from other jobs; 2D, radius 2.6, one particle per unit area): 2 000
+particles, ~20 000 pairs: kdtree 1.5 ms (periodic 2.4 ms), cells 7.0 ms
+(8.3 ms); 40 000 particles: kdtree 38 ms (47 ms), cells 138 ms (170 ms).
+``kdtree`` is the default; with the Verlet skin the disk searches 40–84 times
+in 1 000 steps.  :class:`VerletList` adds a skin so that the search
 is repeated only when some particle has moved more than half the skin.
 """
 from __future__ import annotations
