@@ -781,8 +781,8 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
     # --- work ----------------------------------------------------------------------------
     dir_scalar = direction is not None and np.ndim(direction) == (1 if any(
         get_lattice(lt).dim == 3 for lt in lattices) else 0)
-    out_k = []
     evals = {}
+    out_k = []
     for ker in kernels:
         out_l = []
         for lat in lattices:
@@ -796,19 +796,19 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
                             n_directions=n_directions, refine_iters=refine_iters)
                 evals[f"{ker}/{lat}/{mod}"] = ds.attrs.pop("evals_per_k")
                 out_m.append(ds)
-            out_l.append(xr.concat(out_m, dim=pd_index("model", models), join="outer") if len(models) > 1
-                         else out_m[0].assign_coords(model=models[0]))
-        out_k.append(xr.concat(out_l, dim=pd_index("lattice", lattices), join="outer") if len(lattices) > 1
-                     else out_l[0].assign_coords(lattice=lattices[0]))
-    ds = (xr.concat(out_k, dim=pd_index("kernel", kernels), join="outer") if len(kernels) > 1
-          else out_k[0].assign_coords(kernel=kernels[0]))
+            out_l.append(xr.concat(out_m, dim=pd_index("model", models), join="outer"))
+        out_k.append(xr.concat(out_l, dim=pd_index("lattice", lattices), join="outer"))
+    ds = xr.concat(out_k, dim=pd_index("kernel", kernels), join="outer")
+    for name, sc in (("kernel", k_scalar), ("lattice", l_scalar), ("model", m_scalar)):
+        if sc:
+            ds = ds.squeeze(name)
+    ds = ds.transpose(*[d for d in ("kernel", "lattice", "model") if d in ds.dims], ...)
     squeeze = [name for name, (_, sc) in arrays.items() if sc]
     if dir_scalar:
         squeeze.append("direction")
     ds = ds.squeeze([d for d in squeeze if d in ds.dims])
-    drop = [c for c, sc in (("kernel", k_scalar), ("lattice", l_scalar), ("model", m_scalar))
-            if sc]
-    ds = ds.drop_vars(drop)
+    ds = ds.drop_vars([c for c, sc in (("kernel", k_scalar), ("lattice", l_scalar),
+                                       ("model", m_scalar)) if sc])
     ds.attrs = {
         "title": "critical artificial-pressure coefficient (Monaghan 2000, sec. 3)",
         "software": "tensile dispersion", "version": __version__,

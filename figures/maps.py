@@ -98,16 +98,19 @@ def limits_figure(nc_path, fig_path):
     return _save(fig, fig_path)
 
 
-def optimal_n_figure(nc_path, fig_path):
-    """G(n) of (3.26) and the lattice-sum sound-speed cost at ε_c, against n."""
+def optimal_n_figure(nc_path, fig_path, *, h_over_dp=1.3):
+    """G(n) of (3.26) per h/Δp, and the lattice-sum cost at ε_c per kernel (at h_over_dp)."""
     ds = _open(nc_path)
     fig, axes = plt.subplots(1, 2, figsize=(8.4, 3.6))
     for hv in ds["h_over_dp"].values:
         axes[0].plot(ds["n"], ds["G"].sel(h_over_dp=hv), marker="o", ms=3, label=f"h/Δp={hv:g}")
-        axes[1].plot(ds["n"], np.abs(ds["cs2_error_ap_at_crit"].sel(h_over_dp=hv)), marker="o",
-                     ms=3, label=f"h/Δp={hv:g}")
+    sub = ds.sel(h_over_dp=h_over_dp, method="nearest")
+    for k in np.atleast_1d(sub["kernel"].values):
+        axes[1].plot(sub["n"], sub["cs2_error_ap_at_crit"].sel(kernel=k), marker="o", ms=3,
+                     label=str(k))
     axes[0].set_ylabel("G(n), eq. (3.26)")
-    axes[1].set_ylabel("|Δω²/(k²c_s²)| at ε_c")
+    axes[1].set_ylabel(f"|Δω²/(k²c_s²)| at ε_c, h/Δp={float(sub.h_over_dp):g}")
+    axes[1].set_yscale("log")
     for ax in axes:
         ax.set_xlabel("n")
         ax.legend(fontsize=7)

@@ -1,0 +1,123 @@
+"""Study: which artificial-pressure exponent n is best — G(n) of (3.26) vs the lattice-sum cost at ε_c (default run ≈ 20 s on 2 cores).
+
+``python -m studies.optimal_n`` computes, for each kernel and h/Δp, the exact critical ε
+for n = 1 … 8 (:func:`dispersion.critical_eps`, wedge scan, ρ̄/ρ₀ = 0.95) and the accuracy
+cost of running at that ε: the artificial-pressure part of the long-wavelength
+ω²/(k²c_s²), which is linear in ε, so cost(n) = ε_c(n) · cs2_error_ap(ε = 1).  The best n
+(the smallest n within 1 % of the minimum cost); the paper's estimate is the n minimising G(n).  Writes
+``optimal_n.nc``, ``optimal_n.png`` and prints the best n per kernel and h/Δp.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+import xarray as xr
+
+import dispersion
+from dispersion import limits
+from dispersion.critical import check_critical_args
+
+from ._common import (add_common_args, atomic_to_netcdf, compute_chunks, float_range,
+                      output_dir, print_table)
+
+__all__ = ["compute", "main"]
+
+
+def _job(**kw):
+    return dispersion.critical_eps(**kw)
+
+
+def compute(*, kernel=("cubic_spline", "quintic", "wendland_c2", "gaussian"),
+            h_over_dp=np.linspace(1.0, 1.6, 7), n=np.arange(1.0, 9.0), rho_ratio=0.95,
+            model="longitudinal", k_points=48, n_directions=5, refine_iters=20,
+            scheduler=None, progress=True) -> xr.Dataset:
+    """ε_c(n), the cost at ε_c, G(n), and the best n per (kernel, h/Δp).
+
+    Examples
+    --------
+    >>> ds = compute(kernel=["cubic_spline"], h_over_dp=[1.3], n=[2.0, 4.0], k_points=8,
+    ...              n_directions=2, refine_iters=5, progress=False)
+    >>> sorted(ds.best_n.dims)
+    ['h_over_dp', 'kernel']
+    """
+    kernels = [kernel] if isinstance(kernel, str) else list(kernel)
+    h = np.atleast_1d(np.asarray(h_over_dp, dtype=float))
+    nn = np.atleast_1d(np.asarray(n, dtype=float))
+    check_critical_args(kernel=kernels, lattice="square", h_over_dp=h, n=nn,
+                        rho_ratio=rho_ratio, model=model, direction=None, gamma=7.0, eps=1.0,
+                        eos="tait", positive_term=True, k_points=k_points,
+                        n_directions=n_directions, refine_iters=refine_iters)
+    jobs = [dict(kernel=k, h_over_dp=h, n=nn, rho_ratio=rho_ratio, model=model, eps=1.0,
+                 k_points=k_points, n_directions=n_directions, refine_iters=refine_iters)
+            for k in kernels]
+    parts = compute_chunks(_job, jobs, scheduler=scheduler, progress=progress)
+    ds = xr.concat([p.assign_coords(kernel=k) for p, k in zip(parts, kernels)], dim="kernel",
+                   join="outer", combine_attrs="override")
+    ec = ds["eps_crit"]
+    cost = ec * np.abs(ds["cs2_error_ap"])                   # linear in ε
+    out = xr.Dataset(
+        {
+            "eps_crit": ec,
+            "cs2_error_ap_at_crit": cost.assign_attrs(
+                long_name="|artificial-pressure part of ω²/(k²c_s²)| at ε = ε_c"),
+            "G": (("h_over_dp", "n"), limits.G(nn[None, :], h[:, None]),
+                  {"long_name": "G(n) of eq. (3.26)"}),
+        })
+    # the smallest n whose cost is within 1 % of the minimum (costs are often flat in n)
+    near = cost <= 1.01 * cost.min("n")
+    out["best_n"] = cost["n"].where(near).min("n").where(np.isfinite(cost).any("n"))
+    out["best_n"].attrs = {"long_name": "smallest n with cost within 1% of the minimum"}
+    out["G_argmin_n"] = ("h_over_dp", np.array([limits.G_minimiser(v)[0] for v in h]),
+                         {"long_name": "n minimising G(n), eq. (3.26)"})
+    out.attrs = {"rho_ratio": rho_ratio, "model": model, "k_points": k_points,
+                 "n_directions": n_directions, "refine_iters": refine_iters,
+                 "version": dispersion.__version__, "study": "python -m studies.optimal_n",
+                 "reference": "Monaghan 2000, eq. 3.26"}
+    return out.transpose("kernel", "h_over_dp", "n", ...)
+
+
+def main(argv=None):
+    """Command line entry point (``python -m studies.optimal_n --help``)."""
+    p = argparse.ArgumentParser(prog="python -m studies.optimal_n",
+                                description=__doc__.splitlines()[0])
+    p.add_argument("--kernel", nargs="+",
+                   default=["cubic_spline", "quintic", "wendland_c2", "gaussian"])
+    p.add_argument("--h", nargs="+", default=["1.0:1.6:7"], help="h/Δp values or a:b:num")
+    p.add_argument("--n", nargs="+", default=["1:8:8"], help="n values or a:b:num")
+    p.add_argument("--rho", type=float, default=0.95)
+    p.add_argument("--model", default="longitudinal")
+    p.add_argument("--k-points", type=int, default=48)
+    p.add_argument("--n-directions", type=int, default=5)
+    p.add_argument("--refine-iters", type=int, default=20)
+    add_common_args(p, name="optimal_n")
+    a = p.parse_args(argv)
+    try:
+        h = float_range(a.h, "h_over_dp")
+        n = float_range(a.n, "n")
+        check_critical_args(kernel=a.kernel, lattice="square", h_over_dp=h, n=n,
+                            rho_ratio=a.rho, model=a.model, direction=None, gamma=7.0,
+                            eps=1.0, eos="tait", positive_term=True, k_points=a.k_points,
+                            n_directions=a.n_directions, refine_iters=a.refine_iters)
+        out = output_dir(a.out)
+    except ValueError as exc:
+        p.error(str(exc))
+    ds = compute(kernel=a.kernel, h_over_dp=h, n=n, rho_ratio=a.rho, model=a.model,
+                 k_points=a.k_points, n_directions=a.n_directions,
+                 refine_iters=a.refine_iters, scheduler=a.scheduler, progress=not a.quiet)
+    nc = atomic_to_netcdf(ds, out / "optimal_n.nc")
+    from figures.maps import optimal_n_figure
+    png = optimal_n_figure(nc, out / "optimal_n.png")
+    rows = [[float(hv), float(ds.G_argmin_n.sel(h_over_dp=hv))]
+            + [float(ds.best_n.sel(kernel=k, h_over_dp=hv)) for k in ds.kernel.values]
+            for hv in ds.h_over_dp.values]
+    print(f"best n (smallest long-wavelength cost at its eps_c), model {a.model}, "
+          f"rho/rho0 = {a.rho}; G_argmin from (3.26)")
+    print_table(rows, ["h/dp", "G_argmin"] + [str(k) for k in ds.kernel.values])
+    print(f"wrote {nc} and {png}")
+    return ds
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
