@@ -140,3 +140,18 @@ def test_nan_stops_run_with_message_and_saves_last_good_state():
     assert ds.attrs["status"].startswith("stopped")
     assert np.all(np.isfinite(ds.x.isel(time=-1).values))
     assert 0.04 < float(ds.time[-1]) <= 0.06
+
+
+def test_body_force_free_fall_is_exact_and_xsph_keeps_uniform_motion():
+    """Particles far apart under g only: leapfrog (A4–A8) is exact for constant
+    force, x = x0 + v0 t + g t²/2.  XSPH (4.14) leaves a uniform velocity unchanged."""
+    from simulate.terms import XSPH, BodyForce
+    x0 = np.array([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]])       # close: XSPH sees neighbours
+    v0 = np.tile([0.3, -0.1], (3, 1))
+    s = State({"x": x0, "v": v0, "rho": np.ones(3), "m": np.ones(3), "h": np.full(3, 1.0)})
+    model = Model(kernel="cubic_spline", dim=2, terms=(
+        ContinuityDensity(), BodyForce(g=(0.0, -9.81)), XSPH(eps_x=0.5)))
+    ds = integrate(model, s, dt=0.01, steps=100, progress=False)
+    t = float(ds.time[-1])
+    expect = x0 + v0 * t + 0.5 * np.array([0.0, -9.81]) * t**2
+    np.testing.assert_allclose(ds.x.isel(time=-1).values, expect, rtol=0, atol=1e-12)
