@@ -176,6 +176,11 @@ def test_paper_vs_full_recorded(deg):
     rel_f, rel_l, tmin = RECORDED[deg]
     assert abs(d[False]["max_rel"] - rel_f) < 2e-3
     assert abs(d[True]["max_rel"] - rel_l) < 2e-3
+    # the same statistic from the hand-written sum
+    for local_R, rel in ((False, rel_f), (True, rel_l)):
+        D, paper = hand_D(K, math.radians(deg), local_R=local_R)
+        L = np.array([_eig(x)[-1].real for x in D])
+        assert abs(np.max(np.abs(paper - L) / np.abs(L)) - rel) < 2e-3
     if tmin < 0:
         assert abs(d[False]["T_min"] - tmin) < 1e-4
         # along x the transverse branch is negative at every k, ∝ k² at long wavelength
