@@ -96,6 +96,21 @@ def test_reciprocal_shift_resolves_a_non_reciprocal_shift():
     assert np.max(np.abs(a - b)) > 1e-2
 
 
+@pytest.mark.parametrize("model", ["paper", "longitudinal"])
+def test_projected_models_are_not_periodic(model):
+    """The paper and longitudinal models project on k̂ (S3 = Σ sin k̂·∇W, k̂·G·k̂), and k̂ of
+    k + G is not k̂ of k: unlike the eigenvalues of D they are not periodic in the
+    Brillouin zone (recorded: > 1 % change for k = 1 at 0.3 rad, G = (2π, 0))."""
+    k, th = 1.0, 0.3
+    kg = k * np.array([math.cos(th), math.sin(th)]) + np.array([2 * math.pi, 0.0])
+    a = omega2(k, direction=th, model=model).item()
+    b = omega2(float(np.linalg.norm(kg)), direction=math.atan2(kg[1], kg[0]), model=model).item()
+    assert abs(b / a - 1) > 0.01
+    # along a lattice axis with G parallel to k, k̂ is unchanged and periodicity returns
+    c = omega2(k + 2 * math.pi, direction=0.0, model=model).item()
+    assert abs(c / omega2(k, direction=0.0, model=model).item() - 1) < 1e-10
+
+
 # --------------------------------------------------------------- point groups -------
 
 def _spectrum(k, th, **kw):
