@@ -80,6 +80,16 @@ def run(nk=1000, repeat=3, local_R=False):
 
 
 def main(argv=None):
+    """Command line: print core count, points/s and lattice-term evaluations/s.
+
+    Examples
+    --------
+    >>> main(["--nk", "2", "--repeat", "1"])           # doctest: +ELLIPSIS
+    cores available: ...
+    square lattice, cubic spline, h = 1.3Δp: 20 offsets inside the support
+    full model, local_R=False: 2e+03 points in ...
+    full model, local_R=True : 2e+03 points in ...
+    """
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--nk", type=int, default=1000, help="number of k values (× 1000 params)")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")

@@ -62,10 +62,21 @@ def _check_nk(nk):
 def compute_figure(number, *, nk=200) -> xr.Dataset:
     """The curves of one figure as a Dataset (dims ``case``, ``k``, ``branch``).
 
-    Variables: ``omega2_paper`` (case, k); ``omega2_full_real``/``_imag`` (case, k, branch;
-    branch 0 transverse-like, 1 longitudinal-like, ordered by Re ω²); ``c_s`` (case);
-    ``unstable_paper``, ``unstable_full`` (int, 1 where ω² < 0 or complex).  The varied
-    parameter is the coordinate of ``case``; every parameter is in ``attrs``.
+    Parameters
+    ----------
+    number : int
+        Figure number, 1–6 (see :data:`FIGURES`).
+    nk : int
+        Number of k points, evenly spaced on (0, π/Δp] (k = π/nk … π).
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables: ``omega2_paper`` (case, k); ``omega2_full_real``/``_imag`` (case, k,
+        branch; branch 0 transverse-like, 1 longitudinal-like, ordered by Re ω²);
+        ``c_s`` (case); ``unstable_paper``, ``unstable_full`` (int, 1 where ω² < 0 or
+        complex).  The varied parameter is the coordinate of ``case``; every parameter
+        is in ``attrs``.
 
     Examples
     --------
@@ -121,7 +132,14 @@ def compute_figure(number, *, nk=200) -> xr.Dataset:
 
 
 def compute(*, nk=200, figures=tuple(FIGURES)) -> dict:
-    """``{number: Dataset}`` for the requested figures.
+    """``{number: Dataset}`` for the requested figures (see :func:`compute_figure`).
+
+    Parameters
+    ----------
+    nk : int
+        Number of k points on (0, π/Δp].
+    figures : iterable of int
+        Figure numbers.
 
     Examples
     --------
@@ -132,7 +150,17 @@ def compute(*, nk=200, figures=tuple(FIGURES)) -> dict:
 
 
 def main(argv=None):
-    """Command line: compute the six figures' curves and write ``figN.nc`` to ``--out``."""
+    """Command line: compute the six figures' curves and write ``figN.nc`` to ``--out``.
+
+    Returns the list of files written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> [p.name for p in main(["--out", tempfile.mkdtemp(), "--nk", "2", "--figures", "5",
+    ...                        "--quiet"])]
+    ['fig5.nc']
+    """
     ap = argparse.ArgumentParser(prog="python -m studies.dispersion_figures",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/dispersion_figures",
