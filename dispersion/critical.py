@@ -722,7 +722,7 @@ def check_critical_args(*, kernel, lattice, h_over_dp, n, rho_ratio, model, dire
 def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
                  rho_ratio=0.95, model="full", direction=None, local_R=True, gamma=7.0,
                  eps=0.2, eos="tait", positive_term=True, k_points=64, n_directions=7,
-                 refine_iters=30) -> xr.Dataset:
+                 refine_iters=20) -> xr.Dataset:
     """Exact critical artificial-pressure coefficient ε_c, per branch, over parameter maps.
 
     Parameters

@@ -20,7 +20,7 @@ from dispersion.critical import check_critical_args
 from ._common import (add_common_args, atomic_to_netcdf, compute_chunks, float_range,
                       output_dir, print_table, split)
 
-__all__ = ["compute", "main", "DEFAULTS"]
+__all__ = ["compute", "main", "paper_table", "DEFAULTS"]
 
 #: Default map (the issue's): cubic spline, square lattice, all three models.
 DEFAULTS = {
@@ -33,7 +33,7 @@ DEFAULTS = {
     "eps": 0.2,                               # ε at which growth rates are reported
     "k_points": 64,                           # wavenumbers per direction
     "n_directions": 7,                        # wedge directions (0°–45° on the square lattice)
-    "refine_iters": 30,                       # golden-section iterations of the k refinement
+    "refine_iters": 20,                       # golden-section iterations of the k refinement
     "chunk": 2,                               # h/Δp values per dask task
 }
 
@@ -111,6 +111,56 @@ def _table(ds):
     print_table(rows, heads)
 
 
+def paper_table():
+    """The paper's section-3 statements against our ε_c per model (x axis unless noted).
+
+    Returns rows ``[statement, paper value, paper model, longitudinal, full stiffest
+    branch (local R), full all branches]``; printed by ``--paper-table``.
+
+    Examples
+    --------
+    >>> rows = paper_table()            # doctest: +SKIP
+    """
+    from dispersion import limits
+
+    P = limits.PAPER_STATEMENTS
+    models = ["paper", "longitudinal", "full"]
+
+    def row(label, paper, *, eps=0.2, show_stable=False, **kw):
+        ds = dispersion.critical_eps(model=models, direction=0.0, rho_ratio=0.95, eps=eps,
+                                     **kw)
+        out = [label, paper]
+
+        def fmt(lo, hi, grow):
+            txt = f"{lo:.4f}" + (f"-{hi:.4f}" if np.isfinite(lo) and np.isfinite(hi) else "")
+            if show_stable:
+                txt += " (stable)" if grow == 0 else " (unstable)"
+            return txt
+        for m in models:
+            s = ds.sel(model=m)
+            if m == "full":
+                top = s.isel(branch=-1)
+                out.append(fmt(float(top.eps_crit_branch), float(top.eps_max_branch),
+                               float(top.growth_max_branch)))
+            out.append(fmt(float(s.eps_crit), float(s.eps_max), float(s.growth_max)))
+        return out
+
+    return [
+        row("eps_c, h/dp=1.3, n=4", f"{P['eps_crit_h1.3_n4_rho0.95']}", h_over_dp=1.3, n=4),
+        row("eps_c, h/dp=1.5, n=4", f"{P['eps_crit_h1.5_n4_rho0.95']}", h_over_dp=1.5, n=4),
+        row("h/dp=1.0, n=4 at eps=0.2", "just unstable", h_over_dp=1.0, n=4,
+            show_stable=True),
+        row("n=2, h/dp=1.3 at eps=0.2", "unstable", h_over_dp=1.3, n=2, show_stable=True),
+        row("(3.17) h=dp, n=4, k=pi", f"{P['eps_2d_h1.0_n4_short']}", h_over_dp=1.0, n=4),
+        row("1D chain h/dp=1.0, n=4", f"{P['eps_1d_h1.0_n4']}", h_over_dp=1.0, n=4,
+            lattice="chain"),
+        row("1D chain h/dp=1.3, n=4", f"{P['eps_1d_h1.3_n4']}", h_over_dp=1.3, n=4,
+            lattice="chain"),
+        row("1D chain h/dp=1.5, n=4", f"{P['eps_1d_h1.5_n4']}", h_over_dp=1.5, n=4,
+            lattice="chain"),
+    ]
+
+
 def main(argv=None):
     """Command line entry point (``python -m studies.critical_eps --help``)."""
     p = argparse.ArgumentParser(prog="python -m studies.critical_eps",
@@ -133,8 +183,16 @@ def main(argv=None):
     p.add_argument("--n-directions", type=int, default=DEFAULTS["n_directions"])
     p.add_argument("--refine-iters", type=int, default=DEFAULTS["refine_iters"])
     p.add_argument("--chunk", type=int, default=DEFAULTS["chunk"], help="h values per task")
+    p.add_argument("--paper-table", action="store_true",
+                   help="print the paper's section-3 statements vs our ε_c per model and exit")
     add_common_args(p, name="critical_eps")
     a = p.parse_args(argv)
+    if a.paper_table:
+        print("Monaghan 2000 sec. 3 (cubic spline, square lattice unless 1D, rho/rho0 = 0.95, "
+              "x axis): paper vs our eps_c (lo-hi: bounded stable window)")
+        print_table(paper_table(), ["statement", "paper", "paper-model", "longitudinal",
+                                    "full:stiffest(local R)", "full:all"])
+        return None
     try:
         direction = None if a.direction == "wedge" else np.radians(float(a.direction))
     except ValueError:

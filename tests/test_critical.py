@@ -97,7 +97,7 @@ def test_refinement_matches_a_fine_grid():
     # h/Δp = 1.5: the critical k lies inside the zone (≈ 2.78), between grid points.
     kw = dict(model="paper", direction=0.0, h_over_dp=1.5)
     coarse = critical_eps(k_points=16, refine_iters=0, **kw)
-    refined = critical_eps(k_points=16, refine_iters=40, **kw)
+    refined = critical_eps(k_points=16, **kw)              # default refine_iters
     fine = critical_eps(k_points=4000, refine_iters=0, **kw)
     assert float(refined.eps_crit) >= float(coarse.eps_crit)
     assert abs(float(refined.eps_crit) - float(fine.eps_crit)) < 1e-6

@@ -1,0 +1,53 @@
+"""Benchmark: a 10⁴-point critical-ε map (5 n × 40 h/Δp × 10 ρ̄ × 5 directions) for each of the 3 models, through dask (≈ 30 s on 2 cores).
+
+    python -m benchmarks.bench_critical [--scheduler tcp://host:port] [--chunk 4]
+
+Prints the wall time, map points per second and the eigenvalue evaluations per
+wavevector that the closed form costs (2 to build D₀ and D₁, plus one per ε interval
+between the roots of det and of the discriminant), compared with a bisection in ε.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from studies.critical_eps import compute
+
+N = np.array([2.0, 3.0, 4.0, 5.0, 6.0])
+H = np.linspace(1.0, 1.6, 40)
+RHO = np.linspace(0.90, 0.99, 10)
+DIRECTIONS = np.radians([0.0, 11.25, 22.5, 33.75, 45.0])
+MODELS = ["paper", "longitudinal", "full"]
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m benchmarks.bench_critical",
+                                description=__doc__.splitlines()[0])
+    p.add_argument("--scheduler", default=None)
+    p.add_argument("--chunk", type=int, default=4, help="h/Δp values per dask task")
+    p.add_argument("--k-points", type=int, default=64)
+    p.add_argument("--refine-iters", type=int, default=20)
+    a = p.parse_args(argv)
+    npts = N.size * H.size * RHO.size * DIRECTIONS.size
+    t0 = time.perf_counter()
+    ds = compute(n=N, h_over_dp=H, rho_ratio=RHO, model=MODELS, direction=DIRECTIONS,
+                 k_points=a.k_points, refine_iters=a.refine_iters, chunk=a.chunk,
+                 scheduler=a.scheduler, progress=False)
+    dt = time.perf_counter() - t0
+    total = npts * len(MODELS)
+    print(f"map: {N.size} n x {H.size} h/dp x {RHO.size} rho x {DIRECTIONS.size} directions "
+          f"= {npts} points per model, {len(MODELS)} models, k_points={a.k_points}, "
+          f"refine_iters={a.refine_iters}")
+    print(f"wall time {dt:.2f} s, {total / dt:.0f} (model x point)/s, {npts / dt:.0f} points/s")
+    print("eigenvalue evaluations per wavevector (closed form):", ds.attrs["evals_per_k"])
+    print("a bisection in eps to 1e-6 on [0, 1] would need ~20 per wavevector")
+    finite = np.isfinite(ds.eps_crit.values).mean()
+    print(f"finite eps_crit (all branches): {100 * finite:.1f} % of points")
+    return dt
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
