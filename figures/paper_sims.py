@@ -44,6 +44,7 @@ def disk_positions(ds, *, title=None):
     fig, ax = plt.subplots(figsize=(5, 5))
     ax.plot(x[:, 0], x[:, 1], ".", ms=2, color="k")
     ax.set_aspect("equal")
+    ax.locator_params(nbins=5)
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     steps = int(ds.attrs.get("steps_done", -1))

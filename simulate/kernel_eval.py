@@ -2,8 +2,9 @@
 
 The kernel is defined once, as a sympy expression, in :mod:`dispersion.kernels`.
 For piecewise-polynomial kernels (cubic spline, quintic, Wendland) this module
-reads the polynomial pieces out of that same expression and evaluates them
-with a coefficient table and Horner's rule, which is exact to round-off and
+reads the polynomial pieces out of that same expression, re-expands each
+about its upper end (no cancellation near the support edge) and evaluates
+them with Horner's rule, which is exact to round-off and
 about ten times faster than the generic lambdified ``Piecewise`` (0.2 ms
 against 2.3 ms for 25 000 pairs).  Kernels that are not piecewise polynomials
 (the truncated Gaussian) fall back to :meth:`Kernel.W` / :meth:`Kernel.dW`.
@@ -43,7 +44,9 @@ def _pieces(expr, support, upper_bound=None):
             out.extend(inner)
         else:
             try:
-                poly = sp.Poly(sp.expand(e), q)
+                # expanded about the piece's upper end: no cancellation near the
+                # support edge, e.g. (2 - q)^3 = -s^3 with s = q - 2
+                poly = sp.Poly(sp.expand(e.subs(q, q + sp.nsimplify(upper))), q)
             except sp.PolynomialError:
                 return None
             coeffs = poly.all_coeffs()
@@ -109,13 +112,14 @@ class PairKernel:
         lower = 0.0
         for k, upper in enumerate(self._breaks):     # a few polynomial pieces, not pairs
             sel = (qq >= lower) & (qq < upper) if k else qq < upper
+            s = qq - upper
             w = np.full_like(qq, C[k, 0])
             for c in C[k, 1:]:
-                w *= qq
+                w *= s
                 w += c
             g = np.full_like(qq, dC[k, 0])
             for c in dC[k, 1:]:
-                g *= qq
+                g *= s
                 g += c
             np.copyto(W, w, where=sel)
             np.copyto(dW, g, where=sel)

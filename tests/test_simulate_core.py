@@ -155,3 +155,21 @@ def test_body_force_free_fall_is_exact_and_xsph_keeps_uniform_motion():
     t = float(ds.time[-1])
     expect = x0 + v0 * t + 0.5 * np.array([0.0, -9.81]) * t**2
     np.testing.assert_allclose(ds.x.isel(time=-1).values, expect, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(dispersion.KERNELS))
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_fast_pair_kernel_equals_dispersion_kernel(name, dim):
+    """The solver's piecewise-polynomial evaluation equals dispersion's kernel (the one
+    definition) to 1e-12 of max|W| and max|dW|, and is zero beyond the support."""
+    from simulate.kernel_eval import PairKernel
+    k = dispersion.get_kernel(name)
+    if dim not in k.dims:
+        pytest.skip("no such form")
+    pk = PairKernel(name, dim=dim)
+    r = np.linspace(0, 1.2 * k.radius * 1.3, 3001)
+    W, dW = pk(r, 1.3)
+    We, dWe = k.W(r, 1.3, dim=dim), k.dW(r, 1.3, dim=dim)
+    assert np.max(np.abs(W - We)) <= 1e-12 * np.max(np.abs(We))
+    assert np.max(np.abs(dW - dWe)) <= 1e-12 * np.max(np.abs(dWe))
+    assert np.all(W[r >= k.radius * 1.3] == 0)
