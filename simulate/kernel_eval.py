@@ -96,6 +96,7 @@ class PairKernel:
             for p in range(deg):
                 dC[:, p] = C[:, p] * (deg - p)
             self._breaks = np.array([u for u, _ in pieces])
+            self._uppers = np.r_[self._breaks, self._breaks[-1]]
             self._table = (C, dC)
 
     def __call__(self, r, h):
@@ -107,23 +108,18 @@ class PairKernel:
             return (self.kernel.w(qq, dim=d) / h**d,
                     self.kernel.w(qq, dim=d, derivative=1) / h ** (d + 1))
         C, dC = self._table
-        W = np.zeros_like(qq)
-        dW = np.zeros_like(qq)
-        lower = 0.0
-        for k, upper in enumerate(self._breaks):     # a few polynomial pieces, not pairs
-            sel = (qq >= lower) & (qq < upper) if k else qq < upper
-            s = qq - upper
-            w = np.full_like(qq, C[k, 0])
-            for c in C[k, 1:]:
-                w *= s
-                w += c
-            g = np.full_like(qq, dC[k, 0])
-            for c in dC[k, 1:]:
-                g *= s
-                g += c
-            np.copyto(W, w, where=sel)
-            np.copyto(dW, g, where=sel)
-            lower = upper
+        # piece index (breaks are few): number of breaks at or below q; the last
+        # row of the tables (beyond the support) is zero
+        idx = np.zeros(qq.shape, dtype=np.intp)
+        for b in self._breaks:
+            idx += qq >= b
+        s = qq - np.take(self._uppers, idx)
+        W = np.take(C[:, 0], idx)
+        for p in range(1, C.shape[1]):
+            W = W * s + np.take(C[:, p], idx)
+        dW = np.take(dC[:, 0], idx)
+        for p in range(1, dC.shape[1]):
+            dW = dW * s + np.take(dC[:, p], idx)
         return W / h**d, dW / h ** (d + 1)
 
     def W0(self, h):

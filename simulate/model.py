@@ -99,13 +99,13 @@ class Model:
         radius = pk.radius * float(h.max())
         i, j = self.pairs(x, radius, state.box)
         xt = np.ascontiguousarray(x.T)                  # (d, N): contiguous gathers
-        dx = xt[:, i] - xt[:, j]
+        dx = np.take(xt, i, axis=1) - np.take(xt, j, axis=1)     # np.take: ~10x fancy idx
         if state.box is not None:
             box = np.asarray(state.box, float)[:, None]
             dx -= box * np.round(dx / box)
         r2 = np.einsum("kp,kp->p", dx, dx)
         # pairs of the Verlet skin beyond the support stay: W = dW = 0 there
-        hp = np.full(i.shape, h[0]) if uniform else 0.5 * (h[i] + h[j])
+        hp = np.full(i.shape, h[0]) if uniform else 0.5 * (np.take(h, i) + np.take(h, j))
         r = np.sqrt(r2)
         W, dW = pk(r, h[0] if uniform else hp)
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -153,7 +153,7 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
         # ---- state and ctx agree here: record, check, choose dt
         m = state.m
         e_kin = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", state.v, state.v)))
-        e_int = float(np.sum(m * ctx.aux["u"])) if "u" in ctx.aux else np.nan
+        e_int = float(np.sum(m * ctx.aux["u_fn"](ctx.rho))) if "u_fn" in ctx.aux else np.nan
         e_ap = ctx.aux.get("E_ap", 0.0)
         row = {"t": state.t, "E_kin": e_kin, "E_int": e_int, "E_ap": e_ap,
                "E_visc": e_visc, "E_total": e_kin + e_int + e_ap - e_visc,  # E_visc = ∫ viscous work dt
