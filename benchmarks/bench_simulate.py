@@ -19,12 +19,13 @@ from simulate.neighbours import find_pairs
 def _time_run(scene, repeat=1, **kw):
     simulate.run(scene, progress=False, **{**kw, **({"steps": 2} if scene == "disk" else
                                                       {"t_end": 0.05})})
-    best = np.inf
+    best, cpu = np.inf, np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ds = simulate.run(scene, progress=False, **kw)
         best = min(best, time.perf_counter() - t0)
-    return ds, best
+        cpu = min(cpu, time.process_time() - c0)
+    return ds, best, cpu
 
 
 def _pairs_per_eval(ds, scene, **kw):
@@ -44,18 +45,21 @@ def main():
     rows = []
     for scene, kw in (("disk", dict(eps=0.2)), ("disk", dict(eps=0.0)),
                       ("expansion_1d", dict(eps=0.2))):
-        ds, t = _time_run(scene, **kw)
+        ds, t, cpu = _time_run(scene, **kw)
         steps = int(ds.attrs["steps_done"])
         N = ds.sizes["particle"]
         npair = _pairs_per_eval(ds, scene, **kw)
         evals = 2 * steps
-        rows.append((scene, kw, N, steps, t, N * steps / t, npair * evals / t,
-                     int(ds.attrs["neighbour_searches"])))
-    print(f"{'scene':14s} {'opts':12s} {'N':>6s} {'steps':>6s} {'wall s':>7s} "
-          f"{'particle-steps/s':>17s} {'pair-int/s':>11s} {'searches':>8s}")
-    for scene, kw, N, steps, t, ps, pi, ns in rows:
+        rows.append((scene, kw, N, steps, t, cpu, N * steps / t, N * steps / cpu,
+                     npair * evals / t, int(ds.attrs["neighbour_searches"])))
+    print("rates per wall second and per CPU second of this process (the CPU figure is what an "
+          "idle machine would give when other jobs share the cores)")
+    print(f"{'scene':14s} {'opts':8s} {'N':>5s} {'steps':>5s} {'wall s':>6s} {'cpu s':>6s} "
+          f"{'p-steps/s wall':>14s} {'p-steps/s cpu':>13s} {'pair-int/s':>10s} {'searches':>8s}")
+    for scene, kw, N, steps, t, cpu, ps, pc, pi, ns in rows:
         opts = ",".join(f"{k}={v}" for k, v in kw.items())
-        print(f"{scene:14s} {opts:12s} {N:6d} {steps:6d} {t:7.2f} {ps:17.3g} {pi:11.3g} {ns:8d}")
+        print(f"{scene:14s} {opts:8s} {N:5d} {steps:5d} {t:6.2f} {cpu:6.2f} {ps:14.3g} {pc:13.3g} "
+              f"{pi:10.3g} {ns:8d}")
     print("\nneighbour search (2D, radius 2.6, uniform random, density 1 per unit area):")
     rng = np.random.default_rng(0)
     for n in (2000, 40000):
