@@ -60,3 +60,14 @@ def test_energy_budget_of_inviscid_mode_with_frozen_R():
                                                               dim=2))))
     p_scale = ds.sizes["particle"] * ds.attrs["mass"] * abs(P) / 0.95**2 * gmax * ds.attrs["t_end"]
     assert np.max(np.abs(ds.momentum.values)) < 1e-13 * p_scale
+
+
+def test_local_R_feedback_is_what_the_algorithm_integrates():
+    """ε = 0.3, longitudinal, ρ̄ = 0.95: R from the local pressure (the algorithm, 2.8)
+    lowers ω² by ~17 % against R frozen; the solver follows the matching full D(k) in
+    each case to 2e-3, and the two predictions differ by far more than that."""
+    loc = _run(eps=0.3, local_R=True, periods=2.0).attrs
+    fro = _run(eps=0.3, local_R=False, periods=2.0).attrs
+    assert abs(loc["omega2_full_local"] / loc["omega2_full_frozen"] - 1) > 0.1
+    assert abs(loc["omega2_measured"] / loc["omega2_full_local"] - 1) < 2e-3
+    assert abs(fro["omega2_measured"] / fro["omega2_full_frozen"] - 1) < 2e-3
