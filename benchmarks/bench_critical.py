@@ -23,6 +23,14 @@ DIRECTIONS = np.radians([0.0, 11.25, 22.5, 33.75, 45.0])
 MODELS = ["paper", "longitudinal", "full"]
 
 
+def _load():
+    try:
+        import os
+        return "%.1f %.1f %.1f" % os.getloadavg()
+    except OSError:
+        return "n/a"
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m benchmarks.bench_critical",
                                 description=__doc__.splitlines()[0])
@@ -32,16 +40,17 @@ def main(argv=None):
     p.add_argument("--refine-iters", type=int, default=20)
     a = p.parse_args(argv)
     npts = N.size * H.size * RHO.size * DIRECTIONS.size
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     ds = compute(n=N, h_over_dp=H, rho_ratio=RHO, model=MODELS, direction=DIRECTIONS,
                  k_points=a.k_points, refine_iters=a.refine_iters, chunk=a.chunk,
                  scheduler=a.scheduler, progress=False)
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
     total = npts * len(MODELS)
     print(f"map: {N.size} n x {H.size} h/dp x {RHO.size} rho x {DIRECTIONS.size} directions "
           f"= {npts} points per model, {len(MODELS)} models, k_points={a.k_points}, "
           f"refine_iters={a.refine_iters}")
-    print(f"wall time {dt:.2f} s, {total / dt:.0f} (model x point)/s, {npts / dt:.0f} points/s")
+    print(f"wall time {dt:.2f} s, {total / dt:.0f} (model x point)/s, {npts / dt:.0f} points/s; "
+          f"CPU time of this process {cpu:.1f} s (load: {_load()})")
     print("eigenvalue evaluations per wavevector (closed form):", ds.attrs["evals_per_k"])
     print("a bisection in eps to 1e-6 on [0, 1] would need ~20 per wavevector")
     finite = np.isfinite(ds.eps_crit.values).mean()
