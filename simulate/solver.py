@@ -138,6 +138,7 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     snaps, diag = [], []
     next_snap = 0
     e_visc = 0.0
+    w_ap = 0.0
     bar = Progress(n_stop if t_end is None else t_stop - state.t, label=label,
                    enabled=progress)
     t0 = state.t
@@ -155,8 +156,11 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
         e_kin = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", state.v, state.v)))
         e_int = float(np.sum(m * ctx.aux["u_fn"](ctx.rho))) if "u_fn" in ctx.aux else np.nan
         e_ap = ctx.aux.get("E_ap", 0.0)
+        # E_visc, W_ap: time integrals of the work rates of viscosity and artificial
+        # pressure; E_total uses the frozen-R potential of the AP, E_budget its work
         row = {"t": state.t, "E_kin": e_kin, "E_int": e_int, "E_ap": e_ap,
-               "E_visc": e_visc, "E_total": e_kin + e_int + e_ap - e_visc,  # E_visc = ∫ viscous work dt
+               "E_visc": e_visc, "W_ap": w_ap, "E_total": e_kin + e_int + e_ap - e_visc,
+               "E_budget": e_kin + e_int - w_ap - e_visc,
                "momentum": (m[:, None] * state.v).sum(axis=0), "r_min": ctx.aux["r_min"]}
         if diagnostics is not None:
             row.update(diagnostics(state, ctx))
@@ -183,11 +187,13 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
             h_step = min(h_step, snaps_req[next_snap] - state.t)
         h_step = min(h_step, t_stop - state.t)
         p_visc = ctx.aux.get("P_visc", 0.0)
+        p_ap = ctx.aux.get("P_ap", 0.0)
         good_state, good_ctx = state, ctx
         state = step_fn(model, state, h_step, ctx)
         ctx = model.rates(state)
         state = state.replace(**ctx.derived)
         e_visc += 0.5 * h_step * (p_visc + ctx.aux.get("P_visc", 0.0))
+        w_ap += 0.5 * h_step * (p_ap + ctx.aux.get("P_ap", 0.0))
         diag[-1]["dt"] = h_step
         k += 1
         bar.update(k if t_end is None else state.t - t0, f"step {k} t={state.t:.4g}")

@@ -346,6 +346,8 @@ class Momentum(Term):
             coef = coef + Rf
             # potential of the frozen-R pair force: R W^{n+1} / ((n+1) W(Δp)^n)
             ctx.aux["E_ap"] = float(np.sum(ctx.m_i * ctx.m_j * Rf * ctx.W / (self.n + 1)))
+            # rate of work of the artificial-pressure forces (exact budget for local R)
+            ctx.aux["P_ap"] = float(-np.sum(ctx.m_i * ctx.m_j * Rf * ctx.vij_dot_gW))
         ctx.add_pair_coef(coef)
 
 

@@ -71,3 +71,12 @@ def test_local_R_feedback_is_what_the_algorithm_integrates():
     assert abs(loc["omega2_full_local"] / loc["omega2_full_frozen"] - 1) > 0.1
     assert abs(loc["omega2_measured"] / loc["omega2_full_local"] - 1) < 2e-3
     assert abs(fro["omega2_measured"] / fro["omega2_full_frozen"] - 1) < 2e-3
+
+
+def test_energy_budget_with_local_R_closes_with_the_work_of_the_AP_forces():
+    """With R from the local pressure the AP force has no potential (the frozen-R
+    potential drifts by tens of % of the mode energy), but kinetic + internal − ∫(work
+    rate of the AP forces) dt closes to 1e-3 of the mode's kinetic energy (O(dt²))."""
+    a = _run(eps=0.3, local_R=True, periods=2.0).attrs
+    assert a["energy_budget_relative"] < 1e-3
+    assert a["energy_drift_relative"] > 0.05

@@ -245,6 +245,8 @@ def build(p: Params) -> Built:
         E = ds.E_total.values
         scale = max(float(np.max(ds.E_kin.values)), 1e-300)
         ds.attrs["energy_drift_relative"] = float(np.max(np.abs(E - E[0])) / scale)
+        Eb = ds.E_budget.values
+        ds.attrs["energy_budget_relative"] = float(np.max(np.abs(Eb - Eb[0])) / scale)
         ds["r0"] = (("particle", "dim") if dim > 1 else ("particle",),
                     r0 if dim > 1 else r0[:, 0])
         return ds
