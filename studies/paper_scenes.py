@@ -5,7 +5,7 @@
 * the disk (50×50 grid, 1000 steps) with ε = 0 and ε = 0.2, and the disk again
   with seed displacements 1e-8, 1e-6 (default) and 1e-4 Δp for both ε;
 * the 1D expansion with ε = 0 and 0.2, both integrators, h following the
-  expansion (default) and h fixed;
+  expansion (default) and h fixed; and ε = 0 with seeds 0, 1e-8 … 1e-2 Δp;
 
 saves every Dataset, draws Figs 7–11 from the saved files
 (:mod:`figures.paper_sims`) and prints a table (clumping fraction, velocity
@@ -84,6 +84,18 @@ def main(argv=None):
                 rows.append(("expansion_1d", f"eps={eps} {integ} h_{'follows' if h_follows else 'fixed'}",
                              float(np.mean(gaps < 0.5 * gaps.mean())), float(gaps.min() / gaps.mean()),
                              m["v_err"], m["rho_err"]))
+    # ---- 1D expansion, ε = 0: how the onset depends on the seed size
+    for seed in ((1e-6,) if args.quick else (0.0, 1e-8, 1e-6, 1e-4, 1e-2)):
+        name = f"expansion_eps0.0_seed{seed:g}.nc"
+        ds = simulate.run("expansion_1d", eps=0.0, seed=seed, out=path(name), progress=prog,
+                          **exp_kw)
+        m = _expansion_metrics(ds)
+        t = ds.step_time.values
+        err = np.abs(ds.rho_centre.values / exact_rho(t, ds.attrs["param.rho0"],
+                                                      ds.attrs["param.zeta0"]) - 1)
+        onset = float(t[np.argmax(err > 0.1)]) if np.any(err > 0.1) else float("nan")
+        rows.append(("expansion_1d", f"eps=0.0 seed={seed:g}dp onset t={onset:.2f}", np.nan,
+                     np.nan, m["v_err"], m["rho_err"]))
     for hf in (True, False):
         tag = "hfollows" if hf else "hfixed"
         pair = (exp[0.0, "leapfrog", hf], exp[0.2, "leapfrog", hf])
@@ -98,7 +110,8 @@ def main(argv=None):
     lines.append("clumping: disk: share of particles with nearest neighbour < dp/2 after the "
                  "last step; expansion: share of interior (|x0| < 0.6 L) gaps < half the mean gap "
                  "at t_end.  *min gap: disk r_min/dp, expansion min/mean interior gap.  v err: "
-                 "max |v - zeta x|/|zeta x| for 0.03 L < |x0| < 0.6 L; rho_c err: max over t <= 5.")
+                 "max |v - zeta x|/|zeta x| for 0.03 L < |x0| < 0.6 L; rho_c err: max over t <= 5; "
+                 "onset: first t with the central density 10 % off (4.3).")
     text = "\n".join(lines)
     print(text)
     with open(path("paper_scenes_table.txt"), "w") as fh:

@@ -11,5 +11,5 @@ def test_paper_scenes_quick(tmp_path):
               "fig10_velocity_t2.94_hfollows.png", "fig11_central_density_hfixed.png",
               "paper_scenes_table.txt", "disk_eps0.0_seed1e-06.nc"):
         assert f in names
-    assert len(rows) == 2 + 8
+    assert len(rows) == 2 + 8 + 1
     assert not [n for n in names if n.startswith(".tmp-")]
