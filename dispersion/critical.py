@@ -796,9 +796,9 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
                             n_directions=n_directions, refine_iters=refine_iters)
                 evals[f"{ker}/{lat}/{mod}"] = ds.attrs.pop("evals_per_k")
                 out_m.append(ds)
-            out_l.append(xr.concat(out_m, dim=pd_index("model", models), join="outer"))
-        out_k.append(xr.concat(out_l, dim=pd_index("lattice", lattices), join="outer"))
-    ds = xr.concat(out_k, dim=pd_index("kernel", kernels), join="outer")
+            out_l.append(xr.concat(out_m, dim=_pd_index("model", models), join="outer"))
+        out_k.append(xr.concat(out_l, dim=_pd_index("lattice", lattices), join="outer"))
+    ds = xr.concat(out_k, dim=_pd_index("kernel", kernels), join="outer")
     for name, sc in (("kernel", k_scalar), ("lattice", l_scalar), ("model", m_scalar)):
         if sc:
             ds = ds.squeeze(name)
@@ -827,6 +827,6 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
     return ds
 
 
-def pd_index(name, values):
+def _pd_index(name, values):
     """A named 1-D coordinate for xr.concat."""
     return xr.DataArray(list(values), dims=name, name=name)

@@ -49,7 +49,8 @@ def stability_map(nc_path, fig_path, *, rho_ratio=0.95, ymax=0.5):
     ds = _open(nc_path)
     if "rho_ratio" in ds.dims:
         ds = ds.sel(rho_ratio=rho_ratio, method="nearest")
-    models = list(np.atleast_1d(ds["model"].values)) if "model" in ds.coords else [ds.attrs.get("model")]
+    models = (list(np.atleast_1d(ds["model"].values)) if "model" in ds.coords
+              else [ds.attrs.get("model")])
     fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 3.6), squeeze=False,
                              sharey=True)
     for ax, model in zip(axes[0], models):

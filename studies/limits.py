@@ -1,4 +1,4 @@
-"""Study: the section-3 limit formulas against the exact lattice sums over h/Δp and n (default run ≈ 5 s).
+"""Study: section-3 limit formulas vs the exact lattice sums over h/Δp and n (default run ≈ 5 s).
 
 ``python -m studies.limits`` compares, for the cubic spline on the square lattice and the
 chain (short wavelength) and the Gaussian on the square lattice (long wavelength):
@@ -90,7 +90,8 @@ def compute(*, h_over_dp=np.linspace(1.0, 1.6, 7), n=np.arange(1.0, 9.0), rho_ra
             "eps_1d_lattice": (dims, e1_lat, {"long_name": "chain, −A/C at k = π"}),
             "eps_1d_formula": (dims, e1_formula, {"long_name": "eq. (3.19)"}),
             "rel_error_1d_eps": (dims, rel(e1_formula, e1_lat)),
-            "ap_long_lattice": (dims, ap_lat, {"long_name": "(ω²(ε) − ω²(0))/k², Gaussian"}),
+            "ap_long_lattice": (dims, ap_lat,
+                                {"long_name": "(ω²(ε) − ω²(0))/k², Gaussian"}),
             "ap_long_formula": (dims, np.broadcast_to(ap_formula, ap_lat.shape),
                                 {"long_name": "eq. (3.25) minus c_s²"}),
             "rel_error_long_ap": (dims, rel(np.broadcast_to(ap_formula, ap_lat.shape), ap_lat)),

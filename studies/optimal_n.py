@@ -1,10 +1,11 @@
-"""Study: which artificial-pressure exponent n is best — G(n) of (3.26) vs the lattice-sum cost at ε_c (default run ≈ 20 s on 2 cores).
+"""Study: best exponent n — G(n) of (3.26) vs lattice-sum cost at ε_c (default run ≈ 6 s).
 
 ``python -m studies.optimal_n`` computes, for each kernel and h/Δp, the exact critical ε
 for n = 1 … 8 (:func:`dispersion.critical_eps`, wedge scan, ρ̄/ρ₀ = 0.95) and the accuracy
 cost of running at that ε: the artificial-pressure part of the long-wavelength
-ω²/(k²c_s²), which is linear in ε, so cost(n) = ε_c(n) · cs2_error_ap(ε = 1).  The best n
-(the smallest n within 1 % of the minimum cost); the paper's estimate is the n minimising G(n).  Writes
+ω²/(k²c_s²), which is linear in ε, so cost(n) = ε_c(n) · cs2_error_ap(ε = 1).  The best
+n is the smallest n within 1 % of the minimum cost; the paper's estimate is the n
+minimising G(n).  Writes
 ``optimal_n.nc``, ``optimal_n.png`` and prints the best n per kernel and h/Δp.
 """
 from __future__ import annotations
