@@ -17,14 +17,24 @@ TINY_ARGV = ["--n", "4", "--h", "1.2:1.5:3", "--rho", "0.95", "--k-points", "8",
              "--n-directions", "2", "--refine-iters", "5", "--quiet"]
 
 
-def test_distributed_cluster_gives_identical_dataset():
+def test_distributed_cluster_gives_identical_dataset(tmp_path):
+    """The CLI with --scheduler <address> of a real 2-worker LocalCluster writes the same
+    Dataset as the default local run."""
     distributed = pytest.importorskip("distributed")
-    local = study.compute(chunk=2, **TINY)
+    study.main(TINY_ARGV + ["--chunk", "1", "--out", str(tmp_path / "local")])
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        remote = study.compute(chunk=2, scheduler=client, **TINY)
+                                  dashboard_address=None) as cluster:
+        study.main(TINY_ARGV + ["--chunk", "1", "--scheduler", cluster.scheduler_address,
+                                "--out", str(tmp_path / "cluster")])
+        with distributed.Client(cluster) as client:      # and through the Python API
+            remote = study.compute(chunk=2, scheduler=client, **TINY)
+    local = study.compute(chunk=2, **TINY)
     xr.testing.assert_identical(local, remote)
+    a = xr.open_dataset(tmp_path / "local" / "critical_eps.nc", engine="scipy")
+    b = xr.open_dataset(tmp_path / "cluster" / "critical_eps.nc", engine="scipy")
+    xr.testing.assert_identical(a.load(), b.load())
+    a.close()
+    b.close()
 
 
 def test_chunking_does_not_change_results():
