@@ -45,6 +45,7 @@ from . import Built, check_choice, check_nonneg, check_positive, param
 __all__ = ["Params", "build", "lattice_positions", "parse_mode", "wavevector"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
+SKIN = 0.05          # Verlet skin, fraction of the search radius
 
 
 @dataclass(frozen=True)
@@ -138,10 +139,11 @@ def validate(p: Params):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
     kern = dispersion.get_kernel(p.kernel)
-    if p.cells < 2 * kern.radius * p.h_over_dp * (2 / np.sqrt(3) if p.lattice == "hexagonal"
-                                                  else 1.0):
+    need = 2 * kern.radius * p.h_over_dp * (1 + SKIN)       # search radius incl. the skin
+    if p.cells * (np.sqrt(3) / 2 if p.lattice == "hexagonal" else 1.0) <= need:
         raise ValueError(f"cells={p.cells!r} is too small: the periodic box must exceed twice "
-                         f"the kernel support {kern.radius * p.h_over_dp:g} dp")
+                         f"the search radius {need / 2:g} dp (kernel support "
+                         f"{kern.radius * p.h_over_dp:g} dp plus the Verlet skin)")
 
 
 def _branch_index(p, pol, khat):
@@ -222,7 +224,7 @@ def build(p: Params) -> Built:
         dens = ContinuityDensity()
     else:
         dens = SummationDensity()
-    model = Model(kernel=p.kernel, dim=dim, terms=(dens, eos, mom), skin=0.05)
+    model = Model(kernel=p.kernel, dim=dim, terms=(dens, eos, mom), skin=SKIN)
     norm = float(np.sum(shape_fn**2))
 
     def amplitude(state, ctx):
