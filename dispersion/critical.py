@@ -371,7 +371,7 @@ class _Engine:
         tab = self.tables
 
         def contract(trig, name):
-            t = tab[name][p]                                      # (P, M, ...)
+            t = np.take(tab[name], p, axis=0)                     # (P, M, ...)
             return np.einsum("pm,pm...->p...", trig, t)
         s = LatticeSums(GW=contract(omc, "HW")[:, None], GR=contract(omc, "HR")[:, None],
                         t=contract(sn, "gW")[:, None], tf=contract(sn, "gWf")[:, None],

@@ -83,7 +83,18 @@ def stability_map(nc_path, fig_path, *, rho_ratio=0.95, ymax=0.5):
 
 
 def limits_figure(nc_path, fig_path):
-    """Relative error of the section-3 limit formulas against the lattice sums."""
+    """Relative error of the section-3 limit formulas against the lattice sums.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from studies import limits
+    >>> from studies._common import atomic_to_netcdf
+    >>> d = Path(tempfile.mkdtemp())
+    >>> _ = atomic_to_netcdf(limits.compute(h_over_dp=[1.0, 1.3], n=[4.0]), d / "l.nc")
+    >>> limits_figure(d / "l.nc", d / "l.png").exists()
+    True
+    """
     ds = _open(nc_path)
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for name in [v for v in ds.data_vars if v.startswith("rel_error")]:
@@ -100,7 +111,20 @@ def limits_figure(nc_path, fig_path):
 
 
 def optimal_n_figure(nc_path, fig_path, *, h_over_dp=1.3):
-    """G(n) of (3.26) per h/Δp, and the lattice-sum cost at ε_c per kernel (at h_over_dp)."""
+    """G(n) of (3.26) per h/Δp, and the lattice-sum cost at ε_c per kernel (at h_over_dp).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from studies import optimal_n
+    >>> from studies._common import atomic_to_netcdf
+    >>> d = Path(tempfile.mkdtemp())
+    >>> ds = optimal_n.compute(kernel=["cubic_spline"], h_over_dp=[1.3], n=[2.0, 4.0],
+    ...                        k_points=8, n_directions=2, refine_iters=2, progress=False)
+    >>> _ = atomic_to_netcdf(ds, d / "o.nc")
+    >>> optimal_n_figure(d / "o.nc", d / "o.png").exists()
+    True
+    """
     ds = _open(nc_path)
     fig, axes = plt.subplots(1, 2, figsize=(8.4, 3.6))
     for hv in ds["h_over_dp"].values:

@@ -113,7 +113,17 @@ def atomic_to_netcdf(ds: xr.Dataset, path) -> Path:
 
 
 def atomic_savefig(fig, path) -> Path:
-    """Save a matplotlib figure atomically (temporary file + ``os.replace``)."""
+    """Save a matplotlib figure atomically (temporary file + ``os.replace``).
+
+    Examples
+    --------
+    >>> import tempfile, matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> fig = plt.figure()
+    >>> atomic_savefig(fig, Path(tempfile.mkdtemp()) / "f.png").exists()
+    True
+    """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
     os.close(fd)
