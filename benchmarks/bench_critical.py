@@ -1,4 +1,6 @@
-"""Benchmark: a 10⁴-point critical-ε map (5 n × 40 h/Δp × 10 ρ̄ × 5 directions) for each of the 3 models, through dask (≈ 30 s on 2 cores).
+"""Benchmark: a 10⁴-point critical-ε map for each of the 3 models, through dask (≈ 15–40 s).
+
+The map is 5 n × 40 h/Δp × 10 ρ̄ × 5 directions.
 
     python -m benchmarks.bench_critical [--scheduler tcp://host:port] [--chunk 4]
 
