@@ -96,3 +96,19 @@ def test_expansion_error_falls_at_second_order_in_dt():
         errs.append(np.max(np.abs(ds.rho.isel(time=-1).values[sel] / exact_rho(2.0) - 1)))
     order = np.polyfit(np.log(dts), np.log(errs), 1)[0]
     assert 1.8 < order < 2.2, (errs, order)
+
+
+def test_expansion_error_falls_at_fourth_order_in_dp_at_fixed_h():
+    """Central-density error at t = 1 for Δp → 0 at fixed h = 0.15 (h/Δp = 1.5, 2.5,
+    3.5, 4.5; half-integer ratios, because at integer ratios the cubic-spline lattice
+    sums are exact): fitted order 4 ± 0.5 (measured 3.9), dt = 0.005 so the O(dt²)
+    part (~3e-6) stays below the smallest spatial error (1.4e-4)."""
+    ratios = np.array([1.5, 2.5, 3.5, 4.5])
+    errs = []
+    for hr in ratios:
+        ds = simulate.run("expansion_1d", dp=0.15 / hr, h_over_dp=hr, half_length=3.0,
+                          t_end=1.0, dt=0.005, seed=0.0, snapshot_dt=1.0, progress=False)
+        sel = np.abs(ds.x0.values) < 0.5
+        errs.append(np.max(np.abs(ds.rho.isel(time=-1).values[sel] / exact_rho(1.0) - 1)))
+    order = np.polyfit(np.log(0.15 / ratios), np.log(errs), 1)[0]
+    assert 3.5 < order < 4.5, (errs, order)
