@@ -510,6 +510,16 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
             better = sign * v_b > sign * best
             best = np.where(better, sign * v_b, best)
             kvec = np.where(better[:, None], kv_t(t_b), kvec)
+            # and k once more along the refined direction
+            kk = np.linalg.norm(kvec, axis=1)
+            u = kvec / kk[:, None]
+            kb = brillouin_kmax(lat, u)
+            lo_k = np.maximum(kk - kb / k_points, 0.5 * kb / k_points)
+            hi_k = np.minimum(kk + kb / k_points, kb)
+            k_b, v_b = _golden_max(lambda x: f(u * x[:, None]), lo_k, hi_k, refine_iters)
+            better = sign * v_b > sign * best
+            best = np.where(better, sign * v_b, best)
+            kvec = np.where(better[:, None], u * k_b[:, None], kvec)
         return pidx, kvec, best
 
     kvec_c = np.full(e_c.shape + (dim,), np.nan)

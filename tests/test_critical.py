@@ -268,3 +268,13 @@ def test_bad_input_fails_before_work(monkeypatch, kw, match):
     monkeypatch.setattr(critical, "_block", boom)
     with pytest.raises(ValueError, match=match):
         critical_eps(**kw)
+
+
+def test_wedge_scan_refines_the_angle():
+    # paper model, h/Δp = 1.6: the critical direction is inside the wedge (≈ 21°)
+    scan = critical_eps(model="paper", h_over_dp=1.6, n_directions=4)
+    dense = critical_eps(model="paper", h_over_dp=1.6, direction=np.linspace(0, np.pi / 4, 61))
+    best = float(dense.eps_crit.max())
+    assert float(scan.eps_crit) >= best - 1e-9
+    assert float(scan.eps_crit) - best < 1e-4
+    assert 0.0 < float(scan.direction_crit) < np.pi / 4
