@@ -1,0 +1,115 @@
+"""Cross-check figure drawn from the saved ``cross_check.nc`` (figures only read files).
+
+``parity_plot(nc_path, fig_path)``: (a) predicted against measured ω², one colour per
+dispersion model, on a symmetric-log scale (ω² < 0 is growth); (b) each model's error
+|Δω²| / max(|ω²|, abs_tol/rel_tol) per case with the 1 % line; (c) the leapfrog's error
+against dt with a dt² guide, when the Dataset has the ``dt`` group.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+__all__ = ["parity_plot"]
+
+_COLOURS = {"paper": "tab:orange", "longitudinal": "tab:green", "full_frozen": "tab:blue",
+            "full_local": "tab:red"}
+
+
+def _open(path):
+    with xr.open_dataset(path, engine="scipy") as ds:
+        return ds.load()
+
+
+def parity_plot(nc_path, fig_path):
+    """Draw the parity plot and error panels of a saved cross-check Dataset.
+
+    Parameters
+    ----------
+    nc_path : path
+        ``cross_check.nc`` written by ``python -m studies.cross_check``.
+    fig_path : path
+        Figure file (written atomically).
+
+    Returns
+    -------
+    pathlib.Path
+        ``fig_path``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from studies.cross_check import compute, quick_table
+    >>> from studies._common import atomic_to_netcdf
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> p = atomic_to_netcdf(compute(quick_table()[:1], scheduler="sync", progress=False),
+    ...                      d / "cc.nc")
+    >>> parity_plot(p, d / "cc.png").exists()
+    True
+    """
+    from studies._common import atomic_savefig
+
+    ds = _open(nc_path)
+    models = str(ds.attrs.get("models", "paper,longitudinal,full_frozen,full_local")).split(",")
+    rel_tol = float(ds.attrs.get("rel_tol", 0.01))
+    abs_tol = float(ds.attrs.get("abs_tol", 1e-4))
+    has_dt = bool((ds.group == "dt").any())
+    fig, axes = plt.subplots(1, 3 if has_dt else 2, figsize=(15 if has_dt else 10, 4.6))
+    ax = axes[0]
+    meas = ds.omega2_measured.values
+    lim = np.nanmax(np.abs(meas)) * 1.3
+    for m in models:
+        ap = ds[f"applies_{m}"].values.astype(bool)
+        ax.scatter(meas[ap], ds[f"omega2_{m}"].values[ap], s=10, alpha=0.6,
+                   color=_COLOURS.get(m), label=m, edgecolors="none")
+    ax.plot([-lim, lim], [-lim, lim], "k-", lw=0.6)
+    ax.set_xscale("symlog", linthresh=1e-3)
+    ax.set_yscale("symlog", linthresh=1e-3)
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_xlabel(r"measured $\omega^2$ $(c_0/\Delta p)^2$")
+    ax.set_ylabel(r"predicted $\omega^2$")
+    ax.set_title(f"(a) parity, {ds.sizes['case']} runs (R local in the solver)")
+    ax.legend(fontsize=8, loc="upper left")
+    ax = axes[1]
+    scale = np.maximum(np.abs(meas), abs_tol / rel_tol)
+    idx = np.arange(ds.sizes["case"])
+    for m in models:
+        ap = ds[f"applies_{m}"].values.astype(bool)
+        err = np.abs(ds[f"abs_diff_{m}"].values) / scale
+        ax.scatter(idx[ap], np.maximum(err[ap], 1e-12), s=8, color=_COLOURS.get(m), label=m,
+                   edgecolors="none")
+    ax.axhline(rel_tol, color="k", ls="--", lw=0.8)
+    ax.text(0, rel_tol * 1.3, f"{rel_tol:.0%}", fontsize=8)
+    ax.set_yscale("log")
+    ax.set_xlabel("case")
+    ax.set_ylabel(r"$|\Delta\omega^2| / \max(|\omega^2|, %g)$" % (abs_tol / rel_tol))
+    ax.set_title("(b) model error per case")
+    if has_dt:
+        ax = axes[2]
+        sel = ds.where(ds.group == "dt", drop=True)
+        for mode in np.unique(sel["mode"].values):
+            s = sel.where(sel["mode"] == mode, drop=True).sortby("dt")
+            ref = np.abs(s.omega2_full_local.values)
+            err = np.abs(s.omega2_measured.values - s.omega2_full_local.values) / ref
+            err0 = np.abs(s.omega2_measured_dt0.values - s.omega2_full_local.values) / ref
+            lab = f"{s.branch.values[0]} {mode}"
+            ax.loglog(s.dt.values, err, "o-", label=f"{lab}: raw")
+            ax.loglog(s.dt.values, np.maximum(err0, 1e-16), "x:",
+                      label=f"{lab}: phase error removed")
+            ax.loglog(s.dt.values, err[-1] * (s.dt.values / s.dt.values[-1]) ** 2, "k-",
+                      lw=0.5)
+        ax.set_xlabel(r"$\Delta t$ $(\Delta p/c_0)$")
+        ax.set_ylabel(r"$|\omega^2_{meas} - \omega^2_{full,local}| / |\omega^2|$")
+        ax.set_title(r"(c) leapfrog error (thin: $\propto \Delta t^2$)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    atomic_savefig(fig, fig_path)
+    plt.close(fig)
+    return Path(fig_path)
