@@ -4,6 +4,12 @@ Run ``python benchmarks/bench_simulate.py`` (about a minute).  Also times the tw
 neighbour-search back-ends.  A particle-step is one particle advanced one time
 step (two rate evaluations with the predictor–corrector integrators); a pair
 interaction is one pair (within the Verlet list) in one rate evaluation.
+
+Printed on this 2-core machine at load average 1.6 (other jobs running):
+disk ε = 0.2, 1 976 particles, 1 000 steps in 7.9 s → 2.5e5 particle-steps/s,
+5.7e6 pair interactions/s (22 500 pairs per evaluation, 40 neighbour searches);
+disk ε = 0 2.0e5 particle-steps/s (84 searches, clumped pairs); 1D expansion
+(200 particles, overhead-bound) 6.7e4 particle-steps/s.
 """
 from __future__ import annotations
 
