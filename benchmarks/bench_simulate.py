@@ -50,21 +50,23 @@ def main():
     print(f"machine: {cores} cores (load average {load:.2f} at start)")
     rows = []
     for scene, kw in (("disk", dict(eps=0.2)), ("disk", dict(eps=0.0)),
-                      ("expansion_1d", dict(eps=0.2))):
+                      ("disk", dict(eps=0.2, integrator="leapfrog1")),
+                      ("expansion_1d", dict(eps=0.2)),
+                      ("expansion_1d", dict(eps=0.2, integrator="leapfrog1"))):
         ds, t, cpu = _time_run(scene, **kw)
         steps = int(ds.attrs["steps_done"])
         N = ds.sizes["particle"]
         npair = _pairs_per_eval(ds, scene, **kw)
-        evals = 2 * steps
+        evals = steps * (1 if kw.get("integrator") == "leapfrog1" else 2)
         rows.append((scene, kw, N, steps, t, cpu, N * steps / t, N * steps / cpu,
                      npair * evals / t, int(ds.attrs["neighbour_searches"])))
     print("rates per wall second and per CPU second of this process (the CPU figure is what an "
           "idle machine would give when other jobs share the cores)")
-    print(f"{'scene':14s} {'opts':8s} {'N':>5s} {'steps':>5s} {'wall s':>6s} {'cpu s':>6s} "
+    print(f"{'scene':14s} {'opts':28s} {'N':>5s} {'steps':>5s} {'wall s':>6s} {'cpu s':>6s} "
           f"{'p-steps/s wall':>14s} {'p-steps/s cpu':>13s} {'pair-int/s':>10s} {'searches':>8s}")
     for scene, kw, N, steps, t, cpu, ps, pc, pi, ns in rows:
         opts = ",".join(f"{k}={v}" for k, v in kw.items())
-        print(f"{scene:14s} {opts:8s} {N:5d} {steps:5d} {t:6.2f} {cpu:6.2f} {ps:14.3g} {pc:13.3g} "
+        print(f"{scene:14s} {opts:28s} {N:5d} {steps:5d} {t:6.2f} {cpu:6.2f} {ps:14.3g} {pc:13.3g} "
               f"{pi:10.3g} {ns:8d}")
     print("\nneighbour search (2D, radius 2.6, uniform random, density 1 per unit area):")
     rng = np.random.default_rng(0)

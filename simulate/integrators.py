@@ -1,13 +1,19 @@
 """Time integrators of Monaghan (2000), appendix: predictor–corrector leapfrog and midpoint.
 
-Both advance every state field that has a rate (``v``, ``rho`` under the
+All advance every state field that has a rate (``v``, ``rho`` under the
 continuity equation, and whatever later terms add, e.g. a stress tensor);
 ``x`` advances with the rate ``x`` (v, or the XSPH velocity 4.14).  Each step
-takes the rates at its start (``ctx0``) and makes one more evaluation.
+takes the rates at its start (``ctx0``) and makes one more evaluation; a step
+returns ``(new_state, ctx)`` where ``ctx`` is None (the solver evaluates the
+rates of the new state: two evaluations per step) or, for ``leapfrog1``, the
+corrector-stage rates reused as the next step's F⁰, D⁰ (one evaluation per
+step).  ``leapfrog1`` is exact leapfrog where the rates depend on positions
+only (summation density, no viscosity: the lattice mode); otherwise F⁰ lags
+the velocity/density correction by O(Δt) in those terms.
 """
 from __future__ import annotations
 
-__all__ = ["leapfrog", "midpoint", "INTEGRATORS"]
+__all__ = ["leapfrog", "leapfrog1", "midpoint", "INTEGRATORS"]
 
 
 def _integrated(ctx):
@@ -31,7 +37,24 @@ def leapfrog(model, state, dt, ctx0):
     ctx1 = model.rates(sp)
     corr = {k: pred[k] + 0.5 * dt * (ctx1.rates[k] - ctx0.rates[k]) for k in _integrated(ctx0)}
     corr.update(ctx1.derived)
-    return sp.replace(**corr)
+    return sp.replace(**corr), None
+
+
+def leapfrog1(model, state, dt, ctx0):
+    """:func:`leapfrog` whose corrector-stage rates (at r̂, v̂, ρ̂; r̂ is the final
+    position) are reused as F⁰, D⁰ of the next step: one evaluation per step."""
+    s = state
+    F0 = ctx0.rates["v"]
+    pred = {k: s.fields[k] + dt * ctx0.rates[k] for k in _integrated(ctx0)}
+    pred["x"] = s.x + dt * ctx0.rates["x"] + 0.5 * dt * dt * F0
+    sp = s.replace(t=s.t + dt, **pred)
+    ctx1 = model.rates(sp)
+    corr = {k: pred[k] + 0.5 * dt * (ctx1.rates[k] - ctx0.rates[k]) for k in _integrated(ctx0)}
+    corr.update(ctx1.derived)
+    # the position rate must use the corrected velocity (exact for dx/dt = v; XSPH's
+    # smoothing of the correction is neglected)
+    ctx1.rates["x"] = ctx1.rates["x"] + (corr["v"] - pred["v"])
+    return sp.replace(**corr), ctx1
 
 
 def midpoint(model, state, dt, ctx0):
@@ -46,7 +69,7 @@ def midpoint(model, state, dt, ctx0):
     ctx1 = model.rates(sh)
     sh = sh.replace(**ctx1.derived)
     new = {k: s.fields[k] + dt * ctx1.rates[k] for k in keys}
-    return sh.replace(t=s.t + dt, **new)
+    return sh.replace(t=s.t + dt, **new), None
 
 
-INTEGRATORS = {"leapfrog": leapfrog, "midpoint": midpoint}
+INTEGRATORS = {"leapfrog": leapfrog, "leapfrog1": leapfrog1, "midpoint": midpoint}

@@ -87,7 +87,7 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     ----------
     model : Model
     state : State
-    integrator : {"leapfrog", "midpoint"}
+    integrator : {"leapfrog", "leapfrog1", "midpoint"}
     dt : float, optional
         Fixed step; None uses ``cfl`` × :func:`cfl_bound` each step.
     cfl : float
@@ -146,7 +146,7 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     message = None
 
     def snapshot(s, c):
-        snaps.append({"time": s.t, "x": s.x.copy(), "v": s.v.copy(), "rho": c.rho.copy(),
+        snaps.append({"time": s.t, "x": s.x.copy(), "v": s.v.copy(), "rho": s.rho.copy(),
                       "P": np.asarray(c.aux.get("P", np.full(s.n, np.nan))).copy(),
                       "h": np.asarray(c.h).copy()})
 
@@ -154,7 +154,7 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
         # ---- state and ctx agree here: record, check, choose dt
         m = state.m
         e_kin = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", state.v, state.v)))
-        e_int = float(np.sum(m * ctx.aux["u_fn"](ctx.rho))) if "u_fn" in ctx.aux else np.nan
+        e_int = float(np.sum(m * ctx.aux["u_fn"](state.rho))) if "u_fn" in ctx.aux else np.nan
         e_ap = ctx.aux.get("E_ap", 0.0)
         # E_visc, W_ap: time integrals of the work rates of viscosity and artificial
         # pressure; E_total uses the frozen-R potential of the AP, E_budget its work
@@ -189,9 +189,12 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
         p_visc = ctx.aux.get("P_visc", 0.0)
         p_ap = ctx.aux.get("P_ap", 0.0)
         good_state, good_ctx = state, ctx
-        state = step_fn(model, state, h_step, ctx)
-        ctx = model.rates(state)
-        state = state.replace(**ctx.derived)
+        state, ctx_next = step_fn(model, state, h_step, ctx)
+        if ctx_next is None:
+            ctx = model.rates(state)
+            state = state.replace(**ctx.derived)
+        else:
+            ctx = ctx_next
         e_visc += 0.5 * h_step * (p_visc + ctx.aux.get("P_visc", 0.0))
         w_ap += 0.5 * h_step * (p_ap + ctx.aux.get("P_ap", 0.0))
         diag[-1]["dt"] = h_step

@@ -5,10 +5,11 @@ import pytest
 import simulate
 
 
-def _small(eps, steps=500):
+def _small(eps, steps=500, integrator="leapfrog"):
     grid = 24
     dt = 1e-3 * (0.2 / grid) / 0.004          # the default 1000-step run's dt in units dp/c0
-    return simulate.run("disk", eps=eps, grid=grid, dt=dt, steps=steps, progress=False)
+    return simulate.run("disk", eps=eps, grid=grid, dt=dt, steps=steps, integrator=integrator,
+                        progress=False)
 
 
 def test_small_disk_clumps_only_without_artificial_pressure():
@@ -18,6 +19,10 @@ def test_small_disk_clumps_only_without_artificial_pressure():
     b = _small(0.2)
     assert a.attrs["clumping_fraction"] > 0.05
     assert b.attrs["clumping_fraction"] < 0.01
+    c = _small(0.0, integrator="leapfrog1")      # one evaluation per step: same verdict
+    d = _small(0.2, integrator="leapfrog1")
+    assert c.attrs["clumping_fraction"] > 0.05
+    assert d.attrs["clumping_fraction"] < 0.01
     # linear momentum conserved to round-off (symmetric pair forces)
     for ds in (a, b):
         assert np.max(np.abs(ds.momentum.values)) < 1e-15

@@ -112,3 +112,13 @@ def test_expansion_error_falls_at_fourth_order_in_dp_at_fixed_h():
         errs.append(np.max(np.abs(ds.rho.isel(time=-1).values[sel] / exact_rho(1.0) - 1)))
     order = np.polyfit(np.log(0.15 / ratios), np.log(errs), 1)[0]
     assert 3.5 < order < 4.5, (errs, order)
+
+
+def test_one_evaluation_leapfrog_agrees_with_the_strict_leapfrog(runs):
+    """leapfrog1 (rates reused, one evaluation per step) within 0.1 % of leapfrog for
+    the central density of the ε = 0.2 expansion up to t = 5."""
+    b = simulate.run("expansion_1d", eps=0.2, integrator="leapfrog1", t_end=5.0, progress=False)
+    a = runs[0.2, "leapfrog"]
+    c = a.attrs["centre_particle"]
+    for T in (2.26, 4.0, 5.0):
+        assert abs(float(b.rho.sel(time=T)[c]) / float(a.rho.sel(time=T)[c]) - 1) < 1e-3

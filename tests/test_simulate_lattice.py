@@ -80,3 +80,12 @@ def test_energy_budget_with_local_R_closes_with_the_work_of_the_AP_forces():
     a = _run(eps=0.3, local_R=True, periods=2.0).attrs
     assert a["energy_budget_relative"] < 1e-3
     assert a["energy_drift_relative"] > 0.05
+
+
+def test_one_evaluation_leapfrog_is_the_leapfrog_when_rates_depend_on_positions_only():
+    """Summation density, no viscosity: reusing the corrector-stage rates (leapfrog1)
+    gives the same trajectory as re-evaluating them (leapfrog) to round-off."""
+    a = _run(integrator="leapfrog")
+    b = _run(integrator="leapfrog1")
+    np.testing.assert_allclose(b.mode_amplitude.values, a.mode_amplitude.values, rtol=1e-9,
+                               atol=1e-9 * float(np.max(np.abs(a.mode_amplitude.values))))

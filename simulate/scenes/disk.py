@@ -50,7 +50,7 @@ class Params:
     density: str = param("continuity", "continuity (3.2) or summation density")
     xsph: float = param(0.0, "XSPH coefficient (4.14); 0 = off")
     kernel: str = param("cubic_spline", "kernel name (dispersion.get_kernel)")
-    integrator: str = param("leapfrog", "leapfrog (A4-A8) or midpoint")
+    integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
     dt: float = param(1e-3, "fixed time step (time); 0 = CFL step")
     cfl: float = param(0.2, "Courant number when dt = 0")
     steps: int = param(1000, "number of steps")
@@ -64,7 +64,7 @@ def validate(p: Params):
     check_positive(p, "rho_ratio", "rho0", "c0", "gamma", "radius", "h_over_dp", "cfl")
     check_nonneg(p, "eps", "n", "alpha", "beta", "xsph", "dt", "seed", "skin")
     check_choice(p, "density", ("continuity", "summation"))
-    check_choice(p, "integrator", ("leapfrog", "midpoint"))
+    check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
     for name in ("grid", "steps", "snapshots"):
         v = getattr(p, name)
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:

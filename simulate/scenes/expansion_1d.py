@@ -53,7 +53,7 @@ class Params:
     h_follows: bool = param(True, "h = (h/dp) m/rho follows the expansion (else fixed)")
     density: str = param("continuity", "continuity (3.2) or summation density")
     kernel: str = param("cubic_spline", "kernel name (dispersion.get_kernel)")
-    integrator: str = param("leapfrog", "leapfrog (A4-A8) or midpoint")
+    integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
     dt: float = param(0.0, "fixed time step (time); 0 = CFL step")
     cfl: float = param(0.2, "Courant number of the CFL step")
     t_end: float = param(6.0, "end time (time)")
@@ -83,7 +83,7 @@ def validate(p: Params):
                    "snapshot_dt")
     check_nonneg(p, "eps", "n", "alpha", "beta", "dt", "seed", "zeta0")
     check_choice(p, "density", ("continuity", "summation"))
-    check_choice(p, "integrator", ("leapfrog", "midpoint"))
+    check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
     if p.h_over_dp <= 1.0 / 2.0:
         raise ValueError(f"h_over_dp={p.h_over_dp!r} leaves W(dp) = 0 for a 2h-support kernel")
     if 2 * p.half_length / p.dp < 4:

@@ -68,7 +68,7 @@ class Params:
     periods: float = param(2.0, "run length in periods (or e-folding times) of the mode")
     steps_per_period: int = param(200, "time steps per period (or e-folding time)")
     density: str = param("summation", "summation or continuity (3.2)")
-    integrator: str = param("leapfrog", "leapfrog (A4-A8) or midpoint")
+    integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
     snapshots: int = param(4, "number of snapshot intervals")
 
 
@@ -131,7 +131,7 @@ def _direction(kvec):
 def validate(p: Params):
     check_choice(p, "lattice", LATTICES)
     check_choice(p, "density", ("summation", "continuity"))
-    check_choice(p, "integrator", ("leapfrog", "midpoint"))
+    check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
     check_positive(p, "h_over_dp", "rho_ratio", "gamma", "amplitude", "periods")
     check_nonneg(p, "eps", "n")
     for name in ("cells", "steps_per_period", "snapshots"):
