@@ -5,11 +5,14 @@ neighbour-search back-ends.  A particle-step is one particle advanced one time
 step (two rate evaluations with the predictor–corrector integrators); a pair
 interaction is one pair (within the Verlet list) in one rate evaluation.
 
-Printed on this 2-core machine at load average 1.6 (other jobs running):
-disk ε = 0.2, 1 976 particles, 1 000 steps in 7.9 s → 2.5e5 particle-steps/s,
-5.7e6 pair interactions/s (22 500 pairs per evaluation, 40 neighbour searches);
-disk ε = 0 2.0e5 particle-steps/s (84 searches, clumped pairs); 1D expansion
-(200 particles, overhead-bound) 6.7e4 particle-steps/s.
+Printed on this 2-core machine at load average 2.2 (other jobs running):
+disk ε = 0.2, 1 976 particles, 1 000 steps: leapfrog (two evaluations per
+step) 7.8 s → 2.5e5 particle-steps/s, 5.8e6 pair interactions/s (22 500
+pairs per evaluation, 40 neighbour searches); leapfrog1 (one evaluation per
+step) 4.4 s → 4.5e5 particle-steps/s; disk ε = 0 2.4e5 (leapfrog).  1D
+expansion (200 particles, overhead-bound): 1.0e5 (leapfrog), 1.7e5 (leapfrog1).
+Neighbour search, 2 000 particles: kdtree 1.5 ms (periodic 2.4), cell list
+7.3 ms (8.4); 40 000: kdtree 37 ms (47), cell list 137 ms (168).
 """
 from __future__ import annotations
 
