@@ -22,6 +22,11 @@ _COLOURS = {"paper": "tab:orange", "longitudinal": "tab:green", "full_frozen": "
             "full_local": "tab:red"}
 
 
+def _select(ds, mask):
+    """Cases where ``mask`` holds (isel keeps the string dtypes that where() turns to object)."""
+    return ds.isel(case=np.flatnonzero(np.asarray(mask)))
+
+
 def _open(path):
     with xr.open_dataset(path, engine="scipy") as ds:
         return ds.load()
@@ -93,9 +98,9 @@ def parity_plot(nc_path, fig_path):
     ax.set_title("(b) model error per case")
     if has_dt:
         ax = axes[2]
-        sel = ds.where(ds.group == "dt", drop=True)
+        sel = _select(ds, ds.group == "dt")
         for mode in np.unique(sel["mode"].values):
-            s = sel.where(sel["mode"] == mode, drop=True).sortby("dt")
+            s = _select(sel, sel["mode"] == mode).sortby("dt")
             ref = np.abs(s.omega2_full_local.values)
             err = np.abs(s.omega2_measured.values - s.omega2_full_local.values) / ref
             err0 = np.abs(s.omega2_measured_dt0.values - s.omega2_full_local.values) / ref

@@ -56,6 +56,8 @@ __all__ = ["MODELS", "DEFAULTS", "REL_TOL", "ABS_TOL", "min_cells", "table_modes
 
 #: Dispersion models compared (attrs ``omega2_<model>`` of the lattice_mode scene).
 MODELS = ("paper", "longitudinal", "full_frozen", "full_local")
+#: The integrator whose error the ``dt`` group measures (appendix A4–A8), pinned.
+INTEGRATOR = "leapfrog"
 #: |ω²| below this is a null mode the scene cannot run (its period is infinite).
 NULL_OMEGA2 = 1e-10
 #: One-branch models describe only the longitudinal branch.
@@ -362,36 +364,62 @@ def branch_omega2(kvec, branch, *, kernel, lattice, h_over_dp, n, eps, rho_ratio
 
 
 @functools.lru_cache(maxsize=256)
-def omega_max(kernel, lattice, h_over_dp, n, eps, rho_ratio):
-    """Largest mode frequency √max Re ω² of the lattice (full model, R local), from a
-    polar k grid over and beyond the Brillouin zone; it bounds the stable time step."""
+def mode_extremes(kernel, lattice, h_over_dp, n, eps, rho_ratio):
+    """(ω_max, γ_max): the largest frequency √max Re ω² and the largest growth rate
+    √max(−Re ω²) of the lattice (full model, R local) on a polar k grid over and beyond
+    the Brillouin zone.  ω_max bounds the stable step; γ_max says how fast round-off
+    seeds of other modes grow into the measurement.
+
+    Examples
+    --------
+    >>> w, g = mode_extremes("cubic_spline", "square", 1.3, 4.0, 0.2, 0.95)
+    >>> 0.5 < w < 2.0, round(g, 2)
+    (True, 0.15)
+    """
     dirs = 0.0 if lattice == "chain" else np.linspace(0.0, np.pi, 7)
-    w = dispersion.omega2(np.linspace(0.1, 5.5, 28), kernel=kernel, lattice=lattice,
-                          h_over_dp=h_over_dp, n=n, eps=eps, rho_ratio=rho_ratio,
-                          direction=dirs, model="full", local_R=True,
-                          mass=_mass(kernel, lattice, h_over_dp, rho_ratio))
-    return float(np.sqrt(max(float(np.max(np.real(w.values))), 1e-12)))
+    w = np.real(dispersion.omega2(np.linspace(0.1, 5.5, 28), kernel=kernel, lattice=lattice,
+                                  h_over_dp=h_over_dp, n=n, eps=eps, rho_ratio=rho_ratio,
+                                  direction=dirs, model="full", local_R=True,
+                                  mass=_mass(kernel, lattice, h_over_dp, rho_ratio)).values)
+    return (float(np.sqrt(max(float(np.max(w)), 1e-12))),
+            float(np.sqrt(max(-float(np.min(w)), 0.0))))
+
+
+#: Most e-folding times of the fastest-growing lattice mode a run may last: round-off
+#: (~1e-15 dp) seeds every mode, and after 12 e-foldings it is still ~1e-10 dp, far
+#: below the 1e-5 dp seeded mode and linear.  (A 120 dp/c0 run of a slow stable mode
+#: among unstable ones — cubic spline, h = 1.0, eps = 0 — otherwise goes nonlinear.)
+E_FOLDS_MAX = 12.0
 
 
 def plan_run(case, *, steps_per_period, periods, t_cap):
-    """steps per period and periods actually run: at least ``steps_per_period``, but the
-    step also stays below 0.5/ω_max and 0.5 h/c (a slow mode's T/steps would exceed the
-    stable step of the fast ones), and the run stops at ``t_cap`` (a near-zero |ω²| then
-    runs less than one period: its fit still resolves ω² to far better than 1e-4).
+    """Steps per period and periods actually run, with the predicted ω² and mode time T.
 
-    Returns (steps_per_period, periods, predicted ω², predicted mode time T).
+    At least ``steps_per_period``, but the step also stays below 0.5/ω_max and
+    0.5 h/c (a slow mode's T/steps would exceed the stable step of the fast ones); the
+    run stops at ``t_cap`` and at ``E_FOLDS_MAX``/γ_max (so round-off-seeded unstable
+    modes stay linear and small).  A near-zero |ω²| then runs less than one period: the
+    fit of a cos ωt arc still resolves ω² far better than 1e-4.
+
+    Returns
+    -------
+    dict with ``steps_per_period``, ``periods``, ``omega2`` (predicted, full R local),
+    ``T``, ``omega_max``, ``growth_max`` and ``t_max`` (the duration cap applied).
     """
     p = {k: case[k] for k in ("kernel", "lattice", "h_over_dp", "n", "eps", "rho_ratio")}
     kvec = _kvec(case["lattice"], case["cells"], case["mode"])
     w2 = branch_omega2(kvec, case["branch"], **p)
     T = 2 * np.pi / np.sqrt(w2) if w2 > 0 else 1.0 / np.sqrt(-w2) if w2 < 0 else np.inf
     c = case["rho_ratio"] ** 3.0                     # Tait γ = 7, c₀ = 1: c = ρ̄^((γ−1)/2)
-    dt_max = min(0.5 / omega_max(**p), 0.5 * case["h_over_dp"] / c)
-    spp = max(int(steps_per_period), int(math.ceil(T / dt_max)))
+    w_max, g_max = mode_extremes(**p)
+    dt_max = min(0.5 / w_max, 0.5 * case["h_over_dp"] / c)
+    t_max = min(float(t_cap), E_FOLDS_MAX / g_max if g_max > 0 else np.inf)
+    spp = max(int(steps_per_period), int(math.ceil(T / dt_max))) if np.isfinite(T) else 0
     per = float(periods)
-    if per * T > t_cap:
-        per = math.floor(t_cap / T * spp) / spp      # whole steps
-    return spp, per, w2, T
+    if np.isfinite(T) and per * T > t_max:
+        per = math.floor(t_max / T * spp) / spp      # whole steps
+    return {"steps_per_period": spp, "periods": per, "omega2": w2, "T": T,
+            "omega_max": w_max, "growth_max": g_max, "t_max": t_max}
 
 
 # --------------------------------------------------------------------------------------
@@ -539,13 +567,15 @@ def run_case(case, *, steps_per_period=DEFAULTS["steps_per_period"],
     computed from the local pressure (``local_R=True``), as the algorithm does.
     """
     spp0 = case.get("steps_per_period", steps_per_period)
-    spp, per, w2_plan, T = plan_run(case, steps_per_period=spp0, periods=periods,
-                                    t_cap=t_cap)
+    plan = plan_run(case, steps_per_period=spp0, periods=periods, t_cap=t_cap)
+    spp, per, w2_plan = plan["steps_per_period"], plan["periods"], plan["omega2"]
+    extra = {"omega_max_lattice": plan["omega_max"], "growth_max_lattice": plan["growth_max"],
+             "t_max": plan["t_max"]}
     if abs(w2_plan) < NULL_OMEGA2:
         # a null mode (e.g. Wendland C2, chain, h = 1.5, k = π: ω² = 1e-33): the scene's
         # dt = T/steps with T = 2π/ω is unbounded, so it cannot be run; recorded, not run
         nan = float("nan")
-        out = {**case, "status": "null mode", "steps_per_period": 0, "periods": 0.0,
+        out = {**case, **extra, "status": "null mode", "steps_per_period": 0, "periods": 0.0,
                "omega2_planned": w2_plan, "omega2_measured": nan, "omega2_measured_fd": nan,
                "fit_residual": nan, "fit_form": "none", "dt": nan, "duration": nan,
                "k": float(np.linalg.norm(_kvec(case["lattice"], case["cells"],
@@ -559,11 +589,12 @@ def run_case(case, *, steps_per_period=DEFAULTS["steps_per_period"],
     params = {k: case[k] for k in _SCENE_KEYS}
     t0 = time.perf_counter()
     ds = simulate.run("lattice_mode", progress=False, local_R=True, amplitude=amplitude,
-                      steps_per_period=spp, periods=per, snapshots=1, **params)
+                      steps_per_period=spp, periods=per, snapshots=1, integrator=INTEGRATOR,
+                      density="summation", **params)
     wall = time.perf_counter() - t0
     a = ds.attrs
     amp = np.asarray(ds.mode_amplitude.values)
-    out = {**case, "status": "ok", "steps_per_period": spp, "periods": per,
+    out = {**case, **extra, "status": "ok", "steps_per_period": spp, "periods": per,
            "omega2_planned": w2_plan, "omega2_measured": float(a["omega2_measured"]),
            "omega2_measured_fd": float(a["omega2_measured_fd"]),
            "fit_residual": float(a["fit_residual"]), "fit_form": str(a["fit_form"]),
@@ -649,7 +680,8 @@ def to_dataset(rows, *, options):
         "models": ",".join(MODELS), "rel_tol": REL_TOL, "abs_tol": ABS_TOL,
         "match_rule": "|omega2_model - omega2_measured| <= max(rel_tol |omega2_measured|, "
                       "abs_tol); paper/longitudinal apply to the longitudinal branch only",
-        "local_R_in_solver": 1, "units": "dp = rho0 = c0 = 1",
+        "local_R_in_solver": 1, "integrator": INTEGRATOR, "density": "summation",
+        "units": "dp = rho0 = c0 = 1",
         "reference": "Monaghan 2000, J. Comput. Phys. 159, sec. 3; DESIGN.md",
         **{f"option_{k}": v for k, v in options.items()},
     })
@@ -716,6 +748,11 @@ def compute(cases, *, steps_per_period=DEFAULTS["steps_per_period"],
     return to_dataset(rows, options=opts)
 
 
+def _select(ds, mask):
+    """Cases where ``mask`` holds (isel keeps the string dtypes that where() turns to object)."""
+    return ds.isel(case=np.flatnonzero(np.asarray(mask)))
+
+
 def dt_order(ds):
     """Order p of the leapfrog's error in ω² from the ``dt`` group, per series.
 
@@ -725,12 +762,12 @@ def dt_order(ds):
 
     Returns a list of dicts (one per series).
     """
-    sel = ds.where(ds.group == "dt", drop=True)
+    sel = _select(ds, ds.group == "dt")
     out = []
     if sel.sizes.get("case", 0) == 0:
         return out
     for mode in np.unique(sel["mode"].values):
-        s = sel.where(sel["mode"] == mode, drop=True).sortby("dt")
+        s = _select(sel, sel["mode"] == mode).sortby("dt")
         dt = s.dt.values
         w = s.omega2_measured.values
         err = np.abs(w - s.omega2_full_local.values)
@@ -753,8 +790,8 @@ def summarise(ds):
     Returns a dict (also what :func:`main` prints and stores in attrs).
     """
     out = {"models": {}}
-    tab_all = ds.where(ds.group == "table", drop=True)
-    tab = tab_all.where(tab_all.status == "ok", drop=True)
+    tab_all = _select(ds, ds.group == "table")
+    tab = _select(tab_all, tab_all.status == "ok")
     out["null_modes"] = [
         {k: (str(tab_all[k].values[i]) if tab_all[k].dtype.kind in "US" else
              float(tab_all[k].values[i]))
@@ -781,7 +818,7 @@ def summarise(ds):
         out["describes"] = [m for m, v in out["models"].items()
                             if v["match"] == v["cases"] and v["cases"] == tab.sizes["case"]]
     out["dt_order"] = dt_order(ds)
-    spot = ds.where(ds.group == "spot", drop=True)
+    spot = _select(ds, ds.group == "spot")
     out["spot"] = []
     for i in range(spot.sizes.get("case", 0)):
         s = spot.isel(case=i)
@@ -796,7 +833,7 @@ def summarise(ds):
             "omega2_full_local": float(s.omega2_full_local),
             "growth_factor": float(s.growth_factor), "duration": float(s.duration),
             "ok": grows if str(s.side.values) == "below" else steady})
-    un = ds.where(ds.group == "unstable", drop=True)
+    un = _select(ds, ds.group == "unstable")
     out["unstable"] = []
     for i in range(un.sizes.get("case", 0)):
         s = un.isel(case=i)
@@ -811,7 +848,7 @@ def summarise(ds):
 
 
 def _print_summary(ds, summ, elapsed):
-    tab = ds.where(ds.group == "table", drop=True)
+    tab = _select(ds, ds.group == "table")
     if summ["models"]:
         print(f"\n{tab.sizes['case']} table cases; match = |Δω²| <= max({REL_TOL:g}·|ω²|, "
               f"{ABS_TOL:g}); relative errors over |ω²| >= 0.01")
@@ -825,9 +862,8 @@ def _print_summary(ds, summ, elapsed):
             print(f"not run (null mode, |ω²| = {abs(z['omega2_planned']):.1e} < "
                   f"{NULL_OMEGA2:g}): {z}")
         # a short per-case table: the paper's point on the square lattice
-        sel = tab.where((tab.kernel == "cubic_spline") & (tab.lattice == "square")
-                        & (tab.h_over_dp == 1.3) & (tab.eps == 0.2)
-                        & (tab.rho_ratio == 0.95), drop=True)
+        sel = _select(tab, (tab.kernel == "cubic_spline") & (tab.lattice == "square")
+                      & (tab.h_over_dp == 1.3) & (tab.eps == 0.2) & (tab.rho_ratio == 0.95))
         if sel.sizes.get("case", 0):
             print("\npaper's point (cubic spline, square, h/dp=1.3, n=4, eps=0.2, rho=0.95):")
             rows = [[str(sel["mode"].values[i]), str(sel.branch.values[i]), sel.k.values[i],
@@ -923,12 +959,13 @@ def main(argv=None):
                  t_cap=args.t_cap, scheduler=args.scheduler or "processes",
                  progress=not args.quiet)
     elapsed = time.perf_counter() - t0
-    summ = summarise(ds)
-    ds.attrs.update(_attrs_from_summary(summ))
     ds.attrs.update({"table": table, "groups": ",".join(groups), "elapsed_s": elapsed,
                      "scheduler": str(args.scheduler or "processes"),
                      "command": "python -m studies.cross_check " + " ".join(
                          sys.argv[1:] if argv is None else argv)})
+    path = atomic_to_netcdf(ds, out / "cross_check.nc")     # saved before any summary
+    summ = summarise(ds)
+    ds.attrs.update(_attrs_from_summary(summ))
     path = atomic_to_netcdf(ds, out / "cross_check.nc")
     if not args.no_figure:
         from figures.cross_check import parity_plot
