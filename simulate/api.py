@@ -2,16 +2,15 @@
 from __future__ import annotations
 
 import dataclasses
-import os
-import tempfile
 
-import numpy as np
 import xarray as xr
 
-from .scenes import get_scene, make_params
-from .solver import SimulationError, integrate, netcdf_safe
+from dispersion.io import atomic_to_netcdf, netcdf_safe
 
-__all__ = ["run", "write_netcdf", "params_attrs"]
+from .scenes import get_scene, make_params
+from .solver import SimulationError, integrate
+
+__all__ = ["params_attrs", "run", "write_netcdf"]
 
 
 def params_attrs(params) -> dict:
@@ -20,29 +19,8 @@ def params_attrs(params) -> dict:
 
 
 def write_netcdf(ds: xr.Dataset, path) -> None:
-    """Write ``ds`` to ``path`` atomically (temp file in the same directory, then os.replace).
-
-    netCDF3 via scipy: bools are stored as int, 64-bit ints as int32.
-    """
-    path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    ds = ds.copy()
-    for k, v in list(ds.variables.items()):
-        if v.dtype.kind == "b" or v.dtype == np.int64:
-            ds[k] = v.astype(np.int32)
-        if v.dtype.kind == "c":
-            raise ValueError(f"variable {k!r} is complex; netCDF3 cannot store it")
-    ds.attrs = {k: netcdf_safe(v) for k, v in ds.attrs.items()}
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".nc")
-    os.close(fd)
-    try:
-        ds.to_netcdf(tmp, engine="scipy")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    """Write ``ds`` to ``path`` atomically (netCDF3; see :mod:`dispersion.io`)."""
+    atomic_to_netcdf(ds, path)
 
 
 def run(scene, *, out=None, progress=True, **params) -> xr.Dataset:

@@ -12,10 +12,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from dispersion.io import netcdf_safe
+
 from .integrators import INTEGRATORS
 from .progress import Progress
 
-__all__ = ["integrate", "SimulationError", "cfl_bound", "netcdf_safe"]
+__all__ = ["SimulationError", "cfl_bound", "integrate", "netcdf_safe"]
 
 
 class SimulationError(RuntimeError):
@@ -39,26 +41,6 @@ def cfl_bound(ctx):
         t2 = 0.25 * np.min(np.sqrt(h / np.where(a > 0, a, np.nan)), initial=np.inf) \
             if np.any(a > 0) else np.inf
     return float(min(t1, t2))
-
-
-def netcdf_safe(value):
-    """Attribute value in a netCDF3-safe type (bool → int, int → int32, None → "")."""
-    if isinstance(value, (bool, np.bool_)):
-        return np.int32(int(value))
-    if isinstance(value, (int, np.integer)):
-        return np.int32(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value)
-    if value is None:
-        return ""
-    if isinstance(value, (tuple, list, np.ndarray)):
-        arr = np.asarray(value)
-        if arr.dtype.kind in "iub":
-            return arr.astype(np.int32)
-        if arr.dtype.kind == "f":
-            return arr.astype(float)
-        return str(list(value))
-    return str(value)
 
 
 def _health(state, ctx, rho_limit):

@@ -11,16 +11,24 @@ Every study uses them the same way::
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import tempfile
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
-__all__ = ["add_common_args", "output_dir", "atomic_to_netcdf", "atomic_savefig",
-           "compute_chunks", "split", "float_range", "print_table"]
+from dispersion.io import atomic_savefig, atomic_to_netcdf
+
+__all__ = [
+    "add_common_args",
+    "atomic_savefig",
+    "atomic_to_netcdf",
+    "compute_chunks",
+    "float_range",
+    "output_dir",
+    "print_table",
+    "split",
+]
 
 
 def add_common_args(parser, *, name):
@@ -60,81 +68,6 @@ def output_dir(path) -> Path:
     except OSError as exc:
         raise ValueError(f"output folder {str(path)!r} is not writable: {exc}") from None
     return p
-
-
-def _encodable(ds: xr.Dataset) -> xr.Dataset:
-    """Bools to int8 (netCDF3 has no bool), attrs to netCDF-safe types."""
-    ds = ds.copy()
-    for name, var in list(ds.variables.items()):
-        if var.dtype == bool:
-            ds[name] = var.astype(np.int8)
-        if var.dtype.kind == "U" or var.dtype == object:
-            ds[name] = var.astype(str)
-    attrs = {}
-    for k, v in ds.attrs.items():
-        if isinstance(v, (bool, np.bool_)):
-            v = int(v)
-        elif v is None:
-            v = "None"
-        elif not isinstance(v, (int, float, str, np.integer, np.floating, np.ndarray)):
-            v = repr(v)
-        attrs[k] = v
-    ds.attrs = attrs
-    for name in ds.variables:
-        ds[name].attrs = {k: (int(v) if isinstance(v, (bool, np.bool_)) else v)
-                          for k, v in ds[name].attrs.items()}
-    return ds
-
-
-def atomic_to_netcdf(ds: xr.Dataset, path) -> Path:
-    """Write ``ds`` to ``path`` atomically: a temporary file in the same folder, then
-    ``os.replace``; on any error the temporary file is removed and nothing is left.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> p = atomic_to_netcdf(xr.Dataset({"a": ("x", [True, False])}),
-    ...                      Path(tempfile.mkdtemp()) / "a.nc")
-    >>> xr.open_dataset(p, engine="scipy").a.values.tolist()
-    [1, 0]
-    """
-    path = Path(path)
-    enc = _encodable(ds)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        enc.to_netcdf(tmp, engine="scipy")
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.remove(tmp)
-        raise
-    return path
-
-
-def atomic_savefig(fig, path) -> Path:
-    """Save a matplotlib figure atomically (temporary file + ``os.replace``).
-
-    Examples
-    --------
-    >>> import tempfile, matplotlib
-    >>> matplotlib.use("Agg")
-    >>> import matplotlib.pyplot as plt
-    >>> fig = plt.figure()
-    >>> atomic_savefig(fig, Path(tempfile.mkdtemp()) / "f.png").exists()
-    True
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.remove(tmp)
-        raise
-    return path
 
 
 def split(values, size):
