@@ -1,4 +1,4 @@
-"""Benchmark: wall time of the cross-check's default table (≈ 3 min on 2 cores; ``--full`` ≈ 25 min).
+"""Benchmark: wall time of the cross-check's default table (≈ 2 min on 2 cores; ``--full`` ≈ 10 min).
 
     python -m benchmarks.bench_cross_check [--full] [--scheduler tcp://host:port]
 

@@ -2,7 +2,7 @@
 
 ``parity_plot(nc_path, fig_path)``: (a) predicted against measured ω², one colour per
 dispersion model, on a symmetric-log scale (ω² < 0 is growth); (b) each model's error
-|Δω²| / max(|ω²|, abs_tol/rel_tol) per case with the 1 % line; (c) the leapfrog's error
+|Δω²| against |ω²| with the match line max(1 % |ω²|, 1e-4); (c) the leapfrog's error
 against dt with a dt² guide, when the Dataset has the ``dt`` group.
 """
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -20,6 +21,8 @@ __all__ = ["parity_plot"]
 
 _COLOURS = {"paper": "tab:orange", "longitudinal": "tab:green", "full_frozen": "tab:blue",
             "full_local": "tab:red"}
+_MARKERS = {"paper": "s", "longitudinal": "^", "full_frozen": "o", "full_local": "x"}
+_SIZES = {"paper": 14, "longitudinal": 16, "full_frozen": 22, "full_local": 12}
 
 
 def _select(ds, mask):
@@ -71,31 +74,33 @@ def parity_plot(nc_path, fig_path):
     lim = np.nanmax(np.abs(meas)) * 1.3
     for m in models:
         ap = ds[f"applies_{m}"].values.astype(bool)
-        ax.scatter(meas[ap], ds[f"omega2_{m}"].values[ap], s=10, alpha=0.6,
-                   color=_COLOURS.get(m), label=m, edgecolors="none")
+        ax.scatter(meas[ap], ds[f"omega2_{m}"].values[ap], s=_SIZES.get(m, 12), alpha=0.7,
+                   marker=_MARKERS.get(m, "o"), color=_COLOURS.get(m), label=m,
+                   facecolors="none" if _MARKERS.get(m) in ("o", "s") else None)
     ax.plot([-lim, lim], [-lim, lim], "k-", lw=0.6)
     ax.set_xscale("symlog", linthresh=1e-3)
     ax.set_yscale("symlog", linthresh=1e-3)
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
-    ax.set_xlabel(r"measured $\omega^2$ $(c_0/\Delta p)^2$")
+    ax.set_xlabel(r"measured $\omega^2$ $(c_0/\Delta p)^2$ ($<0$: growth)")
     ax.set_ylabel(r"predicted $\omega^2$")
-    ax.set_title(f"(a) parity, {ds.sizes['case']} runs (R local in the solver)")
+    ax.set_title(f"(a) parity, {ds.sizes['case']} runs (solver: R local)")
     ax.legend(fontsize=8, loc="upper left")
     ax = axes[1]
-    scale = np.maximum(np.abs(meas), abs_tol / rel_tol)
-    idx = np.arange(ds.sizes["case"])
+    a = np.abs(meas)
     for m in models:
         ap = ds[f"applies_{m}"].values.astype(bool)
-        err = np.abs(ds[f"abs_diff_{m}"].values) / scale
-        ax.scatter(idx[ap], np.maximum(err[ap], 1e-12), s=8, color=_COLOURS.get(m), label=m,
-                   edgecolors="none")
-    ax.axhline(rel_tol, color="k", ls="--", lw=0.8)
-    ax.text(0, rel_tol * 1.3, f"{rel_tol:.0%}", fontsize=8)
-    ax.set_yscale("log")
-    ax.set_xlabel("case")
-    ax.set_ylabel(r"$|\Delta\omega^2| / \max(|\omega^2|, %g)$" % (abs_tol / rel_tol))
-    ax.set_title("(b) model error per case")
+        err = np.abs(ds[f"abs_diff_{m}"].values)
+        ax.scatter(a[ap], np.maximum(err[ap], 1e-12), s=_SIZES.get(m, 12), alpha=0.7,
+                   marker=_MARKERS.get(m, "o"), color=_COLOURS.get(m), label=m,
+                   facecolors="none" if _MARKERS.get(m) in ("o", "s") else None)
+    xs = np.logspace(np.log10(max(np.nanmin(a[a > 0]), 1e-8)), np.log10(lim), 200)
+    ax.loglog(xs, np.maximum(rel_tol * xs, abs_tol), "k--", lw=0.8,
+              label=f"max({rel_tol:g}|ω²|, {abs_tol:g})")
+    ax.set_xlabel(r"$|\omega^2_{meas}|$")
+    ax.set_ylabel(r"$|\omega^2_{model} - \omega^2_{meas}|$")
+    ax.set_title("(b) model error: below the dashed line = match")
+    ax.legend(fontsize=7, loc="upper left")
     if has_dt:
         ax = axes[2]
         sel = _select(ds, ds.group == "dt")
@@ -110,6 +115,7 @@ def parity_plot(nc_path, fig_path):
                       label=f"{lab}: phase error removed")
             ax.loglog(s.dt.values, err[-1] * (s.dt.values / s.dt.values[-1]) ** 2, "k-",
                       lw=0.5)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel(r"$\Delta t$ $(\Delta p/c_0)$")
         ax.set_ylabel(r"$|\omega^2_{meas} - \omega^2_{full,local}| / |\omega^2|$")
         ax.set_title(r"(c) leapfrog error (thin: $\propto \Delta t^2$)")

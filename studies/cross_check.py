@@ -1,4 +1,4 @@
-"""Study: every dispersion model's ω² measured on the time-domain solver (default run ≈ 3 min on 2 cores; ``--full`` ≈ 25 min).
+"""Study: every dispersion model's ω² measured on the time-domain solver (default run ≈ 2 min on 2 cores; ``--full`` ≈ 10 min).
 
 ``python -m studies.cross_check`` runs the ``lattice_mode`` scene (one eigenmode of a
 periodic lattice, measured ω² from a cos ωt / cosh γt fit) for a table of cases and
@@ -238,7 +238,7 @@ def case_table(*, full=False, kernels=DEFAULTS["kernels"], lattices=DEFAULTS["la
     Examples
     --------
     >>> len(case_table()), len(case_table(full=True))
-    (291, 1350)
+    (279, 1350)
     """
     kernels = _check_names("kernel", kernels, KERNELS)
     lattices = _check_names("lattice", lattices, LATTICES)
@@ -264,13 +264,16 @@ def case_table(*, full=False, kernels=DEFAULTS["kernels"], lattices=DEFAULTS["la
 
 def quick_table():
     """A representative subset of the table (runs in ≈ 15 s): the paper's point on the
-    square lattice (both branches, long wave and zone edge), a compressed hexagonal case,
-    a chain case with ε = 0.1 and the quintic and Wendland C2 kernels.
+    square lattice (both branches, mid k and zone edge, growing and oscillating), a
+    compressed hexagonal case (Wendland C2), a chain case with ε = 0.1, the quintic
+    kernel at h/Δp = 1.0 (a transverse |ω²| < 0.01 that needs the absolute floor) and a
+    slow stable mode (ω² = 0.0013, 0.1 period) among fast-growing ones (cubic spline,
+    h/Δp = 1.0, ε = 0).
 
     Examples
     --------
     >>> len(quick_table())
-    8
+    9
     """
     base = {"group": "table", "n": 4.0, **_PAPER}
     sq = {**base, "kernel": "cubic_spline", "lattice": "square", "cells": 8}
@@ -289,6 +292,8 @@ def quick_table():
         {**base, "kernel": "quintic", "lattice": "square", "cells": 8, "mode": "2,0",
          "mode_label": "mid x", "branch": "transverse", "h_over_dp": 1.0, "eps": 0.0,
          "rho_ratio": 1.05},
+        {**base, "kernel": "cubic_spline", "lattice": "square", "cells": 8, "mode": "1,0",
+         "mode_label": "long x", "branch": "transverse", "h_over_dp": 1.0, "eps": 0.0},
     ]
 
 
@@ -345,9 +350,15 @@ def branch_omega2(kvec, branch, *, kernel, lattice, h_over_dp, n, eps, rho_ratio
 
     Examples
     --------
-    >>> round(branch_omega2(np.array([np.pi, 0.0]), "longitudinal", kernel="cubic_spline",
-    ...       lattice="square", h_over_dp=1.3, n=4.0, eps=0.0, rho_ratio=0.95), 4)
-    -0.0106
+    At ε = 0 under tension R vanishes, so along x it is the k̂·D·k̂ model's value:
+
+    >>> kw = dict(kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4.0, eps=0.0,
+    ...           rho_ratio=0.95)
+    >>> w = branch_omega2(np.array([np.pi, 0.0]), "longitudinal", **kw)
+    >>> ref = dispersion.omega2(np.pi, model="longitudinal", direction=0.0,
+    ...                         mass=_mass("cubic_spline", "square", 1.3, 0.95), **kw)
+    >>> round(w, 4), bool(abs(w - float(ref)) < 1e-12)
+    (-0.0791, True)
     """
     kvec = np.asarray(kvec, float)
     kk = float(np.linalg.norm(kvec))
@@ -912,7 +923,7 @@ def _parser():
     p = argparse.ArgumentParser(
         prog="python -m studies.cross_check",
         description="Measure omega^2 of lattice eigenmodes on the time-domain solver and "
-                    "compare every dispersion model (default table ~3 min on 2 cores).")
+                    "compare every dispersion model (default ~2 min on 2 cores).")
     add_common_args(p, name="cross_check")
     p.add_argument("--table", choices=TABLES, default="default",
                    help="default: designed subset; full: the whole product; quick: 8 cases")
