@@ -1,4 +1,4 @@
-"""Benchmark: wall time of the cross-check's default table (≈ 2 min on 2 cores; ``--full`` ≈ 10 min).
+"""Benchmark: wall time of the cross-check's default table (≈ 2 min on 2 cores; ``--full`` ≈ 7 min).
 
     python -m benchmarks.bench_cross_check [--full] [--scheduler tcp://host:port]
 

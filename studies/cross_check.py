@@ -1,4 +1,4 @@
-"""Study: every dispersion model's ω² measured on the time-domain solver (default run ≈ 2 min on 2 cores; ``--full`` ≈ 10 min).
+"""Study: every dispersion model's ω² measured on the time-domain solver (default run ≈ 2 min on 2 cores; ``--full`` ≈ 7 min).
 
 ``python -m studies.cross_check`` runs the ``lattice_mode`` scene (one eigenmode of a
 periodic lattice, measured ω² from a cos ωt / cosh γt fit) for a table of cases and
@@ -933,6 +933,8 @@ def _parser():
     p.add_argument("--steps-per-period", type=int, default=DEFAULTS["steps_per_period"])
     p.add_argument("--periods", type=float, default=DEFAULTS["periods"])
     p.add_argument("--t-cap", type=float, default=DEFAULTS["t_cap"])
+    p.add_argument("--amplitude", type=float, default=DEFAULTS["amplitude"],
+                   help="seeded mode amplitude in dp (default 1e-5)")
     p.add_argument("--delta", type=float, default=DEFAULTS["delta"],
                    help="spot checks at eps_c (1 -/+ delta)")
     p.add_argument("--max-cases", type=int, default=None,
@@ -947,7 +949,7 @@ def main(argv=None):
     groups = tuple(g for g in args.groups.split(",") if g)
     _check_names("group", groups, GROUPS)
     _check_run_options(steps_per_period=args.steps_per_period, periods=args.periods,
-                       t_cap=args.t_cap, amplitude=DEFAULTS["amplitude"], delta=args.delta)
+                       t_cap=args.t_cap, amplitude=args.amplitude, delta=args.delta)
     check_scheduler(args.scheduler)
     if args.max_cases is not None:
         _check_int("--max-cases", args.max_cases, 1)
@@ -967,7 +969,8 @@ def main(argv=None):
         cases = cases[:_check_int("--max-cases", args.max_cases, 1)]
     print(f"{len(cases)} runs ({', '.join(groups)}; table {table})", file=sys.stderr)
     ds = compute(cases, steps_per_period=args.steps_per_period, periods=args.periods,
-                 t_cap=args.t_cap, scheduler=args.scheduler or "processes",
+                 t_cap=args.t_cap, amplitude=args.amplitude,
+                 scheduler=args.scheduler or "processes",
                  progress=not args.quiet)
     elapsed = time.perf_counter() - t0
     ds.attrs.update({"table": table, "groups": ",".join(groups), "elapsed_s": elapsed,
