@@ -50,9 +50,9 @@ from simulate.scenes.lattice_mode import lattice_positions, parse_mode, wavevect
 
 from ._common import add_common_args, atomic_to_netcdf, compute_chunks, output_dir, print_table
 
-__all__ = ["MODELS", "DEFAULTS", "REL_TOL", "ABS_TOL", "min_cells", "table_modes",
-           "case_table", "quick_table", "dt_cases", "spot_cases", "unstable_cases",
-           "run_case", "compute", "summarise", "dt_order", "main"]
+__all__ = ["ABS_TOL", "DEFAULTS", "MODELS", "REL_TOL", "case_table", "compute", "dt_cases",
+           "dt_order", "main", "min_cells", "quick_table", "run_case", "spot_cases",
+           "summarise", "table_modes", "unstable_cases"]
 
 #: Dispersion models compared (attrs ``omega2_<model>`` of the lattice_mode scene).
 MODELS = ("paper", "longitudinal", "full_frozen", "full_local")
@@ -161,7 +161,7 @@ def min_cells(kernel, lattice, h_over_dp):
         return DEFAULTS["chain_cells"]
     radius = dispersion.get_kernel(kernel).radius * h_over_dp * (1 + _SKIN)
     need = 2 * radius * (2 / np.sqrt(3) if lattice == "hexagonal" else 1.0)
-    c = int(math.floor(need + 1e-9)) + 1            # box strictly above twice the radius
+    c = math.floor(need + 1e-9) + 1                 # box strictly above twice the radius
     c += c % 2
     return max(c, 8)
 
@@ -425,7 +425,7 @@ def plan_run(case, *, steps_per_period, periods, t_cap):
     w_max, g_max = mode_extremes(**p)
     dt_max = min(0.5 / w_max, 0.5 * case["h_over_dp"] / c)
     t_max = min(float(t_cap), E_FOLDS_MAX / g_max if g_max > 0 else np.inf)
-    spp = max(int(steps_per_period), int(math.ceil(T / dt_max))) if np.isfinite(T) else 0
+    spp = max(int(steps_per_period), math.ceil(T / dt_max)) if np.isfinite(T) else 0
     per = float(periods)
     if np.isfinite(T) and per * T > t_max:
         per = math.floor(t_max / T * spp) / spp      # whole steps
@@ -512,7 +512,8 @@ def spot_cases(points=SPOT_POINTS, *, n=4.0, rho_ratio=0.95, delta=DEFAULTS["del
         kstar = np.asarray(ds.kvec_crit_branch.values[b])[:dim]
         cells, mode, kc = nearest_commensurate(kstar, lattice,
                                                cells_min=min_cells(kernel, lattice, h))
-        pars = dict(kernel=kernel, lattice=lattice, h_over_dp=h, n=n, rho_ratio=rho_ratio)
+        pars = {"kernel": kernel, "lattice": lattice, "h_over_dp": h, "n": n,
+                "rho_ratio": rho_ratio}
         e_k = eps_crit_at(kc, "longitudinal", **pars)
         for side, sign in (("below", -1), ("above", +1)):
             out.append({"group": "spot", **pars, "eps": e_k * (1 + sign * delta),
@@ -681,7 +682,7 @@ def to_dataset(rows, *, options):
              "kx": "1/dp", "ky": "1/dp", "wall_time": "s"}
     for v in ds.data_vars:
         for pre, u in units.items():
-            if v == pre or v.startswith(pre + "_") or v.startswith("abs_diff"):
+            if v == pre or v.startswith((pre + "_", "abs_diff")):
                 ds[v].attrs["units"] = "(c0/dp)^2" if v.startswith("abs_diff") else u
     ds.omega2_measured.attrs["long_name"] = "omega^2 fitted to the mode amplitude (cos/cosh)"
     ds.omega2_measured_dt0.attrs["long_name"] = ("measured omega^2 with the leapfrog's exact "
@@ -752,8 +753,8 @@ def compute(cases, *, steps_per_period=DEFAULTS["steps_per_period"],
         _check_names("lattice", c["lattice"], ("chain", "square", "hexagonal", "cubic"))
         _check_names("branch", c["branch"], ("longitudinal", "transverse"))
         parse_mode(c["mode"], dispersion.get_lattice(c["lattice"]).dim)
-    opts = dict(steps_per_period=steps_per_period, periods=periods, t_cap=t_cap,
-                amplitude=amplitude)
+    opts = {"steps_per_period": steps_per_period, "periods": periods, "t_cap": t_cap,
+            "amplitude": amplitude}
     rows = compute_chunks(_job, [{"case": c, "opts": opts} for c in cases],
                           scheduler=scheduler, progress=progress)
     return to_dataset(rows, options=opts)

@@ -85,10 +85,9 @@ def test_leapfrog_error_is_second_order():
     assert d["rel_err"][-1] > d["rel_err"][0] * 30    # sorted by dt: 8× dt, ≈ 64× the error
 
 
-@pytest.mark.slow
 def test_local_cluster_gives_the_same_numbers():
     """The same two cases on the local process pool and on a LocalCluster(2 workers)
-    give identical Datasets (wall-clock times aside)."""
+    give identical Datasets (wall-clock times aside).  ≈ 11 s, so not marked slow."""
     from distributed import Client, LocalCluster
 
     cases = cc.quick_table()[:2]
@@ -145,7 +144,7 @@ def test_cli_bad_input_raises_before_any_work(tmp_path, argv, needle):
 
 def test_cli_help():
     r = subprocess.run([sys.executable, "-m", "studies.cross_check", "--help"],
-                       capture_output=True, text=True, timeout=60)
+                       check=False, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "--scheduler" in r.stdout and "--full" in r.stdout
 
 
@@ -153,7 +152,7 @@ def test_cli_tiny_run(tmp_path):
     r = subprocess.run([sys.executable, "-m", "studies.cross_check", "--table", "quick",
                         "--groups", "table", "--max-cases", "2", "--scheduler", "sync",
                         "--quiet", "--out", str(tmp_path)],
-                       capture_output=True, text=True, timeout=120)
+                       check=False, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "full_local" in r.stdout
     with xr.open_dataset(tmp_path / "cross_check.nc", engine="scipy") as ds:
