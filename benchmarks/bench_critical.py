@@ -28,7 +28,7 @@ MODELS = ["paper", "longitudinal", "full"]
 def _load():
     try:
         import os
-        return "%.1f %.1f %.1f" % os.getloadavg()
+        return "{:.1f} {:.1f} {:.1f}".format(*os.getloadavg())
     except OSError:
         return "n/a"
 

@@ -451,7 +451,6 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
     if scan:                                           # K = every (direction, k)
         D0 = D0.reshape(pshape + (ndir * k_points,) + D0.shape[-2:])
         D1 = D1.reshape(pshape + (ndir * k_points,) + D1.shape[-2:])
-    lead = D0.shape[:-3]
     win = stable_window(D0, D1, symmetric=eng.symmetric)
     e_c, e_m, e_prev = win["eps_crit"], win["eps_max"], win["eps_prev"]     # (*lead, nbb)
     nbb = e_c.shape[-1]

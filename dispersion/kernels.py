@@ -233,7 +233,7 @@ def gaussian(truncate=3):
     >>> abs(float(g.sigma(2) * sp.pi) - 1) < 2e-4    # close to the untruncated 1/pi
     True
     """
-    return make_kernel(sp.exp(-q**2), truncate, name=f"gaussian" if truncate == 3 else
+    return make_kernel(sp.exp(-q**2), truncate, name="gaussian" if truncate == 3 else
                        f"gaussian_{sp.nsimplify(truncate)}",
                        reference="Monaghan 2000 eq. (3.23), truncated and renormalised")
 
@@ -249,7 +249,7 @@ KERNELS = {
 }
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _named(name):
     return KERNELS[name]()
 

@@ -101,7 +101,6 @@ def lattice_sums(kvec, offsets, tables) -> LatticeSums:
     omc = 2.0 * np.sin(0.5 * phase) ** 2          # = 1 − cos, without cancellation at small k
     sn = np.sin(phase)
     Np, M = tables["W"].shape
-    d = offsets.shape[1]
 
     def contract(trig, tab):
         flat = tab.reshape(Np, M, -1)

@@ -19,8 +19,15 @@ import xarray as xr
 import dispersion
 from dispersion.critical import check_critical_args
 
-from ._common import (add_common_args, atomic_to_netcdf, compute_chunks, float_range,
-                      output_dir, print_table, split)
+from ._common import (
+    add_common_args,
+    atomic_to_netcdf,
+    compute_chunks,
+    float_range,
+    output_dir,
+    print_table,
+    split,
+)
 
 __all__ = ["compute", "main", "paper_table", "DEFAULTS"]
 

@@ -28,7 +28,12 @@ __all__ = ["compute", "main"]
 K_LONG = 0.01          # wavenumber of the long-wavelength comparison (1/Δp)
 
 
-def compute(*, h_over_dp=np.linspace(1.0, 1.6, 7), n=np.arange(1.0, 9.0), rho_ratio=0.95,
+#: default grids (tuples: immutable defaults)
+_H_DEFAULT = tuple(np.linspace(1.0, 1.6, 7))
+_N_DEFAULT = tuple(np.arange(1.0, 9.0))
+
+
+def compute(*, h_over_dp=_H_DEFAULT, n=_N_DEFAULT, rho_ratio=0.95,
             eps=0.2) -> xr.Dataset:
     """Limit formulas vs lattice sums on the (h_over_dp, n) grid.
 

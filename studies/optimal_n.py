@@ -20,8 +20,14 @@ import dispersion
 from dispersion import limits
 from dispersion.critical import check_critical_args
 
-from ._common import (add_common_args, atomic_to_netcdf, compute_chunks, float_range,
-                      output_dir, print_table)
+from ._common import (
+    add_common_args,
+    atomic_to_netcdf,
+    compute_chunks,
+    float_range,
+    output_dir,
+    print_table,
+)
 
 __all__ = ["compute", "main"]
 
@@ -30,8 +36,13 @@ def _job(**kw):
     return dispersion.critical_eps(**kw)
 
 
+#: default grids (tuples: immutable defaults)
+_H_DEFAULT = tuple(np.linspace(1.0, 1.6, 7))
+_N_DEFAULT = tuple(np.arange(1.0, 9.0))
+
+
 def compute(*, kernel=("cubic_spline", "quintic", "wendland_c2", "gaussian"),
-            h_over_dp=np.linspace(1.0, 1.6, 7), n=np.arange(1.0, 9.0), rho_ratio=0.95,
+            h_over_dp=_H_DEFAULT, n=_N_DEFAULT, rho_ratio=0.95,
             model="longitudinal", k_points=48, n_directions=5, refine_iters=20,
             scheduler=None, progress=True) -> xr.Dataset:
     """ε_c(n), the cost at ε_c, G(n), and the best n per (kernel, h/Δp).

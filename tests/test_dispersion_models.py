@@ -17,7 +17,6 @@ import math
 import numpy as np
 import pytest
 
-import dispersion
 from dispersion import omega2
 
 # The paper's parameters (section 3): h = 1.3Δp, n = 4, ε = 0.2, ρ̄ = 0.95ρ₀, γ = 7, square.

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import quad
 
 import dispersion
@@ -191,7 +192,10 @@ def _psi_integral(kernel, h, n, dim):
     ker = dispersion.get_kernel(kernel)
     Wdp = float(ker.W(1.0, h, dim=dim))
     S = {1: 2.0, 2: 2 * math.pi, 3: 4 * math.pi}[dim]
-    f = lambda r: float(ker.W(r, h, dim=dim)) ** (n + 1) / ((n + 1) * Wdp**n) * S * r ** (dim - 1)
+
+    def f(r):
+        return float(ker.W(r, h, dim=dim)) ** (n + 1) / ((n + 1) * Wdp**n) * S * r ** (dim - 1)
+
     return quad(f, 0, ker.radius * h, limit=200, epsabs=1e-14, points=[h, 2 * h])[0]
 
 
