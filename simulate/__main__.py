@@ -29,7 +29,8 @@ def build_parser(scene):
     p = argparse.ArgumentParser(prog=f"python -m simulate {scene}",
                                 description=(mod.__doc__ or "").strip().splitlines()[0])
     for f in dataclasses.fields(mod.Params):
-        typ = {bool: _bool, int: int, float: float}.get(type(f.default), str)
+        typ = f.metadata.get("type") or {bool: _bool, int: int, float: float}.get(
+            type(f.default), str)
         p.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=typ, default=f.default,
                        help=f"{f.metadata.get('help', '')} (default: {f.default!r})")
     p.add_argument("--out", default=None, help="netCDF output file (written atomically)")

@@ -15,7 +15,22 @@ from .kernel_eval import PairKernel
 from .neighbours import VerletList
 from .terms import STAGES, Context, Term, pair_acceleration
 
-__all__ = ["Model"]
+__all__ = ["Model", "search_radius"]
+
+
+def search_radius(support, skin):
+    """Radius of a :class:`Model`'s neighbour search: the kernel support κ h_max plus the
+    Verlet skin ``skin`` × support (the same arithmetic as :meth:`Model.pairs`).
+
+    A periodic box must be longer than twice this in every direction
+    (:func:`~simulate.neighbours.find_pairs` rejects an ambiguous minimum image).
+
+    Examples
+    --------
+    >>> round(search_radius(3.0 * 1.3, 0.05), 12)      # quintic at h/Δp = 1.3
+    4.095
+    """
+    return support + skin * support
 
 
 @dataclass(frozen=True)
@@ -34,7 +49,8 @@ class Model:
         None: h is the state's field (fixed).  A number η: h_a = η (m_a/ρ_a)^{1/d}
         (variable h), with the symmetric pair kernel W(r_ab, (h_a + h_b)/2).
     skin : float
-        Verlet-list skin in units of the initial max h (0: search every evaluation).
+        Verlet-list skin as a fraction of the kernel support κ h_max (0: search every
+        evaluation); the search radius is :func:`search_radius`.
     backend : {"kdtree", "cells"}
     """
 
@@ -83,9 +99,14 @@ class Model:
         """Forget the Verlet list (call before reusing the model on a new run)."""
         self._cache["verlet"] = None
 
+    def search_radius(self, h_max):
+        """Neighbour-search radius at largest smoothing length ``h_max`` (support + skin)."""
+        return search_radius(self.pair_kernel.radius * float(h_max), self.skin)
+
     def pairs(self, x, radius, box):
         vl = self._cache["verlet"]
         if vl is None:
+            # searches at radius + skin × radius = search_radius(radius, self.skin)
             vl = VerletList(skin=self.skin * radius, backend=self.backend)
             self._cache["verlet"] = vl
         return vl.pairs(x, radius, box=box)

@@ -162,6 +162,11 @@ class VerletList:
         self._radius = None
         self.searches = 0
 
+    @property
+    def radius(self):
+        """Radius of the last search (search radius + skin), None before the first."""
+        return self._radius
+
     def pairs(self, x, radius, *, box=None):
         """Candidate pairs (i, j) containing every pair closer than ``radius``."""
         if self._x0 is not None and self._x0.shape == x.shape and radius <= self._radius:

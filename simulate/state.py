@@ -75,7 +75,7 @@ class State:
     def dim(self) -> int:
         return self.fields["x"].shape[1]
 
-    def replace(self, *, t=None, **arrays) -> "State":
+    def replace(self, *, t=None, **arrays) -> State:
         """A new State with some fields (and/or t) replaced."""
         f = dict(self.fields)
         f.update(arrays)

@@ -135,13 +135,13 @@ def xsph_velocity(v, m, rho, W, i, j, *, eps_x=0.5):
     return v + scatter_vec(i, j, m[j][None, :] * w, -m[i][None, :] * w, m.shape[0])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _u_expr(eos_name):
     e = get_eos(eos_name)
     return sp.integrate(e.expr / _rho_sym**2, _rho_sym)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _u_fn(eos_name):
     from dispersion.eos import c0, gamma, rho0
     return sp.lambdify((_rho_sym, rho0, c0, gamma), _u_expr(eos_name), "numpy")

@@ -12,14 +12,20 @@ import importlib
 from dataclasses import dataclass, field
 
 __all__ = ["SCENES", "Built", "get_scene", "make_params", "param", "check_positive",
-           "check_choice", "check_nonneg"]
+           "check_choice", "check_nonneg", "check_optional_positive"]
 
 SCENES = ("lattice_mode", "disk", "expansion_1d")
 
 
-def param(default, help):
-    """A Params field with its help text (units, meaning) for the command line."""
-    return field(default=default, metadata={"help": help})
+def param(default, help, *, type=None):
+    """A Params field with its help text (units, meaning) for the command line.
+
+    ``type`` is the command-line type of an optional field whose default is None.
+    """
+    meta = {"help": help}
+    if type is not None:
+        meta["type"] = type
+    return field(default=default, metadata=meta)
 
 
 @dataclass(frozen=True)
@@ -81,6 +87,11 @@ def check_nonneg(p, *names):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0 \
                 or v == float("inf"):
             raise ValueError(f"{n} must be a finite number >= 0, got {v!r}")
+
+
+def check_optional_positive(p, *names):
+    """None, or a positive finite number."""
+    check_positive(p, *[n for n in names if getattr(p, n) is not None])
 
 
 def check_choice(p, name, choices):

@@ -24,8 +24,7 @@ import numpy as np
 from ..analysis import clumping_fraction
 from ..model import Model
 from ..state import State
-from ..terms import (XSPH, ContinuityDensity, EquationOfState, Momentum, SummationDensity,
-                     Viscosity)
+from ..terms import XSPH, ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
 from . import Built, check_choice, check_nonneg, check_positive, param
 
 __all__ = ["Params", "build"]

@@ -23,29 +23,63 @@ engine.  With ``continuity`` the initial ρ is the summation density of the
 displaced lattice (consistent with the positions to all orders), then (3.2)
 is integrated.
 
-Run length ``periods`` is in periods 2π/ω (ω² > 0) or e-folding times 1/γ
-(ω² < 0) of the predicted mode; dt = that time / ``steps_per_period``.  The
-leapfrog's error in ω² is O(dt²).
+Box size: the neighbour search looks out to the kernel support plus the Verlet
+skin (:func:`simulate.model.search_radius`, skin ``SKIN`` = 5 % of the support),
+and the periodic box must be longer than twice that; :func:`min_cells` gives
+the smallest ``cells``, and smaller boxes are rejected before any work.
+
+Time step and run length.  The run lasts ``periods`` periods 2π/ω (ω² > 0) or
+e-folding times 1/γ (ω² < 0) of the predicted mode, or ``t_end`` if given
+(which overrides ``periods``).  The step is the mode's time / ``steps_per_period``
+but at most ``dt_max``, whose default is the stable bound of the lattice's
+fastest mode, 0.5 min(2/ω_max, h/c̄): half the leapfrog's limit ω dt < 2 for the
+largest Re ω² over the box's commensurate k (all branches), and half the
+solver's CFL bound h/c̄ at the lattice density (:func:`simulate.solver.cfl_bound`,
+Courant number 1).  The run is then split into whole equal steps (dt = t_end /
+ceil(t_end/dt_target), so dt never exceeds the target by more than 1e-9
+relative; a capped run keeps dt = dt_target and stops after the whole steps
+that fit in the cap).  A null mode (|ω²| ≤ ``NULL_OMEGA2_REL`` × the lattice's largest
+|ω²|, e.g. chain, Wendland C2, h/Δp = 1.5, ε = 0, k = π: ω² ≈ 1e-33) has no
+period: it needs ``t_end``.
+
+Round-off (~1e-16 Δp) seeds every mode of the box, so the run is capped at
+``max_efold`` (default 12) e-folding times of the lattice's fastest-growing
+commensurate mode, 12/γ_max: the seeds stay below ~1e-10 Δp, far under the
+1e-5 Δp seeded mode.  (Cubic spline, h/Δp = 1.0, ε = 0: two periods of the
+longest 32-particle chain wave last ~45 e-foldings and go nonlinear.)  A cap that shortens
+the run warns (:class:`RunCappedWarning`) and is recorded in attrs
+(``t_end_requested``, ``t_cap``, ``run_capped``).  The leapfrog's error in ω² is
+O(dt²).
 """
 from __future__ import annotations
 
+import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
+import xarray as xr
 
 import dispersion
 
 from ..analysis import fit_omega2
-from ..model import Model
+from ..model import Model, search_radius
 from ..neighbours import minimum_image
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity
-from . import Built, check_choice, check_nonneg, check_positive, param
+from . import Built, check_choice, check_nonneg, check_optional_positive, check_positive, param
 
-__all__ = ["Params", "build", "lattice_positions", "parse_mode", "wavevector"]
+__all__ = ["Params", "RunCappedWarning", "build", "commensurate_kvectors", "lattice_extremes",
+           "lattice_positions", "min_cells", "parse_mode", "plan_run", "wavevector"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
-SKIN = 0.05          # Verlet skin, fraction of the search radius
+SKIN = 0.05          # Verlet skin, fraction of the kernel support (Model(skin=SKIN))
+DT_SAFETY = 0.5      # default dt_max = DT_SAFETY x min(2/omega_max, h/c)
+NULL_OMEGA2_REL = 1e-10   # |omega^2| <= this x max|omega^2| of the lattice: a null mode
+
+
+class RunCappedWarning(RuntimeWarning):
+    """The run was shortened to ``max_efold`` e-foldings of the fastest-growing mode."""
 
 
 @dataclass(frozen=True)
@@ -67,6 +101,12 @@ class Params:
     amplitude: float = param(1e-5, "mode amplitude A (units of dp)")
     periods: float = param(2.0, "run length in periods (or e-folding times) of the mode")
     steps_per_period: int = param(200, "time steps per period (or e-folding time)")
+    t_end: float | None = param(None, "run length (dp/c0); overrides periods (a null mode "
+                                "needs it)", type=float)
+    dt_max: float | None = param(None, "largest time step (dp/c0); None: 0.5 min(2/omega_max, "
+                                 "h/c) of the lattice's fastest mode", type=float)
+    max_efold: float = param(12.0, "run at most this many e-foldings of the fastest-growing "
+                             "commensurate lattice mode (inf: no cap)")
     density: str = param("summation", "summation or continuity (3.2)")
     integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
     snapshots: int = param(4, "number of snapshot intervals")
@@ -128,22 +168,159 @@ def _direction(kvec):
     return kvec / np.linalg.norm(kvec)
 
 
+def _short_side(lattice):
+    """Shortest box side per ``cells`` (the hexagonal rows are √3/2 Δp apart)."""
+    return np.sqrt(3) / 2 if lattice == "hexagonal" else 1.0
+
+
+def min_cells(lattice, kernel, h_over_dp):
+    """Smallest ``cells`` whose periodic box exceeds twice the neighbour-search radius.
+
+    The radius is the kernel support κh plus the Verlet skin (:func:`search_radius`
+    with ``SKIN``), exactly what the scene's Model searches; hexagonal boxes are even.
+
+    Examples
+    --------
+    >>> min_cells("square", "quintic", 1.3), min_cells("hexagonal", "quintic", 1.5)
+    (9, 12)
+    """
+    r = search_radius(dispersion.get_kernel(kernel).radius * h_over_dp, SKIN)
+    c = math.floor(2 * r / _short_side(lattice)) + 1
+    return c + c % 2 if lattice == "hexagonal" else c
+
+
 def validate(p: Params):
     check_choice(p, "lattice", LATTICES)
     check_choice(p, "density", ("summation", "continuity"))
     check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
     check_positive(p, "h_over_dp", "rho_ratio", "gamma", "amplitude", "periods")
+    check_optional_positive(p, "t_end", "dt_max")
     check_nonneg(p, "eps", "n")
+    v = p.max_efold
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+        raise ValueError(f"max_efold must be a positive number (inf: no cap), got {v!r}")
     for name in ("cells", "steps_per_period", "snapshots"):
         v = getattr(p, name)
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
     kern = dispersion.get_kernel(p.kernel)
-    need = 2 * kern.radius * p.h_over_dp * (1 + SKIN)       # search radius incl. the skin
-    if p.cells * (np.sqrt(3) / 2 if p.lattice == "hexagonal" else 1.0) <= need:
-        raise ValueError(f"cells={p.cells!r} is too small: the periodic box must exceed twice "
-                         f"the search radius {need / 2:g} dp (kernel support "
-                         f"{kern.radius * p.h_over_dp:g} dp plus the Verlet skin)")
+    support = kern.radius * p.h_over_dp
+    r = search_radius(support, SKIN)
+    if p.cells * _short_side(p.lattice) <= 2 * r:
+        raise ValueError(
+            f"cells={p.cells!r} is too small for kernel {p.kernel!r} at h_over_dp="
+            f"{p.h_over_dp!r} on the {p.lattice} lattice: the periodic box "
+            f"({p.cells * _short_side(p.lattice):.4g} dp) must exceed twice the neighbour-"
+            f"search radius {r:.4g} dp (support {support:.4g} dp + Verlet skin {SKIN:g} x "
+            f"support); need cells >= {min_cells(p.lattice, p.kernel, p.h_over_dp)}")
+
+
+def commensurate_kvectors(lattice, cells):
+    """Every distinct non-zero wavevector of the periodic box, (M, d) in 1/Δp.
+
+    k = 2π (i/L_x, j/L_y[, l/L_z]) with each index in a window of ``cells``
+    consecutive integers centred on 0: one representative per class modulo the
+    reciprocal lattice (for the hexagonal supercell too), so M = N − 1.
+
+    Examples
+    --------
+    >>> commensurate_kvectors("square", 4).shape
+    (15, 2)
+    """
+    dim = dispersion.get_lattice(lattice).dim
+    box = np.asarray(lattice_positions(lattice, cells)[1], float)
+    idx = np.arange(cells) - (cells - 1) // 2
+    grid = np.stack(np.meshgrid(*[idx] * dim, indexing="ij"), -1).reshape(-1, dim)
+    grid = grid[np.any(grid != 0, axis=1)]
+    return 2 * np.pi * grid / box
+
+
+def lattice_extremes(p: Params, *, mass):
+    """(ω_max, γ_max, largest |ω²|) over the box's commensurate k: every branch of
+    the full D(k) (R local or frozen as ``p.local_R``), in one vectorised call.
+
+    ω_max = √max(Re ω², 0) bounds the stable leapfrog step (ω dt < 2); γ_max =
+    max |Im √ω²| is the fastest growth that round-off seeds.  The distinct |k| and
+    directions go to :func:`dispersion.omega2` as its (k, direction) grid and each
+    wavevector's entry is gathered from it.
+    """
+    kv = commensurate_kvectors(p.lattice, p.cells)
+    dim = kv.shape[1]
+    kk = np.linalg.norm(kv, axis=1)
+    k_u, k_i = np.unique(kk, return_inverse=True)
+    if dim == 1:
+        dirs = np.where(kv[:, 0] > 0, 0.0, np.pi)
+    elif dim == 2:
+        dirs = np.arctan2(kv[:, 1], kv[:, 0])
+    else:
+        dirs = kv / kk[:, None]
+    d_u, d_i = np.unique(dirs, axis=0, return_inverse=True)
+    w2 = dispersion.omega2(k_u, kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp,
+                           n=p.n, eps=p.eps, rho_ratio=p.rho_ratio, direction=d_u,
+                           gamma=p.gamma, positive_term=p.positive_term, mass=mass,
+                           model="full", local_R=p.local_R)
+    w2 = np.asarray(w2.isel(k=xr.DataArray(k_i.reshape(-1), dims="q"),
+                            direction=xr.DataArray(d_i.reshape(-1), dims="q")).values)
+    w2 = w2.astype(complex)
+    omega_max = float(np.sqrt(max(float(np.max(w2.real)), 0.0)))
+    growth_max = float(np.max(np.abs(np.sqrt(w2).imag)))
+    return omega_max, growth_max, float(np.max(np.abs(w2)))
+
+
+def plan_run(p: Params, omega2, *, omega_max, growth_max, omega2_scale, sound_speed):
+    """Time step and run length of the seeded mode (ω² = ``omega2``).
+
+    Returns a dict: ``T`` (period or e-folding time, inf for a null mode), ``dt``,
+    ``steps``, ``t_end``, ``t_end_requested``, ``dt_max`` (the bound used),
+    ``dt_limited`` (dt_max shortened T/steps_per_period), ``t_cap``
+    (max_efold/γ_max, inf without growing modes) and ``run_capped``.  Raises
+    ValueError for a null mode without ``t_end``.
+
+    Examples
+    --------
+    A slow mode (ω² = 0.01, T = 62.8) among fast ones (ω_max = 2, c̄ = 1, h = 1.3):
+    dt_max = 0.5 min(2/2, 1.3/1) = 0.5 bounds T/100; with growing modes (γ_max = 0.2)
+    the two periods are cut to 12/0.2 = 60.
+
+    >>> kw = dict(omega_max=2.0, omega2_scale=4.0, sound_speed=1.0)
+    >>> r = plan_run(Params(periods=2.0, steps_per_period=100), 0.01, growth_max=0.0, **kw)
+    >>> r["dt_max"], r["dt_limited"], r["steps"], r["dt"] <= 0.5, r["run_capped"]
+    (0.5, True, 252, True, False)
+    >>> r = plan_run(Params(periods=2.0, steps_per_period=100), 0.01, growth_max=0.2, **kw)
+    >>> r["run_capped"], round(r["t_end"], 12), r["steps"]
+    (True, 60.0, 120)
+    """
+    null = abs(omega2) <= NULL_OMEGA2_REL * omega2_scale
+    if null:
+        T = np.inf
+    else:
+        T = 2 * np.pi / np.sqrt(omega2) if omega2 > 0 else 1.0 / np.sqrt(-omega2)
+    stable = DT_SAFETY * min(2.0 / omega_max if omega_max > 0 else np.inf,
+                             p.h_over_dp / sound_speed)
+    dt_max = stable if p.dt_max is None else float(p.dt_max)
+    if p.t_end is not None:
+        t_req = float(p.t_end)
+    elif null:
+        raise ValueError(
+            f"mode={p.mode!r} ({p.branch}) of the {p.lattice} lattice is a null mode: "
+            f"omega^2 = {omega2:.3g} (|omega^2| <= {NULL_OMEGA2_REL:g} x {omega2_scale:.3g}, "
+            f"the lattice's largest), so periods={p.periods!r} of it never end; give t_end "
+            f"(units dp/c0) to run it for a fixed time")
+    else:
+        t_req = p.periods * T
+    dt_target = min(T / p.steps_per_period, dt_max)
+    t_cap = p.max_efold / growth_max if growth_max > 0 else np.inf
+    capped = bool(t_req > t_cap)
+    if capped:              # the cap shortens the run (whole steps), never the step
+        steps = max(1, math.floor(t_cap / dt_target * (1 + 1e-9)))
+        dt = min(dt_target, t_cap)
+    else:                   # whole equal steps no longer than the target
+        steps = max(1, math.ceil(t_req / dt_target * (1 - 1e-9)))
+        dt = t_req / steps
+    return {"T": float(T), "dt": float(dt), "steps": int(steps), "t_end": float(steps * dt),
+            "t_end_requested": float(t_req), "dt_max": float(dt_max),
+            "dt_limited": bool(dt_max < T / p.steps_per_period), "t_cap": float(t_cap),
+            "run_capped": capped}
 
 
 def _branch_index(p, pol, khat):
@@ -202,9 +379,17 @@ def build(p: Params) -> Built:
                                      rho_ratio=p.rho_ratio)
     X, b, pred, kk, direction = predictions(p, kvec, mass)
     w2 = pred["omega2_full_local" if p.local_R else "omega2_full_frozen"]
-    T = 2 * np.pi / np.sqrt(w2) if w2 > 0 else 1.0 / np.sqrt(-w2)
-    dt = T / p.steps_per_period
-    t_end = p.periods * T
+    omega_max, growth_max, w2_scale = lattice_extremes(p, mass=mass)
+    c_bar = float(np.sqrt(dispersion.get_eos("tait").sound_speed2(p.rho_ratio, gamma=p.gamma)))
+    plan = plan_run(p, w2, omega_max=omega_max, growth_max=growth_max, omega2_scale=w2_scale,
+                    sound_speed=c_bar)
+    dt, t_end, T = plan["dt"], plan["t_end"], plan["T"]
+    if plan["run_capped"]:
+        warnings.warn(
+            f"lattice_mode: run shortened from t_end={plan['t_end_requested']:.6g} to "
+            f"{t_end:.6g} dp/c0, max_efold={p.max_efold:g} e-foldings of the fastest-growing "
+            f"lattice mode (growth rate {growth_max:.4g} c0/dp): round-off-seeded modes "
+            f"would otherwise go nonlinear", RunCappedWarning, stacklevel=2)
     phase = r0 @ kvec
     shape_fn = np.cos(phase)
     xi = p.amplitude * shape_fn[:, None] * X[None, :]
@@ -231,8 +416,13 @@ def build(p: Params) -> Built:
         disp = minimum_image(state.x - r0, box)
         return {"mode_amplitude": float(np.sum((disp @ X) * shape_fn) / norm)}
 
-    run = {"integrator": p.integrator, "dt": dt, "t_end": t_end,
-           "snapshot_times": np.linspace(0, t_end, p.snapshots + 1)}
+    if plan["steps"] >= p.snapshots:
+        # snapshots on whole steps: every step is dt (the finite-difference ω² needs it)
+        snap_times = np.round(np.linspace(0, plan["steps"], p.snapshots + 1)) * dt
+        snap_times[-1] = t_end
+    else:                   # fewer steps than snapshots: the solver subdivides to land
+        snap_times = np.linspace(0, t_end, p.snapshots + 1)
+    run = {"integrator": p.integrator, "dt": dt, "t_end": t_end, "snapshot_times": snap_times}
 
     def finish(ds):
         t = ds.step_time.values
@@ -253,5 +443,12 @@ def build(p: Params) -> Built:
                     r0 if dim > 1 else r0[:, 0])
         return ds
 
-    return Built(state, model, run, amplitude, finish,
-                 {"n_particles": N, "mode_index": np.asarray(mode, np.int32)})
+    attrs = {"n_particles": N, "mode_index": np.asarray(mode, np.int32),
+             "mode_time": T, "periods_run": t_end / T if np.isfinite(T) else 0.0,
+             "steps_planned": np.int32(plan["steps"]), "dt_max": plan["dt_max"],
+             "dt_limited": np.int32(plan["dt_limited"]), "omega_max_lattice": omega_max,
+             "growth_max_lattice": growth_max, "max_efold": float(p.max_efold),
+             "t_cap": plan["t_cap"], "t_end_requested": plan["t_end_requested"],
+             "run_capped": np.int32(plan["run_capped"]), "search_radius":
+             search_radius(dispersion.get_kernel(p.kernel).radius * p.h_over_dp, SKIN)}
+    return Built(state, model, run, amplitude, finish, attrs)
