@@ -1,5 +1,4 @@
 """Solver core: neighbour search, conservation, health checks, input checks, smoke runs."""
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,8 +12,15 @@ from simulate.model import Model
 from simulate.neighbours import find_pairs
 from simulate.solver import SimulationError, integrate
 from simulate.state import State
-from simulate.terms import (ContinuityDensity, EquationOfState, Momentum, SummationDensity,
-                            Term, Viscosity, get_term)
+from simulate.terms import (
+    ContinuityDensity,
+    EquationOfState,
+    Momentum,
+    SummationDensity,
+    Term,
+    Viscosity,
+    get_term,
+)
 
 
 @pytest.mark.parametrize("box", [None, [7.0, 5.5]])
