@@ -34,11 +34,12 @@ longer than 63 Δp/c₀.  Writes ``cross_check.nc`` and the parity plot
 from __future__ import annotations
 
 import argparse
-import functools
+import dataclasses
 import itertools
 import math
 import sys
 import time
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
@@ -46,6 +47,7 @@ import xarray as xr
 
 import dispersion
 import simulate
+from simulate.scenes import lattice_mode
 from simulate.scenes.lattice_mode import lattice_positions, parse_mode, wavevector
 
 from ._common import add_common_args, atomic_to_netcdf, compute_chunks, output_dir, print_table
@@ -58,8 +60,6 @@ __all__ = ["ABS_TOL", "DEFAULTS", "MODELS", "REL_TOL", "case_table", "compute", 
 MODELS = ("paper", "longitudinal", "full_frozen", "full_local")
 #: The integrator whose error the ``dt`` group measures (appendix A4–A8), pinned.
 INTEGRATOR = "leapfrog"
-#: |ω²| below this is a null mode the scene cannot run (its period is infinite).
-NULL_OMEGA2 = 1e-10
 #: One-branch models describe only the longitudinal branch.
 ONE_BRANCH = ("paper", "longitudinal")
 KERNELS = ("cubic_spline", "quintic", "wendland_c2")
@@ -140,17 +140,12 @@ def _check_run_options(*, steps_per_period, periods, t_cap, amplitude, delta):
 # --------------------------------------------------------------------------------------
 # the case table
 # --------------------------------------------------------------------------------------
-#: Verlet-list skin of the lattice_mode scene's neighbour search (its Model(skin=0.05)):
-#: the box must exceed twice the support × (1 + skin), which the scene does not check.
-_SKIN = 0.05
-
-
 def min_cells(kernel, lattice, h_over_dp):
-    """Smallest even box (particles per side) whose period exceeds twice the neighbour
-    search radius (kernel support × (1 + skin)).
-
-    2D boxes are at least 8 so that several commensurate k lie between the longest wave
-    and the zone edge.
+    """The study's box (particles per side): the scene's smallest box
+    (:func:`simulate.scenes.lattice_mode.min_cells`, twice the neighbour-search radius
+    with the Verlet skin), made even and at least 8 in 2D so that several commensurate
+    k lie between the longest wave and the zone edge; the chain is always
+    ``DEFAULTS["chain_cells"]`` long (cheap, so long wavelengths reach far).
 
     Examples
     --------
@@ -159,11 +154,8 @@ def min_cells(kernel, lattice, h_over_dp):
     """
     if lattice == "chain":
         return DEFAULTS["chain_cells"]
-    radius = dispersion.get_kernel(kernel).radius * h_over_dp * (1 + _SKIN)
-    need = 2 * radius * (2 / np.sqrt(3) if lattice == "hexagonal" else 1.0)
-    c = math.floor(need + 1e-9) + 1                 # box strictly above twice the radius
-    c += c % 2
-    return max(c, 8)
+    c = lattice_mode.min_cells(lattice, kernel, h_over_dp)
+    return max(c + c % 2, 8)
 
 
 def table_modes(lattice, cells, *, reduced=False):
@@ -321,7 +313,7 @@ def dt_cases(steps=DEFAULTS["dt_steps"]):
 
 
 # --------------------------------------------------------------------------------------
-# predictions used to plan the runs and to place the spot checks
+# predictions used to place the spot checks
 # --------------------------------------------------------------------------------------
 def _box(lattice, cells):
     return lattice_positions(lattice, cells)[1]
@@ -346,7 +338,8 @@ def _mass(kernel, lattice, h, rho):
 def branch_omega2(kvec, branch, *, kernel, lattice, h_over_dp, n, eps, rho_ratio,
                   local_R=True):
     """ω² (real part) of the ``longitudinal``/``transverse`` eigenvalue of D(k), chosen
-    as the lattice_mode scene chooses it (largest/smallest |Re X · k̂|).
+    by the lattice_mode scene's :func:`~simulate.scenes.lattice_mode.branch_index`
+    (largest/smallest |Re X · k̂|).
 
     Examples
     --------
@@ -366,71 +359,8 @@ def branch_omega2(kvec, branch, *, kernel, lattice, h_over_dp, n, eps, rho_ratio
                           eps=eps, rho_ratio=rho_ratio, direction=_angle(kvec),
                           local_R=local_R, mass=_mass(kernel, lattice, h_over_dp, rho_ratio))
     w = np.asarray(md.omega2.values).reshape(-1)
-    if w.size == 1:
-        return float(np.real(w[0]))
-    pol = np.real(np.asarray(md.polarisation.values)).reshape(w.size, -1)
-    proj = np.abs(pol @ (kvec / kk))
-    b = int(np.argmax(proj) if branch == "longitudinal" else np.argmin(proj))
-    return float(np.real(w[b]))
-
-
-@functools.lru_cache(maxsize=256)
-def mode_extremes(kernel, lattice, h_over_dp, n, eps, rho_ratio):
-    """(ω_max, γ_max): the largest frequency √max Re ω² and the largest growth rate
-    √max(−Re ω²) of the lattice (full model, R local) on a polar k grid over and beyond
-    the Brillouin zone.  ω_max bounds the stable step; γ_max says how fast round-off
-    seeds of other modes grow into the measurement.
-
-    Examples
-    --------
-    >>> w, g = mode_extremes("cubic_spline", "square", 1.3, 4.0, 0.2, 0.95)
-    >>> 0.5 < w < 2.0, round(g, 2)
-    (True, 0.15)
-    """
-    dirs = 0.0 if lattice == "chain" else np.linspace(0.0, np.pi, 7)
-    w = np.real(dispersion.omega2(np.linspace(0.1, 5.5, 28), kernel=kernel, lattice=lattice,
-                                  h_over_dp=h_over_dp, n=n, eps=eps, rho_ratio=rho_ratio,
-                                  direction=dirs, model="full", local_R=True,
-                                  mass=_mass(kernel, lattice, h_over_dp, rho_ratio)).values)
-    return (float(np.sqrt(max(float(np.max(w)), 1e-12))),
-            float(np.sqrt(max(-float(np.min(w)), 0.0))))
-
-
-#: Most e-folding times of the fastest-growing lattice mode a run may last: round-off
-#: (~1e-15 dp) seeds every mode, and after 12 e-foldings it is still ~1e-10 dp, far
-#: below the 1e-5 dp seeded mode and linear.  (A 120 dp/c0 run of a slow stable mode
-#: among unstable ones — cubic spline, h = 1.0, eps = 0 — otherwise goes nonlinear.)
-E_FOLDS_MAX = 12.0
-
-
-def plan_run(case, *, steps_per_period, periods, t_cap):
-    """Steps per period and periods actually run, with the predicted ω² and mode time T.
-
-    At least ``steps_per_period``, but the step also stays below 0.5/ω_max and
-    0.5 h/c (a slow mode's T/steps would exceed the stable step of the fast ones); the
-    run stops at ``t_cap`` and at ``E_FOLDS_MAX``/γ_max (so round-off-seeded unstable
-    modes stay linear and small).  A near-zero |ω²| then runs less than one period: the
-    fit of a cos ωt arc still resolves ω² far better than 1e-4.
-
-    Returns
-    -------
-    dict with ``steps_per_period``, ``periods``, ``omega2`` (predicted, full R local),
-    ``T``, ``omega_max``, ``growth_max`` and ``t_max`` (the duration cap applied).
-    """
-    p = {k: case[k] for k in ("kernel", "lattice", "h_over_dp", "n", "eps", "rho_ratio")}
-    kvec = _kvec(case["lattice"], case["cells"], case["mode"])
-    w2 = branch_omega2(kvec, case["branch"], **p)
-    T = 2 * np.pi / np.sqrt(w2) if w2 > 0 else 1.0 / np.sqrt(-w2) if w2 < 0 else np.inf
-    c = case["rho_ratio"] ** 3.0                     # Tait γ = 7, c₀ = 1: c = ρ̄^((γ−1)/2)
-    w_max, g_max = mode_extremes(**p)
-    dt_max = min(0.5 / w_max, 0.5 * case["h_over_dp"] / c)
-    t_max = min(float(t_cap), E_FOLDS_MAX / g_max if g_max > 0 else np.inf)
-    spp = max(int(steps_per_period), math.ceil(T / dt_max)) if np.isfinite(T) else 0
-    per = float(periods)
-    if np.isfinite(T) and per * T > t_max:
-        per = math.floor(t_max / T * spp) / spp      # whole steps
-    return {"steps_per_period": spp, "periods": per, "omega2": w2, "T": T,
-            "omega_max": w_max, "growth_max": g_max, "t_max": t_max}
+    pol = np.asarray(md.polarisation.values).reshape(w.size, -1)
+    return float(np.real(w[lattice_mode.branch_index(branch, pol, kvec / kk)]))
 
 
 # --------------------------------------------------------------------------------------
@@ -570,51 +500,84 @@ _SCENE_KEYS = ("kernel", "lattice", "h_over_dp", "n", "eps", "rho_ratio", "cells
                "branch")
 
 
+def _scene_params(case, *, steps_per_period, periods, amplitude):
+    """The lattice_mode Params of a case (R local as the algorithm, summation density,
+    the pinned integrator, one snapshot interval: only the per-step amplitude is used)."""
+    return simulate.make_params(
+        lattice_mode, **{k: case[k] for k in _SCENE_KEYS}, local_R=True, amplitude=amplitude,
+        steps_per_period=steps_per_period, periods=periods, snapshots=1,
+        integrator=INTEGRATOR, density="summation")
+
+
+def _null_row(case, p, err, *, t_cap):
+    """A null mode (the scene's :class:`~simulate.scenes.lattice_mode.NullModeError`,
+    e.g. Wendland C2, chain, h = 1.5, k = π: ω² = 1e-33): it has no period to count
+    ``periods`` in, so it is recorded, not run."""
+    mass = _mass(case["kernel"], case["lattice"], case["h_over_dp"], case["rho_ratio"])
+    w_max, g_max, _ = lattice_mode.lattice_extremes(p, mass=mass)     # memoised by plan
+    nan = float("nan")
+    out = {**case, "omega_max_lattice": w_max, "growth_max_lattice": g_max,
+           "t_max": min(float(t_cap), p.max_efold / g_max if g_max > 0 else np.inf),
+           "status": "null mode", "steps_per_period": 0, "periods": 0.0,
+           "omega2_planned": err.omega2, "omega2_measured": nan, "omega2_measured_fd": nan,
+           "fit_residual": nan, "fit_form": "none", "dt": nan, "duration": nan,
+           "k": float(np.linalg.norm(_kvec(case["lattice"], case["cells"], case["mode"]))),
+           "n_particles": 0, "wall_time": 0.0, "growth_factor": nan, "final_ratio": nan,
+           "energy_drift_relative": nan, "dt_max": nan, "dt_limited": 0, "run_capped": 0}
+    for m in MODELS:
+        out[f"omega2_{m}"] = nan
+    out.update({"omega2_full_local_imag": nan, "kx": nan, "ky": nan})
+    return out
+
+
 def run_case(case, *, steps_per_period=DEFAULTS["steps_per_period"],
              periods=DEFAULTS["periods"], t_cap=DEFAULTS["t_cap"],
              amplitude=DEFAULTS["amplitude"]):
     """Run the lattice_mode scene for one case; return a flat dict of scalars.
 
-    The case's own ``steps_per_period`` (dt group) overrides the default.  R is always
-    computed from the local pressure (``local_R=True``), as the algorithm does.
+    ``periods`` periods (or e-folding times) at ``steps_per_period`` steps; the case's
+    own ``steps_per_period`` (dt group) overrides the default.  R is always computed
+    from the local pressure (``local_R=True``), as the algorithm does.
+
+    The scene plans the run (:func:`simulate.scenes.lattice_mode.plan`): it bounds the
+    step by its ``dt_max`` (0.5 min(2/ω_max, h/c̄) over the box's modes, so a slow mode
+    among fast ones gets more steps per period) and caps the run at ``max_efold`` = 12
+    e-foldings of the box's fastest-growing mode (so round-off-seeded modes stay
+    linear; its RunCappedWarning is silenced here and recorded as ``run_capped``).
+    The study adds only its own policy: a run longer than ``t_cap`` (Δp/c₀) is given
+    ``t_end = t_cap`` instead (a near-zero |ω²| then runs part of a period, which the
+    cos ωt fit still resolves), and a null mode is recorded as status "null mode".
     """
-    spp0 = case.get("steps_per_period", steps_per_period)
-    plan = plan_run(case, steps_per_period=spp0, periods=periods, t_cap=t_cap)
-    spp, per, w2_plan = plan["steps_per_period"], plan["periods"], plan["omega2"]
-    extra = {"omega_max_lattice": plan["omega_max"], "growth_max_lattice": plan["growth_max"],
-             "t_max": plan["t_max"]}
-    if abs(w2_plan) < NULL_OMEGA2:
-        # a null mode (e.g. Wendland C2, chain, h = 1.5, k = π: ω² = 1e-33): the scene's
-        # dt = T/steps with T = 2π/ω is unbounded, so it cannot be run; recorded, not run
-        nan = float("nan")
-        out = {**case, **extra, "status": "null mode", "steps_per_period": 0, "periods": 0.0,
-               "omega2_planned": w2_plan, "omega2_measured": nan, "omega2_measured_fd": nan,
-               "fit_residual": nan, "fit_form": "none", "dt": nan, "duration": nan,
-               "k": float(np.linalg.norm(_kvec(case["lattice"], case["cells"],
-                                                case["mode"]))),
-               "n_particles": 0, "wall_time": 0.0, "growth_factor": nan, "final_ratio": nan,
-               "energy_drift_relative": nan, "omega2_full_local_imag": nan, "kx": nan,
-               "ky": nan}
-        for m in MODELS:
-            out[f"omega2_{m}"] = nan
-        return out
-    params = {k: case[k] for k in _SCENE_KEYS}
+    p = _scene_params(case, steps_per_period=case.get("steps_per_period", steps_per_period),
+                      periods=periods, amplitude=amplitude)
+    try:
+        plan = lattice_mode.plan(p)
+    except lattice_mode.NullModeError as err:
+        return _null_row(case, p, err, t_cap=t_cap)
+    if plan["run"]["t_end_requested"] > t_cap:
+        p = dataclasses.replace(p, t_end=float(t_cap))
     t0 = time.perf_counter()
-    ds = simulate.run("lattice_mode", progress=False, local_R=True, amplitude=amplitude,
-                      steps_per_period=spp, periods=per, snapshots=1, integrator=INTEGRATOR,
-                      density="summation", **params)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", lattice_mode.RunCappedWarning)   # in run_capped
+        ds = simulate.run("lattice_mode", progress=False, **dataclasses.asdict(p))
     wall = time.perf_counter() - t0
     a = ds.attrs
     amp = np.asarray(ds.mode_amplitude.values)
-    out = {**case, **extra, "status": "ok", "steps_per_period": spp, "periods": per,
-           "omega2_planned": w2_plan, "omega2_measured": float(a["omega2_measured"]),
+    out = {**case, "omega_max_lattice": float(a["omega_max_lattice"]),
+           "growth_max_lattice": float(a["growth_max_lattice"]),
+           "t_max": min(float(t_cap), float(a["t_cap"])), "status": "ok",
+           "steps_per_period": round(float(a["mode_time"]) / float(a["dt"])),
+           "periods": float(a["periods_run"]), "omega2_planned": plan["omega2"],
+           "omega2_measured": float(a["omega2_measured"]),
            "omega2_measured_fd": float(a["omega2_measured_fd"]),
            "fit_residual": float(a["fit_residual"]), "fit_form": str(a["fit_form"]),
            "dt": float(a["dt"]), "duration": float(a["t_end"]), "k": float(a["k"]),
            "n_particles": int(a["n_particles"]), "wall_time": wall,
            "growth_factor": float(np.max(np.abs(amp)) / abs(amp[0])),
            "final_ratio": float(amp[-1] / amp[0]),
-           "energy_drift_relative": float(a["energy_drift_relative"])}
+           "energy_drift_relative": float(a["energy_drift_relative"]),
+           "dt_max": float(a["dt_max"]), "dt_limited": int(a["dt_limited"]),
+           "run_capped": int(a["run_capped"])}
     for m in MODELS:
         out[f"omega2_{m}"] = float(a[f"omega2_{m}"])
     out["omega2_full_local_imag"] = float(a.get("omega2_full_local_imag", 0.0))
@@ -721,7 +684,7 @@ def compute(cases, *, steps_per_period=DEFAULTS["steps_per_period"],
         From :func:`case_table`, :func:`quick_table`, :func:`dt_cases`,
         :func:`spot_cases`, :func:`unstable_cases` (concatenate as wanted).
     steps_per_period, periods, t_cap, amplitude
-        Run options (see :func:`plan_run`).
+        Run options (see :func:`run_case`).
     scheduler : None, "threads", "sync", "processes", address or distributed.Client
         ``processes`` (default) uses every local core (the solver holds the GIL, so
         threads give no speed-up); an address runs on an existing dask.distributed
@@ -871,8 +834,8 @@ def _print_summary(ds, summ, elapsed):
                            "max abs dt0", "paper pt rel"])
         print("model(s) matching every case:", ", ".join(summ["describes"]) or "none")
         for z in summ["null_modes"]:
-            print(f"not run (null mode, |ω²| = {abs(z['omega2_planned']):.1e} < "
-                  f"{NULL_OMEGA2:g}): {z}")
+            print(f"not run (null mode, |ω²| = {abs(z['omega2_planned']):.1e} <= "
+                  f"{lattice_mode.NULL_OMEGA2_REL:g} x the lattice's largest): {z}")
         # a short per-case table: the paper's point on the square lattice
         sel = _select(tab, (tab.kernel == "cubic_spline") & (tab.lattice == "square")
                       & (tab.h_over_dp == 1.3) & (tab.eps == 0.2) & (tab.rho_ratio == 0.95))
@@ -904,6 +867,9 @@ def _print_summary(ds, summ, elapsed):
                  u["growth_full_local"], u["growth_map"], u["rel_err"]]
                 for u in summ["unstable"]]
         print_table(rows, ["eps", "mode", "branch", "measured", "full_local", "map", "rel err"])
+    if "run_capped" in ds and int(ds.run_capped.sum()):
+        print(f"\n{int(ds.run_capped.sum())} runs shortened by the scene to 12 e-foldings of "
+              f"the box's fastest-growing mode (variable run_capped)")
     print(f"\n{ds.sizes['case']} runs in {elapsed:.1f} s wall "
           f"({float(ds.wall_time.sum()):.1f} s of solver time)")
 

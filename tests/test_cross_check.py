@@ -85,6 +85,37 @@ def test_leapfrog_error_is_second_order():
     assert d["rel_err"][-1] > d["rel_err"][0] * 30    # sorted by dt: 8× dt, ≈ 64× the error
 
 
+def test_scene_plans_the_run_and_the_study_records_it():
+    """The lattice_mode scene bounds dt and caps the run at 12 e-foldings of the box's
+    fastest-growing mode; the study records that cap per case (run_capped, no
+    RunCappedWarning escapes) and adds only its own 120 Δp/c₀ cap.  A null mode (the
+    scene's NullModeError: Wendland C2, chain, h/Δp = 1.5, ε = 0, k = π, ω² ≈ 1e-33)
+    is recorded without running.  Boxes are the scene's minimum, even, ≥ 8 in 2D."""
+    import warnings
+
+    from simulate.scenes import lattice_mode as lm
+    slow = cc.quick_table()[-1]          # ω² = 0.0013 among modes growing at γ = 0.6
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", lm.RunCappedWarning)
+        row = cc.run_case(slow)
+    assert row["status"] == "ok" and row["run_capped"] == 1
+    assert row["t_max"] == pytest.approx(12 / row["growth_max_lattice"], rel=1e-12)
+    assert row["t_max"] < cc.DEFAULTS["t_cap"]
+    assert row["t_max"] - row["dt"] < row["duration"] <= row["t_max"]
+    null = {"group": "table", "kernel": "wendland_c2", "lattice": "chain", "h_over_dp": 1.5,
+            "n": 4.0, "eps": 0.0, "rho_ratio": 0.95, "cells": 32, "mode": "16",
+            "mode_label": "edge", "branch": "longitudinal"}
+    row = cc.run_case(null)
+    assert row["status"] == "null mode" and abs(row["omega2_planned"]) < 1e-20
+    assert row["n_particles"] == 0 and np.isnan(row["omega2_measured"])
+    for kernel in cc.KERNELS:
+        for lattice in ("square", "hexagonal"):
+            for h in (1.0, 1.3, 1.5, 2.0):
+                c = cc.min_cells(kernel, lattice, h)
+                assert c % 2 == 0 and c >= max(8, lm.min_cells(lattice, kernel, h))
+                assert c <= max(8, lm.min_cells(lattice, kernel, h) + 1)
+
+
 def test_local_cluster_gives_the_same_numbers():
     """The same two cases on the local process pool and on a LocalCluster(2 workers)
     give identical Datasets (wall-clock times aside).  ≈ 11 s, so not marked slow."""

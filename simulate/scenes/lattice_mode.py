@@ -40,7 +40,9 @@ ceil(t_end/dt_target), so dt never exceeds the target by more than 1e-9
 relative; a capped run keeps dt = dt_target and stops after the whole steps
 that fit in the cap).  A null mode (|ω²| ≤ ``NULL_OMEGA2_REL`` × the lattice's largest
 |ω²|, e.g. chain, Wendland C2, h/Δp = 1.5, ε = 0, k = π: ω² ≈ 1e-33) has no
-period: it needs ``t_end``.
+period: without ``t_end`` it raises :class:`NullModeError` (a ValueError).
+:func:`plan` returns the mode and run that ``build`` sets up, without the particles
+(the dispersion work in it is memoised per lattice and per mode).
 
 Round-off (~1e-16 Δp) seeds every mode of the box, so the run is capped at
 ``max_efold`` (default 12) e-folding times of the lattice's fastest-growing
@@ -53,6 +55,7 @@ O(dt²).
 """
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass
@@ -69,8 +72,9 @@ from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity
 from . import Built, check_choice, check_nonneg, check_optional_positive, check_positive, param
 
-__all__ = ["Params", "RunCappedWarning", "build", "commensurate_kvectors", "lattice_extremes",
-           "lattice_positions", "min_cells", "parse_mode", "plan_run", "wavevector"]
+__all__ = ["NullModeError", "Params", "RunCappedWarning", "branch_index", "build",
+           "commensurate_kvectors", "is_null_mode", "lattice_extremes", "lattice_positions",
+           "min_cells", "parse_mode", "plan", "plan_run", "predictions", "wavevector"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
 SKIN = 0.05          # Verlet skin, fraction of the kernel support (Model(skin=SKIN))
@@ -80,6 +84,18 @@ NULL_OMEGA2_REL = 1e-10   # |omega^2| <= this x max|omega^2| of the lattice: a n
 
 class RunCappedWarning(RuntimeWarning):
     """The run was shortened to ``max_efold`` e-foldings of the fastest-growing mode."""
+
+
+class NullModeError(ValueError):
+    """A null mode (:func:`is_null_mode`) was asked to run for ``periods`` without ``t_end``.
+
+    ``omega2`` is the mode's ω² and ``omega2_scale`` the lattice's largest |ω²|.
+    """
+
+    def __init__(self, message, *, omega2, omega2_scale):
+        super().__init__(message)
+        self.omega2 = float(omega2)
+        self.omega2_scale = float(omega2_scale)
 
 
 @dataclass(frozen=True)
@@ -235,6 +251,16 @@ def commensurate_kvectors(lattice, cells):
     return 2 * np.pi * grid / box
 
 
+#: The Params fields the dispersion predictions depend on (keys of their memos: a caller
+#: that plans a run and then builds it, or runs many modes of one lattice, pays once).
+_PHYSICS = ("lattice", "kernel", "h_over_dp", "n", "eps", "rho_ratio", "gamma", "local_R",
+            "positive_term")
+
+
+def _physics_key(p, *extra):
+    return tuple((f, getattr(p, f)) for f in _PHYSICS + extra)
+
+
 def lattice_extremes(p: Params, *, mass):
     """(ω_max, γ_max, largest |ω²|) over the box's commensurate k: every branch of
     the full D(k) (R local or frozen as ``p.local_R``), in one vectorised call.
@@ -242,8 +268,14 @@ def lattice_extremes(p: Params, *, mass):
     ω_max = √max(Re ω², 0) bounds the stable leapfrog step (ω dt < 2); γ_max =
     max |Im √ω²| is the fastest growth that round-off seeds.  The distinct |k| and
     directions go to :func:`dispersion.omega2` as its (k, direction) grid and each
-    wavevector's entry is gathered from it.
+    wavevector's entry is gathered from it.  Memoised per lattice (not per mode).
     """
+    return _lattice_extremes(_physics_key(p, "cells"), float(mass))
+
+
+@functools.lru_cache(maxsize=256)
+def _lattice_extremes(key, mass):
+    p = Params(**dict(key))
     kv = commensurate_kvectors(p.lattice, p.cells)
     dim = kv.shape[1]
     kk = np.linalg.norm(kv, axis=1)
@@ -267,6 +299,18 @@ def lattice_extremes(p: Params, *, mass):
     return omega_max, growth_max, float(np.max(np.abs(w2)))
 
 
+def is_null_mode(omega2, omega2_scale):
+    """True when |ω²| ≤ ``NULL_OMEGA2_REL`` × ``omega2_scale`` (the lattice's largest
+    |ω²|): the mode has no period or e-folding time to count runs in.
+
+    Examples
+    --------
+    >>> is_null_mode(1e-33, 1.2), is_null_mode(1e-4, 1.2)
+    (True, False)
+    """
+    return bool(abs(omega2) <= NULL_OMEGA2_REL * omega2_scale)
+
+
 def plan_run(p: Params, omega2, *, omega_max, growth_max, omega2_scale, sound_speed):
     """Time step and run length of the seeded mode (ω² = ``omega2``).
 
@@ -274,7 +318,7 @@ def plan_run(p: Params, omega2, *, omega_max, growth_max, omega2_scale, sound_sp
     ``steps``, ``t_end``, ``t_end_requested``, ``dt_max`` (the bound used),
     ``dt_limited`` (dt_max shortened T/steps_per_period), ``t_cap``
     (max_efold/γ_max, inf without growing modes) and ``run_capped``.  Raises
-    ValueError for a null mode without ``t_end``.
+    :class:`NullModeError` (a ValueError) for a null mode without ``t_end``.
 
     Examples
     --------
@@ -290,7 +334,7 @@ def plan_run(p: Params, omega2, *, omega_max, growth_max, omega2_scale, sound_sp
     >>> r["run_capped"], round(r["t_end"], 12), r["steps"]
     (True, 60.0, 120)
     """
-    null = abs(omega2) <= NULL_OMEGA2_REL * omega2_scale
+    null = is_null_mode(omega2, omega2_scale)
     if null:
         T = np.inf
     else:
@@ -301,11 +345,12 @@ def plan_run(p: Params, omega2, *, omega_max, growth_max, omega2_scale, sound_sp
     if p.t_end is not None:
         t_req = float(p.t_end)
     elif null:
-        raise ValueError(
+        raise NullModeError(
             f"mode={p.mode!r} ({p.branch}) of the {p.lattice} lattice is a null mode: "
             f"omega^2 = {omega2:.3g} (|omega^2| <= {NULL_OMEGA2_REL:g} x {omega2_scale:.3g}, "
             f"the lattice's largest), so periods={p.periods!r} of it never end; give t_end "
-            f"(units dp/c0) to run it for a fixed time")
+            f"(units dp/c0) to run it for a fixed time", omega2=omega2,
+            omega2_scale=omega2_scale)
     else:
         t_req = p.periods * T
     dt_target = min(T / p.steps_per_period, dt_max)
@@ -323,25 +368,52 @@ def plan_run(p: Params, omega2, *, omega_max, growth_max, omega2_scale, sound_sp
             "run_capped": capped}
 
 
-def _branch_index(p, pol, khat):
+def branch_index(branch, pol, khat):
+    """Index of ``branch`` among the polarisations ``pol`` (rows, one per eigenvalue of
+    D(k)): ``longitudinal`` is the largest |Re X·k̂|, ``transverse`` the smallest, an
+    integer (or its string) is taken as is.
+
+    Examples
+    --------
+    >>> pol = np.array([[0.0, 1.0], [1.0, 0.0]])
+    >>> branch_index("longitudinal", pol, np.array([1.0, 0.0])), branch_index("1", pol, None)
+    (1, 1)
+    """
     nb = pol.shape[0]
-    if p.branch in ("longitudinal", "transverse"):
+    if branch in ("longitudinal", "transverse"):
         if nb == 1:
             return 0
         proj = np.abs(np.real(pol) @ khat)
-        return int(np.argmax(proj) if p.branch == "longitudinal" else np.argmin(proj))
+        return int(np.argmax(proj) if branch == "longitudinal" else np.argmin(proj))
     try:
-        b = int(p.branch)
+        b = int(branch)
     except (TypeError, ValueError):
         raise ValueError(f"branch must be 'longitudinal', 'transverse' or an index, "
-                         f"got {p.branch!r}") from None
+                         f"got {branch!r}") from None
     if not 0 <= b < nb:
         raise ValueError(f"branch index {b} out of range 0..{nb - 1}")
     return b
 
 
+def _branch_index(p, pol, khat):
+    return branch_index(p.branch, pol, khat)
+
+
 def predictions(p: Params, kvec, mass):
-    """ω² of the seeded mode from every dispersion model, and its polarisation."""
+    """ω² of the seeded mode from every dispersion model, and its polarisation.
+
+    Returns (X, branch index, {``omega2_<model>``: ω²}, |k|, direction); memoised
+    (the caller gets copies).
+    """
+    X, b, out, kk, direction = _predictions(_physics_key(p, "branch"),
+                                            tuple(np.asarray(kvec, float).ravel()), float(mass))
+    return X.copy(), b, dict(out), kk, np.copy(direction) if np.ndim(direction) else direction
+
+
+@functools.lru_cache(maxsize=256)
+def _predictions(key, kvec, mass):
+    p = Params(**dict(key))
+    kvec = np.asarray(kvec, float)
     kk = float(np.linalg.norm(kvec))
     direction = _direction(kvec)
     kw = dict(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp, n=p.n, eps=p.eps,
@@ -367,26 +439,53 @@ def predictions(p: Params, kvec, mass):
     return X, b, out, kk, direction
 
 
-def build(p: Params) -> Built:
-    """Displaced periodic lattice and the inviscid terms (density, Tait, momentum + AP)."""
+def plan(p: Params) -> dict:
+    """The seeded mode and its run exactly as :func:`build` sets them up, without the
+    particles: for a caller that needs the mode time or the cap before running.
+
+    Returns a dict: ``mode`` (indices), ``kvec``, ``k``, ``direction``, ``mass``,
+    ``polarisation`` X, ``branch_index``, ``predictions`` (``omega2_<model>``),
+    ``omega2`` (the seeded mode's, full model with R as ``local_R``), ``omega_max``,
+    ``growth_max``, ``omega2_scale`` (:func:`lattice_extremes`), ``sound_speed`` c̄
+    and ``run`` (:func:`plan_run`'s dict).  Raises ValueError for bad parameters and
+    :class:`NullModeError` for a null mode without ``t_end``.
+
+    Examples
+    --------
+    >>> r = plan(Params(lattice="square", cells=8, mode="4,0", eps=0.2))
+    >>> round(r["omega2"], 5), r["run"]["steps"], r["run"]["run_capped"]
+    (0.02648, 400, False)
+    """
     validate(p)
-    lat = dispersion.get_lattice(p.lattice)
-    dim = lat.dim
-    mode = parse_mode(p.mode, dim)
-    r0, box = lattice_positions(p.lattice, p.cells)
-    kvec = wavevector(mode, box)
+    mode = parse_mode(p.mode, dispersion.get_lattice(p.lattice).dim)
+    kvec = wavevector(mode, lattice_positions(p.lattice, p.cells)[1])
     mass = dispersion.summation_mass(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp,
                                      rho_ratio=p.rho_ratio)
     X, b, pred, kk, direction = predictions(p, kvec, mass)
     w2 = pred["omega2_full_local" if p.local_R else "omega2_full_frozen"]
     omega_max, growth_max, w2_scale = lattice_extremes(p, mass=mass)
     c_bar = float(np.sqrt(dispersion.get_eos("tait").sound_speed2(p.rho_ratio, gamma=p.gamma)))
-    plan = plan_run(p, w2, omega_max=omega_max, growth_max=growth_max, omega2_scale=w2_scale,
-                    sound_speed=c_bar)
-    dt, t_end, T = plan["dt"], plan["t_end"], plan["T"]
-    if plan["run_capped"]:
+    run = plan_run(p, w2, omega_max=omega_max, growth_max=growth_max, omega2_scale=w2_scale,
+                   sound_speed=c_bar)
+    return {"mode": mode, "kvec": kvec, "k": kk, "direction": direction, "mass": mass,
+            "polarisation": X, "branch_index": b, "predictions": pred, "omega2": w2,
+            "omega_max": omega_max, "growth_max": growth_max, "omega2_scale": w2_scale,
+            "sound_speed": c_bar, "run": run}
+
+
+def build(p: Params) -> Built:
+    """Displaced periodic lattice and the inviscid terms (density, Tait, momentum + AP)."""
+    pl = plan(p)                        # validates; NullModeError for a null mode
+    dim = dispersion.get_lattice(p.lattice).dim
+    mode, kvec, mass, X, b = (pl[k] for k in ("mode", "kvec", "mass", "polarisation",
+                                                "branch_index"))
+    pred, kk, direction, w2 = (pl[k] for k in ("predictions", "k", "direction", "omega2"))
+    omega_max, growth_max, rp = pl["omega_max"], pl["growth_max"], pl["run"]
+    r0, box = lattice_positions(p.lattice, p.cells)
+    dt, t_end, T = rp["dt"], rp["t_end"], rp["T"]
+    if rp["run_capped"]:
         warnings.warn(
-            f"lattice_mode: run shortened from t_end={plan['t_end_requested']:.6g} to "
+            f"lattice_mode: run shortened from t_end={rp['t_end_requested']:.6g} to "
             f"{t_end:.6g} dp/c0, max_efold={p.max_efold:g} e-foldings of the fastest-growing "
             f"lattice mode (growth rate {growth_max:.4g} c0/dp): round-off-seeded modes "
             f"would otherwise go nonlinear", RunCappedWarning, stacklevel=2)
@@ -416,9 +515,9 @@ def build(p: Params) -> Built:
         disp = minimum_image(state.x - r0, box)
         return {"mode_amplitude": float(np.sum((disp @ X) * shape_fn) / norm)}
 
-    if plan["steps"] >= p.snapshots:
+    if rp["steps"] >= p.snapshots:
         # snapshots on whole steps: every step is dt (the finite-difference ω² needs it)
-        snap_times = np.round(np.linspace(0, plan["steps"], p.snapshots + 1)) * dt
+        snap_times = np.round(np.linspace(0, rp["steps"], p.snapshots + 1)) * dt
         snap_times[-1] = t_end
     else:                   # fewer steps than snapshots: the solver subdivides to land
         snap_times = np.linspace(0, t_end, p.snapshots + 1)
@@ -445,10 +544,10 @@ def build(p: Params) -> Built:
 
     attrs = {"n_particles": N, "mode_index": np.asarray(mode, np.int32),
              "mode_time": T, "periods_run": t_end / T if np.isfinite(T) else 0.0,
-             "steps_planned": np.int32(plan["steps"]), "dt_max": plan["dt_max"],
-             "dt_limited": np.int32(plan["dt_limited"]), "omega_max_lattice": omega_max,
+             "steps_planned": np.int32(rp["steps"]), "dt_max": rp["dt_max"],
+             "dt_limited": np.int32(rp["dt_limited"]), "omega_max_lattice": omega_max,
              "growth_max_lattice": growth_max, "max_efold": float(p.max_efold),
-             "t_cap": plan["t_cap"], "t_end_requested": plan["t_end_requested"],
-             "run_capped": np.int32(plan["run_capped"]), "search_radius":
+             "t_cap": rp["t_cap"], "t_end_requested": rp["t_end_requested"],
+             "run_capped": np.int32(rp["run_capped"]), "search_radius":
              search_radius(dispersion.get_kernel(p.kernel).radius * p.h_over_dp, SKIN)}
     return Built(state, model, run, amplitude, finish, attrs)
