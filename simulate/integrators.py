@@ -29,6 +29,14 @@ def leapfrog(model, state, dt, ctx0):
 
     Returns the new state.
     """
+    sp, pred, corr, _ = _predict_correct(model, state, dt, ctx0)
+    return sp.replace(**corr), None
+
+
+def _predict_correct(model, state, dt, ctx0):
+    """The (A4)–(A8) predictor and corrector shared by both leapfrog forms:
+    returns the predicted state, the predicted and corrected fields and the rates at
+    the predicted state."""
     s = state
     F0 = ctx0.rates["v"]
     pred = {k: s.fields[k] + dt * ctx0.rates[k] for k in _integrated(ctx0)}
@@ -37,20 +45,13 @@ def leapfrog(model, state, dt, ctx0):
     ctx1 = model.rates(sp)
     corr = {k: pred[k] + 0.5 * dt * (ctx1.rates[k] - ctx0.rates[k]) for k in _integrated(ctx0)}
     corr.update(ctx1.derived)
-    return sp.replace(**corr), None
+    return sp, pred, corr, ctx1
 
 
 def leapfrog1(model, state, dt, ctx0):
     """:func:`leapfrog` whose corrector-stage rates (at r̂, v̂, ρ̂; r̂ is the final
     position) are reused as F⁰, D⁰ of the next step: one evaluation per step."""
-    s = state
-    F0 = ctx0.rates["v"]
-    pred = {k: s.fields[k] + dt * ctx0.rates[k] for k in _integrated(ctx0)}
-    pred["x"] = s.x + dt * ctx0.rates["x"] + 0.5 * dt * dt * F0
-    sp = s.replace(t=s.t + dt, **pred)
-    ctx1 = model.rates(sp)
-    corr = {k: pred[k] + 0.5 * dt * (ctx1.rates[k] - ctx0.rates[k]) for k in _integrated(ctx0)}
-    corr.update(ctx1.derived)
+    sp, pred, corr, ctx1 = _predict_correct(model, state, dt, ctx0)
     # the position rate must use the corrected velocity (exact for dx/dt = v; XSPH's
     # smoothing of the correction is neglected)
     ctx1.rates["x"] = ctx1.rates["x"] + (corr["v"] - pred["v"])
