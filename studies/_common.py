@@ -129,8 +129,13 @@ def compute_chunks(func, jobs, *, scheduler=None, progress=True):
     if scheduler is None or scheduler in ("threads", "sync", "processes"):
         sched = scheduler or "threads"
         if progress:
+            import sys
+
             from dask.diagnostics import ProgressBar
-            with ProgressBar():
+
+            # on stderr (stdout carries the table); redraw rarely when not a terminal
+            with ProgressBar(minimum=1.0, out=sys.stderr,
+                             dt=0.1 if sys.stderr.isatty() else 2.0):
                 return list(dask.compute(*tasks, scheduler=sched))
         return list(dask.compute(*tasks, scheduler=sched))
     from distributed import Client
