@@ -242,11 +242,16 @@ def test_map_dims_and_attrs():
 
 
 def test_cs2_error_matches_long_wavelength_limit_form():
-    # the artificial-pressure part of ω²/(k²c_s²) grows linearly with ε
-    ds = critical_eps(model="paper", h_over_dp=1.5, eps=[0.1, 0.2], k_points=8,
-                      n_directions=2, refine_iters=0)
-    e = ds.cs2_error_ap.values
-    assert abs(e[1] / e[0] - 2.0) < 1e-6
+    """The reported long-wavelength sound-speed error of the artificial pressure equals
+    (3.25)'s R ρ̄ e^{nΔp²/h²}/((n+1)² c_s²) for the Gaussian kernel where the lattice sum
+    approaches the integral (h = 3Δp; W^{n+1} is negligible at the 3h truncation):
+    to 1e-3 relative."""
+    from dispersion import limits
+    ds = critical_eps(kernel="gaussian", model="paper", h_over_dp=3.0, n=4, rho_ratio=0.95,
+                      eps=[0.1, 0.2], direction=0.0, k_points=8, refine_iters=0)
+    ref = limits.long_wavelength_cs_error(h_over_dp=3.0, n=4, eps=np.array([0.1, 0.2]),
+                                          rho_ratio=0.95)
+    np.testing.assert_allclose(ds.cs2_error_ap.values.ravel(), ref, rtol=1e-3)
 
 
 # ----------------------------------------------------------------------------------------

@@ -90,8 +90,21 @@ def test_kernel_expression_without_root():
         omega2(1.0, kernel=dispersion.q**2 + 1)
 
 
-def test_validation_happens_before_work():
+def test_edge_values_are_accepted():
     """Good values right at the edges are accepted (n = 0, ε = 0, h just above 1/support),
     so the checks above reject exactly the bad side."""
     w = omega2([0.5, 1.0], n=0.0, eps=0.0, h_over_dp=0.5000001)
     assert np.all(np.isfinite(w.values))
+
+
+def test_validation_happens_before_work(monkeypatch):
+    """A bad value is rejected before any lattice sum is computed."""
+    import dispersion.api as api
+
+    def boom(*a, **k):
+        raise AssertionError("work started before validation")
+
+    monkeypatch.setattr(api, "radial_tables", boom)
+    for bad in (dict(rho_ratio=-1.0), dict(model="fancy"), dict(direction=[[1.0, 0.0, 0.0]])):
+        with pytest.raises(ValueError):
+            omega2(1.0, **bad)

@@ -92,7 +92,7 @@ def test_numeric_zone_edge_marginal_eps_matches_closed_forms():
 
 
 def test_paper_rounded_short_wavelength_eps():
-    # (3.17) with 1+3n and 5.71: ε = 0.22 at n = 4 as stated; exact factor gives 0.2196
+    # (3.17) with 1+3n and 5.71: ε = 0.2196 ≈ 0.22 at n = 4 as stated; the exact factor gives 0.2194
     assert round(float(limits.eps_short_2d(4, approximate=True, rounded=True)), 2) == 0.22
     assert float(limits.eps_short_2d(4)) == pytest.approx(0.2194, abs=5e-4)
 

@@ -23,14 +23,15 @@ def _central_density_error(ds, t_max):
 
 
 def test_velocity_within_2_percent_away_from_boundaries(runs):
-    """ε = 0.2, t = 2.26: |v − ζ(t)x| / |ζ(t)x| < 2 % for 0.5 < |x₀| < 6 (the ends at ±10
-    carry the free-boundary disturbance, physical for a finite slab)."""
+    """ε = 0.2, t = 2.26: |v − ζ(t)x| / |ζ(t)x| < 2e-4 for 0.5 < |x₀| < 6 (the paper
+    asks for 2 %; measured 5e-5; the ends at ±10 carry the free-boundary disturbance,
+    physical for a finite slab)."""
     ds = runs[0.2, "leapfrog"]
     s = ds.sel(time=2.26)
     x0 = ds.x0.values
     sel = (np.abs(x0) > 0.5) & (np.abs(x0) < 6)
     v_ex = exact_zeta(2.26) * s.x.values[sel]
-    assert np.max(np.abs(s.v.values[sel] - v_ex) / np.abs(v_ex)) < 0.02
+    assert np.max(np.abs(s.v.values[sel] - v_ex) / np.abs(v_ex)) < 2e-4
 
 
 def test_central_density_close_to_exact_with_artificial_pressure(runs):

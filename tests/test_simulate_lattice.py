@@ -27,6 +27,8 @@ def test_measured_omega2_matches_full_D(kw):
     assert a["fit_residual"] < 1e-3
     pred = a["omega2_full_local"]
     assert abs(a["omega2_measured"] - pred) <= 2e-3 * abs(pred), (a["omega2_measured"], pred)
+    # the fit starts from the prediction; the finite-difference estimate does not
+    assert abs(a["omega2_measured_fd"] - pred) <= 2e-3 * abs(pred), (a["omega2_measured_fd"], pred)
 
 
 def test_paper_formula_differs_from_the_integrated_equations():
@@ -39,12 +41,14 @@ def test_paper_formula_differs_from_the_integrated_equations():
 
 
 def test_omega2_error_is_second_order_in_dt():
+    """Order of |ω²_measured − ω²_full| in dt fitted over four step sizes: 2 ± 0.1."""
+    spps = (25, 50, 100, 200)
     errs = []
-    for spp in (25, 50):
+    for spp in spps:
         a = _run(steps_per_period=spp, periods=2.0).attrs
         errs.append(abs(a["omega2_measured"] - a["omega2_full_local"]))
-    ratio = errs[0] / errs[1]
-    assert 3.0 < ratio < 5.0, errs
+    order = np.polyfit(np.log(1.0 / np.array(spps)), np.log(errs), 1)[0]
+    assert order == pytest.approx(2.0, abs=0.1), (order, errs)
 
 
 def test_energy_budget_of_inviscid_mode_with_frozen_R():

@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dispersion import limits
 from studies import limits as lim_study
 from studies import optimal_n
 
@@ -34,9 +33,23 @@ def test_optimal_n_smoke_and_G(tmp_path, capsys):
                          "--quiet", "--out", str(tmp_path)])
     assert "best n" in capsys.readouterr().out
     for hv in (1.0, 1.5):
-        assert abs(float(ds.G_argmin_n.sel(h_over_dp=hv)) - limits.G_minimiser(hv)[0]) < 1e-9
-    assert np.allclose(ds.G.sel(h_over_dp=1.5, n=4.0), limits.G(4.0, 1.5))
-    assert set(np.unique(ds.best_n.values)) <= {2.0, 4.0, 6.0}
+        n0 = float(ds.G_argmin_n.sel(h_over_dp=hv))
+        # stationarity of ln G: Δp²/h² = 3/(1+3n) + 2/(n+1)
+        assert 3 / (1 + 3 * n0) + 2 / (n0 + 1) == pytest.approx(1 / hv**2, rel=1e-6)
+    # G(4) at h = 1.5Δp typed in from (3.26)
+    assert float(ds.G.sel(h_over_dp=1.5, n=4.0)) == pytest.approx(
+        np.exp(4 / 2.25) / (13 * 25), rel=1e-12)
+    # the cost recomputed from an independent critical_eps call: ε_c × |c_s² error per ε|
+    from dispersion import critical_eps
+    ref = critical_eps(kernel="cubic_spline", h_over_dp=1.5, n=[2.0, 4.0, 6.0], rho_ratio=0.95,
+                       model="longitudinal", eps=1.0, k_points=8, n_directions=2,
+                       refine_iters=4)
+    cost = (ref.eps_crit * np.abs(ref.cs2_error_ap)).values.ravel()
+    np.testing.assert_allclose(
+        ds.cs2_error_ap_at_crit.sel(kernel="cubic_spline", h_over_dp=1.5).values.ravel(),
+        cost, rtol=1e-12)
+    best = min(n for n, c in zip((2.0, 4.0, 6.0), cost) if c <= 1.01 * cost.min())
+    assert float(ds.best_n.sel(kernel="cubic_spline", h_over_dp=1.5)) == best
     assert (tmp_path / "optimal_n.nc").exists() and (tmp_path / "optimal_n.png").exists()
 
 
