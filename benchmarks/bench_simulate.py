@@ -5,14 +5,18 @@ neighbour-search back-ends.  A particle-step is one particle advanced one time
 step (two rate evaluations with the predictor–corrector integrators); a pair
 interaction is one pair (within the Verlet list) in one rate evaluation.
 
-Printed on this 2-core machine at load average 2.2 (other jobs running):
+Printed on this 2-core machine at load average 1.1 (wall = CPU time):
 disk ε = 0.2, 1 976 particles, 1 000 steps: leapfrog (two evaluations per
-step) 7.8 s → 2.5e5 particle-steps/s, 5.8e6 pair interactions/s (22 500
+step) 6.3 s → 3.1e5 particle-steps/s, 7.1e6 pair interactions/s (22 500
 pairs per evaluation, 40 neighbour searches); leapfrog1 (one evaluation per
-step) 4.4 s → 4.5e5 particle-steps/s; disk ε = 0 2.4e5 (leapfrog).  1D
-expansion (200 particles, overhead-bound): 1.0e5 (leapfrog), 1.7e5 (leapfrog1).
+step) 3.65 s → 5.4e5 particle-steps/s; disk ε = 0 3.0e5 (leapfrog).  1D
+expansion (200 particles, overhead-bound): 1.1e5 (leapfrog), 1.7e5 (leapfrog1).
 Neighbour search, 2 000 particles: kdtree 1.5 ms (periodic 2.4), cell list
-7.3 ms (8.4); 40 000: kdtree 37 ms (47), cell list 137 ms (168).
+7.1 ms (8.7); 40 000: kdtree 36 ms (47), cell list 147 ms (179).
+(Before the per-particle artificial-pressure R, equal-mass scalars, one-gather
+kernel and deferred diagnostics: leapfrog 7.5 s, leapfrog1 4.2 s.  Splitting the
+pairs over 2 threads was slower: numpy's ~10 µs ops on 11 000 pairs contend
+for the GIL.)
 """
 from __future__ import annotations
 

@@ -57,6 +57,17 @@ def _pieces(expr, support, upper_bound=None):
     return out
 
 
+def _horner(c, s):
+    """(…(c[0] s + c[1]) s + …) s + c[-1] for coefficient rows c, in place (the same
+    operations as ``w = w * s + c[p]``)."""
+    out = c[0] * s if len(c) > 1 else c[0].copy()
+    for p in range(1, len(c)):
+        out += c[p]
+        if p < len(c) - 1:
+            out *= s
+    return out
+
+
 class PairKernel:
     """W(r, h) and dW/dr(r, h) of one kernel in one dimension, vectorised over pairs.
 
@@ -98,6 +109,8 @@ class PairKernel:
             self._breaks = np.array([u for u, _ in pieces])
             self._uppers = np.r_[self._breaks, self._breaks[-1]]
             self._table = (C, dC)
+            # one gather per evaluation: rows = upper end, W coefficients, dW coefficients
+            self._rows = np.ascontiguousarray(np.vstack([self._uppers, C.T, dC.T]))
 
     def __call__(self, r, h):
         """(W, dW/dr) at distances r with smoothing lengths h (broadcast)."""
@@ -110,16 +123,13 @@ class PairKernel:
         C, dC = self._table
         # piece index (breaks are few): number of breaks at or below q; the last
         # row of the tables (beyond the support) is zero
-        idx = np.zeros(qq.shape, dtype=np.intp)
-        for b in self._breaks:
-            idx += qq >= b
-        s = qq - np.take(self._uppers, idx)
-        W = np.take(C[:, 0], idx)
-        for p in range(1, C.shape[1]):
-            W = W * s + np.take(C[:, p], idx)
-        dW = np.take(dC[:, 0], idx)
-        for p in range(1, dC.shape[1]):
-            dW = dW * s + np.take(dC[:, p], idx)
+        idx = (qq >= self._breaks[0]).view(np.uint8)
+        for b in self._breaks[1:]:
+            idx = idx + (qq >= b).view(np.uint8)
+        G = np.take(self._rows, idx.astype(np.intp), axis=1)
+        s = qq - G[0]
+        k = C.shape[1]
+        W, dW = _horner(G[1:k + 1], s), _horner(G[k + 1:], s)
         return W / h**d, dW / h ** (d + 1)
 
     def W0(self, h):

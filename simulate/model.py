@@ -132,8 +132,12 @@ class Model:
         with np.errstate(invalid="ignore", divide="ignore"):
             gW = dx * np.where(r > 0, dW / r, 0.0)
         ctx = Context(state=state, i=i, j=j, dx=dx, r=r, W=W, dW=dW, gW=gW, h=h, h_pair=hp,
-                      kernel=pk, rho=state.rho)
+                      kernel=pk, rho=state.rho, uniform_h=uniform)
         ctx.aux["r_min"] = float(np.min(r, initial=np.inf))
+        m = state.m
+        if m.size and m.min() == m.max():
+            # equal masses: the scalar gives the same products as the gathered array
+            ctx.aux["m_i"] = ctx.aux["m_j"] = m[0]
         applied = False
         for t in self._cache["ordered"]:
             if t.stage in ("body", "position") and not applied:

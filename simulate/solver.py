@@ -137,7 +137,7 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
         m = state.m
         e_kin = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", state.v, state.v)))
         e_int = float(np.sum(m * ctx.aux["u_fn"](state.rho))) if "u_fn" in ctx.aux else np.nan
-        e_ap = ctx.aux.get("E_ap", 0.0)
+        e_ap = ctx.diagnostic("E_ap")
         # E_visc, W_ap: time integrals of the work rates of viscosity and artificial
         # pressure; E_total uses the frozen-R potential of the AP, E_budget its work
         row = {"t": state.t, "E_kin": e_kin, "E_int": e_int, "E_ap": e_ap,
@@ -168,8 +168,8 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
         if next_snap < len(snaps_req):
             h_step = min(h_step, snaps_req[next_snap] - state.t)
         h_step = min(h_step, t_stop - state.t)
-        p_visc = ctx.aux.get("P_visc", 0.0)
-        p_ap = ctx.aux.get("P_ap", 0.0)
+        p_visc = ctx.diagnostic("P_visc")
+        p_ap = ctx.diagnostic("P_ap")
         good_state, good_ctx = state, ctx
         state, ctx_next = step_fn(model, state, h_step, ctx)
         if ctx_next is None:
@@ -177,8 +177,8 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
             state = state.replace(**ctx.derived)
         else:
             ctx = ctx_next
-        e_visc += 0.5 * h_step * (p_visc + ctx.aux.get("P_visc", 0.0))
-        w_ap += 0.5 * h_step * (p_ap + ctx.aux.get("P_ap", 0.0))
+        e_visc += 0.5 * h_step * (p_visc + ctx.diagnostic("P_visc"))
+        w_ap += 0.5 * h_step * (p_ap + ctx.diagnostic("P_ap"))
         diag[-1]["dt"] = h_step
         k += 1
         bar.update(k if t_end is None else state.t - t0, f"step {k} t={state.t:.4g}")

@@ -25,12 +25,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from dispersion.artificial_pressure import pair_R
+from dispersion.artificial_pressure import POSITIVE_COEFF, particle_R
 from dispersion.eos import get_eos
 from dispersion.eos import rho as _rho_sym
 
 __all__ = ["scatter", "scatter_vec", "summation_density", "continuity_rate",
-           "pair_pressure_coefficient", "artificial_pressure_coefficient", "viscosity_Pi",
+           "pair_pressure_coefficient", "indexed_pair_R", "artificial_pressure_coefficient",
+           "viscosity_Pi",
            "pair_acceleration", "xsph_velocity", "internal_energy", "ipow",
            "Context", "Term", "SummationDensity", "ContinuityDensity", "EquationOfState",
            "Momentum", "Viscosity", "BodyForce", "XSPH", "TERMS", "get_term", "STAGES"]
@@ -58,15 +59,17 @@ def ipow(f, n):
     than the float power for n = 4)."""
     if float(n).is_integer() and 0 <= n <= 16:
         n = int(n)
-        out = np.ones_like(f)
+        if n == 0:
+            return np.ones_like(f)
+        out = None                                      # 1 * base = base exactly
         base = f
         while n:
             if n & 1:
-                out = out * base
+                out = base if out is None else out * base
             n >>= 1
             if n:
                 base = base * base
-        return out
+        return out.copy() if out is f else out
     return f**n
 
 
@@ -76,9 +79,13 @@ def summation_density(m, W, W0, i, j):
     return m * W0 + scatter(i, j, m[j] * W, m[i] * W, n)
 
 
-def continuity_rate(m, vgW, i, j):
+def continuity_rate(m, vgW, i, j, *, m_i=None, m_j=None):
     """dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab  (eq. 3.2); ``vgW`` = (v_i − v_j)·∇_i W_ij."""
-    return scatter(i, j, m[j] * vgW, m[i] * vgW, m.shape[0])
+    m_i = np.take(m, i) if m_i is None else m_i
+    m_j = np.take(m, j) if m_j is None else m_j
+    w_i = m_j * vgW
+    w_j = w_i if m_j is m_i else m_i * vgW               # equal masses: one product
+    return scatter(i, j, w_i, w_j, m.shape[0])
 
 
 def pair_pressure_coefficient(P, rho, i, j):
@@ -87,13 +94,42 @@ def pair_pressure_coefficient(P, rho, i, j):
     return np.take(A, i) + np.take(A, j)
 
 
-def artificial_pressure_coefficient(P, rho, W, W_dp, i, j, *, eps, n, positive_term=True):
-    """R_ab f_ab^n with f_ab = W_ab/W(Δp) (eqs. 2.3–2.9); R_ab from :func:`pair_R`.
+def indexed_pair_R(P, rho, i, j, eps, *, positive_term=True, A_pair=None):
+    """:func:`~dispersion.artificial_pressure.pair_R` of the pairs (i, j) of particle
+    arrays P, ρ, with the per-particle parts (R_a of 2.8, P_a/ρ_a², the signs)
+    evaluated once per particle and gathered: the same floating-point operations
+    on the same values, so bit-identical to ``pair_R`` on gathered arrays, and
+    about 10x less work (``A_pair`` = P_i/ρ_i² + P_j/ρ_j² per pair, if already known).
+
+    Examples
+    --------
+    >>> from dispersion.artificial_pressure import pair_R
+    >>> rng = np.random.default_rng(1)
+    >>> P, rho = rng.normal(size=50), 1 + 0.1 * rng.random(50)
+    >>> i, j = rng.integers(0, 50, (2, 400))
+    >>> all(np.array_equal(indexed_pair_R(P, rho, i, j, 0.2, positive_term=pt),
+    ...                    pair_R(P[i], rho[i], P[j], rho[j], 0.2, positive_term=pt))
+    ...     for pt in (True, False))
+    True
+    """
+    Ra = particle_R(P, rho, eps)
+    R = np.take(Ra, i) + np.take(Ra, j)
+    if positive_term:
+        if A_pair is None:
+            A_pair = pair_pressure_coefficient(P, rho, i, j)
+        pos = np.take(P > 0, i) & np.take(P > 0, j)
+        R = np.where(pos, POSITIVE_COEFF * A_pair, R)
+    return R
+
+
+def artificial_pressure_coefficient(P, rho, W, W_dp, i, j, *, eps, n, positive_term=True,
+                                    A_pair=None):
+    """R_ab f_ab^n with f_ab = W_ab/W(Δp) (eqs. 2.3–2.9); R_ab from :func:`pair_R`
+    (via :func:`indexed_pair_R`).
 
     Returns ``(Rf, R)`` per pair.
     """
-    R = pair_R(np.take(P, i), np.take(rho, i), np.take(P, j), np.take(rho, j), eps,
-               positive_term=positive_term)
+    R = indexed_pair_R(P, rho, i, j, eps, positive_term=positive_term, A_pair=A_pair)
     return R * ipow(W / W_dp, n), R
 
 
@@ -110,8 +146,9 @@ def viscosity_Pi(vij, dx, r2, h, c, rho, i, j, *, alpha, beta, always_on=False):
     rbar = 0.5 * (np.take(rho, i) + np.take(rho, j))
     Pi = (-alpha * cbar * mu + beta * mu**2) / rbar
     if not always_on:
-        Pi = np.where(vr < 0, Pi, 0.0)
-        mu = np.where(vr < 0, mu, 0.0)
+        approaching = vr < 0
+        Pi = np.where(approaching, Pi, 0.0)
+        mu = np.where(approaching, mu, 0.0)
     return Pi, mu
 
 
@@ -119,12 +156,19 @@ def pair_acceleration(m, coef, gW, i, j, *, m_i=None, m_j=None):
     """dv_a/dt = −Σ_b m_b coef_ab ∇_a W_ab for a symmetric pair coefficient (eq. 2.1)."""
     m_i = m[i] if m_i is None else m_i
     m_j = m[j] if m_j is None else m_j
-    d = gW.shape[0]
-    out = np.empty((m.shape[0], d))
-    cj = -m_j * coef
+    d, n = gW.shape[0], m.shape[0]
+    out = np.empty((n, d))
     ci = m_i * coef
+    if np.ndim(m_i) == 0 and np.ndim(m_j) == 0 and m_i == m_j:
+        # equal masses: the i-side weight is exactly minus the j-side one
+        for k in range(d):
+            w = ci * gW[k]
+            out[:, k] = np.bincount(j, weights=w, minlength=n) - np.bincount(i, weights=w,
+                                                                            minlength=n)
+        return out
+    cj = -m_j * coef
     for k in range(d):                                  # over dimensions, not particles
-        out[:, k] = scatter(i, j, cj * gW[k], ci * gW[k], m.shape[0])
+        out[:, k] = scatter(i, j, cj * gW[k], ci * gW[k], n)
     return out
 
 
@@ -153,9 +197,26 @@ def internal_energy(rho, *, eos, rho0, c0, gamma):
     Derived by sympy from the EOS expression in :mod:`dispersion.eos`, so
     du/dρ = P/ρ² holds exactly (the energy budget of continuity + momentum).
     """
-    f = _u_fn(get_eos(eos).name)
-    return np.asarray(f(np.asarray(rho, float), rho0, c0, gamma) - f(rho0, rho0, c0, gamma),
+    name = get_eos(eos).name
+    f = _u_fn(name)
+    return np.asarray(f(np.asarray(rho, float), rho0, c0, gamma) - _u_ref(name, rho0, c0, gamma),
                       dtype=float)
+
+
+@functools.lru_cache(maxsize=64)
+def _u_ref(eos_name, rho0, c0, gamma):
+    """The integration constant f(ρ0) of :func:`internal_energy` (the same every step)."""
+    return _u_fn(eos_name)(rho0, rho0, c0, gamma)
+
+
+@functools.lru_cache(maxsize=64)
+def _kernel_at_dp(kernel, h, h_over_dp):
+    """W(Δp, h), Δp = h/h_over_dp, as a read-only 1-element array (uniform h: the same
+    every evaluation)."""
+    hp = np.array([h])
+    out = kernel(hp / h_over_dp, hp)[0]
+    out.setflags(write=False)
+    return out
 
 
 # --------------------------------------------------------------------------- context
@@ -166,7 +227,9 @@ class Context:
     ``rates`` maps a state field to its time derivative; ``derived`` holds fields
     recomputed from positions (summation density, h) that replace the state's;
     ``pair_coef`` accumulates the symmetric coefficient of (2.4);
-    ``aux`` holds intermediate arrays (P, c, μ, energies).
+    ``aux`` holds intermediate arrays (P, c, μ, energies); ``deferred`` maps a scalar
+    diagnostic name to a function computing it, evaluated only if the solver asks for
+    it (:meth:`diagnostic`), not at the predictor stages whose diagnostics are dropped.
     """
 
     state: object
@@ -185,6 +248,15 @@ class Context:
     derived: dict = field(default_factory=dict)
     pair_coef: np.ndarray | None = None
     aux: dict = field(default_factory=dict)
+    uniform_h: bool = False  # every h equal: h_pair is h_pair[0] everywhere
+    deferred: dict = field(default_factory=dict)
+
+    def diagnostic(self, name, default=0.0):
+        """``aux[name]``, computing (once) a :attr:`deferred` diagnostic; ``default``
+        if neither holds it."""
+        if name not in self.aux and name in self.deferred:
+            self.aux[name] = self.deferred.pop(name)()
+        return self.aux.get(name, default)
 
     @property
     def n(self):
@@ -207,12 +279,14 @@ class Context:
 
     @property
     def m_i(self):
+        """m_i per pair (computed once per evaluation; a scalar when all masses are equal)."""
         if "m_i" not in self.aux:
             self.aux["m_i"] = np.take(self.state.m, self.i)
         return self.aux["m_i"]
 
     @property
     def m_j(self):
+        """m_j per pair (computed once per evaluation; a scalar when all masses are equal)."""
         if "m_j" not in self.aux:
             self.aux["m_j"] = np.take(self.state.m, self.j)
         return self.aux["m_j"]
@@ -273,7 +347,8 @@ class ContinuityDensity(Term):
 
     def __call__(self, ctx):
         s = ctx.state
-        ctx.add_rate("rho", continuity_rate(s.m, ctx.vij_dot_gW, ctx.i, ctx.j))
+        ctx.add_rate("rho", continuity_rate(s.m, ctx.vij_dot_gW, ctx.i, ctx.j,
+                                            m_i=ctx.m_i, m_j=ctx.m_j))
 
 
 @dataclass(frozen=True)
@@ -334,20 +409,23 @@ class Momentum(Term):
         coef = pair_pressure_coefficient(P, rho, i, j)
         if self.eps > 0 or self.positive_term:
             hp = ctx.h_pair
-            if hp.size and hp[0] == hp.min() == hp.max():       # uniform h: one value
-                hp = hp[:1]
-            W_dp = ctx.kernel(hp / self.h_over_dp, hp)[0]
-            if self.R_from == "frozen":
-                PR, rR = ctx.state.P_R, ctx.state.rho_R
+            if hp.size and (ctx.uniform_h or hp[0] == hp.min() == hp.max()):  # one value
+                W_dp = _kernel_at_dp(ctx.kernel, float(hp[0]), float(self.h_over_dp))
             else:
-                PR, rR = P, rho
+                W_dp = ctx.kernel(hp / self.h_over_dp, hp)[0]
+            if self.R_from == "frozen":
+                PR, rR, A_pair = ctx.state.P_R, ctx.state.rho_R, None
+            else:
+                PR, rR, A_pair = P, rho, coef               # P_a/ρ_a² + P_b/ρ_b² again
             Rf, R = artificial_pressure_coefficient(PR, rR, ctx.W, W_dp, i, j, eps=self.eps,
-                                                    n=self.n, positive_term=self.positive_term)
+                                                    n=self.n, positive_term=self.positive_term,
+                                                    A_pair=A_pair)
             coef = coef + Rf
             # potential of the frozen-R pair force: R W^{n+1} / ((n+1) W(Δp)^n)
-            ctx.aux["E_ap"] = float(np.sum(ctx.m_i * ctx.m_j * Rf * ctx.W / (self.n + 1)))
+            ctx.deferred["E_ap"] = lambda: float(np.sum(ctx.m_i * ctx.m_j * Rf * ctx.W
+                                                       / (self.n + 1)))
             # rate of work of the artificial-pressure forces (exact budget for local R)
-            ctx.aux["P_ap"] = float(-np.sum(ctx.m_i * ctx.m_j * Rf * ctx.vij_dot_gW))
+            ctx.deferred["P_ap"] = lambda: float(-np.sum(ctx.m_i * ctx.m_j * Rf * ctx.vij_dot_gW))
         ctx.add_pair_coef(coef)
 
 
@@ -369,13 +447,14 @@ class Viscosity(Term):
         if "c" not in ctx.aux:
             raise ValueError("the viscosity term needs an equation-of-state term")
         r2 = ctx.r**2
-        Pi, mu = viscosity_Pi(ctx.vij, ctx.dx, r2, ctx.h_pair, ctx.aux["c"], ctx.rho,
+        hp = ctx.h_pair[0] if ctx.uniform_h and ctx.h_pair.size else ctx.h_pair
+        Pi, mu = viscosity_Pi(ctx.vij, ctx.dx, r2, hp, ctx.aux["c"], ctx.rho,
                               ctx.i, ctx.j, alpha=self.alpha, beta=self.beta,
                               always_on=self.always_on)
         ctx.aux["mu_max"] = float(np.max(np.abs(mu), initial=0.0))
         ctx.aux["visc"] = (self.alpha, self.beta)
         # rate of work of the viscous forces (dissipation when < 0)
-        ctx.aux["P_visc"] = float(-np.sum(ctx.m_i * ctx.m_j * Pi * ctx.vij_dot_gW))
+        ctx.deferred["P_visc"] = lambda: float(-np.sum(ctx.m_i * ctx.m_j * Pi * ctx.vij_dot_gW))
         ctx.add_pair_coef(Pi)
 
 
