@@ -84,6 +84,29 @@ def split(values, size):
     return [values[i:i + size] for i in range(0, values.size, size)]
 
 
+def add_grid_args(parser, *, h, n):
+    """Add ``--h`` (h/Δp) and ``--n`` (exponent) grid options, each a list of values or
+    ``start:stop:num``; read them back with :func:`grid_values`.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> p = argparse.ArgumentParser()
+    >>> add_grid_args(p, h="1.0:1.6:4", n=[2.0, 4.0])
+    >>> [v.round(6).tolist() for v in grid_values(p.parse_args([]))]
+    [[1.0, 1.2, 1.4, 1.6], [2.0, 4.0]]
+    """
+    for flag, default, what in (("--h", h, "h/Δp"), ("--n", n, "artificial-pressure exponent n")):
+        default = [default] if isinstance(default, str) else [str(v) for v in default]
+        parser.add_argument(flag, nargs="+", default=default,
+                            help=f"{what}: values or start:stop:num (default {' '.join(default)})")
+
+
+def grid_values(args):
+    """``(h_over_dp, n)`` arrays from the options of :func:`add_grid_args` (ValueError if bad)."""
+    return float_range(args.h, "h_over_dp"), float_range(args.n, "n")
+
+
 def float_range(spec, name):
     """Values from the command line: ``["start:stop:num"]`` → linspace, else the list itself.
 

@@ -21,9 +21,11 @@ from dispersion.critical import check_critical_args
 
 from ._common import (
     add_common_args,
+    add_grid_args,
     atomic_to_netcdf,
     compute_chunks,
     float_range,
+    grid_values,
     output_dir,
     print_table,
     split,
@@ -176,10 +178,7 @@ def main(argv=None):
                                 description=__doc__.splitlines()[0])
     p.add_argument("--kernel", default=DEFAULTS["kernel"])
     p.add_argument("--lattice", default=DEFAULTS["lattice"])
-    p.add_argument("--n", nargs="+", default=[str(v) for v in DEFAULTS["n"]],
-                   help="values or start:stop:num (default 2 3 4 5 6)")
-    p.add_argument("--h", nargs="+", default=["1.0:1.6:13"],
-                   help="h/Δp values or start:stop:num (default 1.0:1.6:13)")
+    add_grid_args(p, h="1.0:1.6:13", n=DEFAULTS["n"])
     p.add_argument("--rho", nargs="+", default=[str(v) for v in DEFAULTS["rho_ratio"]],
                    help="ρ̄/ρ₀ values or start:stop:num")
     p.add_argument("--model", nargs="+", default=DEFAULTS["model"])
@@ -207,8 +206,7 @@ def main(argv=None):
     except ValueError:
         p.error(f"--direction must be 'wedge' or an angle in degrees, got {a.direction!r}")
     try:
-        h = float_range(a.h, "h_over_dp")
-        n = float_range(a.n, "n")
+        h, n = grid_values(a)
         rho = float_range(a.rho, "rho_ratio")
         check_critical_args(kernel=a.kernel, lattice=a.lattice, h_over_dp=h, n=n,
                             rho_ratio=rho, model=a.model, direction=direction, gamma=7.0,

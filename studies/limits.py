@@ -21,7 +21,14 @@ import xarray as xr
 import dispersion
 from dispersion import limits
 
-from ._common import add_common_args, atomic_to_netcdf, float_range, output_dir, print_table
+from ._common import (
+    add_common_args,
+    add_grid_args,
+    atomic_to_netcdf,
+    grid_values,
+    output_dir,
+    print_table,
+)
 
 __all__ = ["compute", "main"]
 
@@ -115,15 +122,13 @@ def main(argv=None):
     """Command line entry point (``python -m studies.limits --help``)."""
     p = argparse.ArgumentParser(prog="python -m studies.limits",
                                 description=__doc__.splitlines()[0])
-    p.add_argument("--h", nargs="+", default=["1.0:1.6:7"], help="h/Δp values or a:b:num")
-    p.add_argument("--n", nargs="+", default=["1:8:8"], help="n values or a:b:num")
+    add_grid_args(p, h="1.0:1.6:7", n="1:8:8")
     p.add_argument("--rho", type=float, default=0.95, help="ρ̄/ρ₀ (default 0.95)")
     p.add_argument("--eps", type=float, default=0.2)
     add_common_args(p, name="limits")
     a = p.parse_args(argv)
     try:
-        h = float_range(a.h, "h_over_dp")
-        n = float_range(a.n, "n")
+        h, n = grid_values(a)
         if not np.isfinite(a.eps) or a.eps <= 0:
             raise ValueError(f"eps must be > 0, got {a.eps!r}")
         dispersion.prepare(1.0, h_over_dp=h, n=n, eps=a.eps, rho_ratio=a.rho)

@@ -22,9 +22,10 @@ from dispersion.critical import check_critical_args
 
 from ._common import (
     add_common_args,
+    add_grid_args,
     atomic_to_netcdf,
     compute_chunks,
-    float_range,
+    grid_values,
     output_dir,
     print_table,
 )
@@ -96,8 +97,7 @@ def main(argv=None):
                                 description=__doc__.splitlines()[0])
     p.add_argument("--kernel", nargs="+",
                    default=["cubic_spline", "quintic", "wendland_c2", "gaussian"])
-    p.add_argument("--h", nargs="+", default=["1.0:1.6:7"], help="h/Δp values or a:b:num")
-    p.add_argument("--n", nargs="+", default=["1:8:8"], help="n values or a:b:num")
+    add_grid_args(p, h="1.0:1.6:7", n="1:8:8")
     p.add_argument("--rho", type=float, default=0.95)
     p.add_argument("--model", default="longitudinal")
     p.add_argument("--k-points", type=int, default=48)
@@ -106,8 +106,7 @@ def main(argv=None):
     add_common_args(p, name="optimal_n")
     a = p.parse_args(argv)
     try:
-        h = float_range(a.h, "h_over_dp")
-        n = float_range(a.n, "n")
+        h, n = grid_values(a)
         check_critical_args(kernel=a.kernel, lattice="square", h_over_dp=h, n=n,
                             rho_ratio=a.rho, model=a.model, direction=None, gamma=7.0,
                             eps=1.0, eos="tait", positive_term=True, k_points=a.k_points,
