@@ -7,7 +7,9 @@ The pair term added to P_a/ρ_a² + P_b/ρ_b² in the momentum equation (2.4) is
 * if P_a > 0 and P_b > 0: R_ab = 0.01 (P_a/ρ_a² + P_b/ρ_b²)  (2.9),
   switchable with ``positive_term``.
 
-The solver calls :func:`pair_R` on its pair arrays; the dispersion engine
+The solver calls :func:`indexed_pair_R` (particle arrays and pair indices, the
+per-particle parts computed once); both it and :func:`pair_R` go through one pair rule,
+:func:`_pair_rule`.  The dispersion engine
 calls :func:`linearised_R` for the uniform state, which gives R̄ and
 κ = ∂R_ab/∂ρ_b (the response of R to one particle's density).
 """
@@ -15,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["POSITIVE_COEFF", "particle_R", "pair_R", "linearised_R"]
+__all__ = ["POSITIVE_COEFF", "particle_R", "pair_R", "indexed_pair_R", "linearised_R"]
 
 #: Coefficient of the small positive-pressure term, eq. (2.9).
 POSITIVE_COEFF = 0.01
@@ -47,13 +49,49 @@ def pair_R(P_a, rho_a, P_b, rho_b, eps, *, positive_term=True):
     """
     P_a = np.asarray(P_a, dtype=float)
     P_b = np.asarray(P_b, dtype=float)
-    R = particle_R(P_a, rho_a, eps) + particle_R(P_b, rho_b, eps)
+    return _pair_rule(particle_R(P_a, rho_a, eps), particle_R(P_b, rho_b, eps),
+                      (P_a > 0) & (P_b > 0),
+                      lambda: P_a / np.asarray(rho_a, float) ** 2
+                      + P_b / np.asarray(rho_b, float) ** 2, positive_term)
+
+
+def _pair_rule(R_a, R_b, both_positive, A_sum, positive_term):
+    """R_ab = R_a + R_b (2.7), replaced by 0.01 (P_a/ρ_a² + P_b/ρ_b²) where both
+    pressures are positive (2.9); ``A_sum`` is evaluated only when that term is on."""
+    R = R_a + R_b
     if positive_term:
-        both = (P_a > 0) & (P_b > 0)
-        pos = POSITIVE_COEFF * (P_a / np.asarray(rho_a, float) ** 2
-                                + P_b / np.asarray(rho_b, float) ** 2)
-        R = np.where(both, pos, R)
+        R = np.where(both_positive, POSITIVE_COEFF * A_sum(), R)
     return R
+
+
+def indexed_pair_R(P, rho, i, j, eps, *, positive_term=True, A_pair=None):
+    """:func:`pair_R` of the pairs (i, j) of particle arrays P, ρ, with the per-particle
+    parts (R_a of 2.8, P_a/ρ_a², the signs) evaluated once per particle and gathered:
+    the same floating-point operations on the same values, so bit-identical to
+    ``pair_R`` on gathered arrays, and about 10x less work (``A_pair`` = P_i/ρ_i² +
+    P_j/ρ_j² per pair, if already known).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> P, rho = rng.normal(size=50), 1 + 0.1 * rng.random(50)
+    >>> i, j = rng.integers(0, 50, (2, 400))
+    >>> all(np.array_equal(indexed_pair_R(P, rho, i, j, 0.2, positive_term=pt),
+    ...                    pair_R(P[i], rho[i], P[j], rho[j], 0.2, positive_term=pt))
+    ...     for pt in (True, False))
+    True
+    """
+    Ra = particle_R(P, rho, eps)
+    pos = P > 0
+
+    def A_sum():
+        if A_pair is not None:
+            return A_pair
+        A = P / rho**2
+        return np.take(A, i) + np.take(A, j)
+
+    return _pair_rule(np.take(Ra, i), np.take(Ra, j), np.take(pos, i) & np.take(pos, j),
+                      A_sum, positive_term)
 
 
 def linearised_R(Pbar, rhobar, B, eps, *, positive_term=True):

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from dispersion.artificial_pressure import POSITIVE_COEFF, particle_R
+from dispersion.artificial_pressure import indexed_pair_R
 from dispersion.eos import get_eos
 from dispersion.eos import rho as _rho_sym
 
@@ -92,34 +92,6 @@ def pair_pressure_coefficient(P, rho, i, j):
     """P_a/ρ_a² + P_b/ρ_b² per pair (eq. 2.1)."""
     A = P / rho**2
     return np.take(A, i) + np.take(A, j)
-
-
-def indexed_pair_R(P, rho, i, j, eps, *, positive_term=True, A_pair=None):
-    """:func:`~dispersion.artificial_pressure.pair_R` of the pairs (i, j) of particle
-    arrays P, ρ, with the per-particle parts (R_a of 2.8, P_a/ρ_a², the signs)
-    evaluated once per particle and gathered: the same floating-point operations
-    on the same values, so bit-identical to ``pair_R`` on gathered arrays, and
-    about 10x less work (``A_pair`` = P_i/ρ_i² + P_j/ρ_j² per pair, if already known).
-
-    Examples
-    --------
-    >>> from dispersion.artificial_pressure import pair_R
-    >>> rng = np.random.default_rng(1)
-    >>> P, rho = rng.normal(size=50), 1 + 0.1 * rng.random(50)
-    >>> i, j = rng.integers(0, 50, (2, 400))
-    >>> all(np.array_equal(indexed_pair_R(P, rho, i, j, 0.2, positive_term=pt),
-    ...                    pair_R(P[i], rho[i], P[j], rho[j], 0.2, positive_term=pt))
-    ...     for pt in (True, False))
-    True
-    """
-    Ra = particle_R(P, rho, eps)
-    R = np.take(Ra, i) + np.take(Ra, j)
-    if positive_term:
-        if A_pair is None:
-            A_pair = pair_pressure_coefficient(P, rho, i, j)
-        pos = np.take(P > 0, i) & np.take(P > 0, j)
-        R = np.where(pos, POSITIVE_COEFF * A_pair, R)
-    return R
 
 
 def artificial_pressure_coefficient(P, rho, W, W_dp, i, j, *, eps, n, positive_term=True,
