@@ -194,3 +194,11 @@ def continuity_density(x0, xi, rho_bar, *, m, box, h):
     g = _gradW(dx, r, np.full(r.shape, float(h)), x0.shape[1], off)
     dxi = xi[:, None, :] - xi[None, :, :]
     return rho_bar + m * np.sum(np.sum(dxi * g, axis=-1), axis=1)
+
+
+def continuity_rate(x, v, h, *, m, box):
+    """dρ_a/dt = Σ_b m (v_a − v_b)·∇_aW(r_ab, h_ab), h_ab = (h_a + h_b)/2 (3.2)."""
+    dx, r, off = geometry(x, box)
+    hp = 0.5 * (h[:, None] + h[None, :])
+    g = _gradW(dx, r, hp, x.shape[1], off)
+    return m * np.sum(np.sum((v[:, None, :] - v[None, :, :]) * g, axis=-1), axis=1)
