@@ -483,8 +483,10 @@ def critical_eps_hmode(*, lattice="chain", h_over_dp=1.5, rho_ratio=0.5, h_mode=
 
     Returns
     -------
-    xarray.Dataset with ``eps_crit`` (all branches; inf: no ε stabilises), ``k_crit`` and
-    ``direction_crit`` (rad) over ``rho_ratio`` (and ``h_over_dp`` if arrays).
+    xarray.Dataset with ``eps_crit`` (all branches; inf: no ε stabilises), ``eps_max`` (the
+    end of the stable window [ε_c, ε_max] on the k grid: a variable-h chain turns unstable
+    again at large ε), ``k_crit`` and ``direction_crit`` (rad) over ``rho_ratio`` (and
+    ``h_over_dp`` if arrays).
 
     Examples
     --------
@@ -532,26 +534,29 @@ def critical_eps_hmode(*, lattice="chain", h_over_dp=1.5, rho_ratio=0.5, h_mode=
     flat = D0.shape[:2] + (nd * nk,) + D0.shape[-2:]
     win = stable_window(D0.reshape(flat), D1.reshape(flat), symmetric=False)
     e = win["eps_crit"][..., -1]                              # (nh, nr)
+    e_max = win["eps_max"][..., -1]
     i = win["i_crit"][..., -1]
     idir, ik = i // nk, i % nk
-    # refine: `refine` points over the two grid cells beside the binding k, per point
-    lo = np.maximum(ik - 1, 0) + 0.0
-    frac = (lo[..., None] + 2.0 * np.arange(refine + 1) / refine) / k_points + 1.0 / k_points
-    frac = np.clip(frac, 1e-6, 1.0)
-    e_ref, k_ref, d_ref = e.copy(), np.empty(e.shape), np.empty(e.shape)
-    for p in np.ndindex(e.shape):                       # parameter points, not k
-        Dr0, Dr1 = D01(np.broadcast_to(frac[p], (nd, refine + 1)))
-        w2 = stable_window(Dr0[p][idir[p]][None], Dr1[p][idir[p]][None], symmetric=False)
-        e2 = float(w2["eps_crit"][0, -1])
-        j = int(w2["i_crit"][0, -1])
-        if e2 >= e[p]:
-            e_ref[p], k_ref[p] = e2, frac[p][j] * kmax[idir[p]]
-        else:
-            k_ref[p] = s[ik[p]] * kmax[idir[p]]
-        d_ref[p] = dirs[idir[p]] if lat.dim == 2 else 0.0
+    # refine: `refine` + 1 points over the two grid cells beside the binding k (grid
+    # point j is k_BZ (j + 1)/k_points), per parameter point
+    e_ref, k_ref = e.copy(), s[ik] * kmax[idir]
+    d_ref = dirs[idir] if lat.dim == 2 else np.zeros(e.shape)
+    if refine > 0:
+        frac = np.clip((ik[..., None] + 2.0 * np.arange(refine + 1) / refine) / k_points,
+                       1e-6, 1.0)
+        for p in np.ndindex(e.shape):                   # parameter points, not k
+            Dr0, Dr1 = D01(np.broadcast_to(frac[p], (nd, refine + 1)))
+            w2 = stable_window(Dr0[p][idir[p]][None], Dr1[p][idir[p]][None],
+                               symmetric=False)
+            e2 = float(w2["eps_crit"][0, -1])
+            if e2 > e[p]:
+                e_ref[p] = e2
+                k_ref[p] = frac[p][int(w2["i_crit"][0, -1])] * kmax[idir[p]]
     e_ref = np.where(np.isfinite(e), e_ref, np.inf)
     coords = {"h_over_dp": h_arr, "rho_ratio": r_arr}
     ds = xr.Dataset({"eps_crit": (("h_over_dp", "rho_ratio"), e_ref),
+                     "eps_max": (("h_over_dp", "rho_ratio"), e_max,
+                                 {"long_name": "end of the stable window (k grid only)"}),
                      "k_crit": (("h_over_dp", "rho_ratio"), k_ref, {"units": "1/dp"}),
                      "direction_crit": (("h_over_dp", "rho_ratio"), d_ref, {"units": "rad"})},
                     coords=coords,
