@@ -130,14 +130,15 @@ def test_hmode_D_equals_reference_jacobian(lattice, h_mode, density, follows, R_
 @pytest.mark.parametrize("lattice", list(LATTICES))
 def test_fixed_h_D_fails_the_variable_h_jacobian(lattice):
     """Negative control: the variable-h Jacobian (continuity, R local, tension) differs from
-    today's fixed-h D by more than 1e-2 relative (and from the summation/grad-h D too)."""
+    today's fixed-h D by more than 5e-2 relative, and from the summation-density D too
+    (measured 0.096 / 0.11 / 0.96 and 0.20 / 0.18 / 1.35 on square / hexagonal / chain)."""
     _, _, _, (rho, _), (mode, _) = LATTICES[lattice]
     case = Case(lattice, rho, "variable", "continuity", True, "local")
     kvec = 2 * np.pi * np.asarray(mode, float) / case.box
     Z = case.response(kvec)
     assert relative_error(Z, case.engine(kvec)) < TOL
-    assert relative_error(Z, case.engine(kvec, h_mode="fixed")) > 1e-2
-    assert relative_error(Z, case.engine(kvec, density="summation")) > 1e-3
+    assert relative_error(Z, case.engine(kvec, h_mode="fixed")) > 5e-2
+    assert relative_error(Z, case.engine(kvec, density="summation")) > 5e-2
 
 
 def test_fixed_h_reference_matches_todays_engine():
