@@ -40,6 +40,7 @@ Units: Δp = ρ₀ = c₀ = 1 (Δp the lattice's nearest-neighbour spacing), ω�
 """
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +48,8 @@ import xarray as xr
 
 from . import api
 from .critical import brillouin_kmax, stable_window, wedge_directions
+from .kernels import get_kernel
+from .lattices import get_lattice
 
 __all__ = ["H_MODES", "DENSITIES", "HSums", "h_tables", "h_sums", "hmode_matrix", "delta_D",
            "eta_of", "hmode_mass", "prepare_hmode", "dynamical_matrix_hmode", "omega2_hmode",
@@ -332,27 +335,34 @@ def prepare_hmode(k, *, h_mode="variable", density=None, dp_follows_h=True, dp_f
             or not np.isfinite(dp_f) or dp_f <= 0:
         raise ValueError(f"dp_f must be a positive number (Δp of f in lattice spacings), "
                          f"got {dp_f!r}")
-    st = api.prepare(k, mass=mass if not _needs_summation_mass(h_mode, density) else None,
-                     **kwargs)
-    ker, lat = st.kernel, st.lattice
-    h = st.params["h_over_dp"]
-    if np.any(ker.W(float(dp_f), h, dim=lat.dim) <= 0):
-        bad = float(h[ker.W(float(dp_f), h, dim=lat.dim) <= 0][0])
-        raise ValueError(f"dp_f={dp_f!r} is beyond the kernel support at h_over_dp={bad!r}: "
-                         "W(Δp) = 0, f undefined")
-    rho = st.params["rho_ratio"]
-    if _needs_summation_mass(h_mode, density):
-        m = hmode_mass(ker, lat, h[:, None], rho[None, :])
+    # the remaining checks need the kernel, lattice, h and ρ̄ (api.prepare's defaults)
+    defaults = {p.name: p.default for p in inspect.signature(api.prepare).parameters.values()}
+    ker = get_kernel(kwargs.get("kernel", defaults["kernel"]))
+    lat = get_lattice(kwargs.get("lattice", defaults["lattice"]))
+    h, _ = api._param("h_over_dp", kwargs.get("h_over_dp", defaults["h_over_dp"]), low=0.0)
+    rho, _ = api._param("rho_ratio", kwargs.get("rho_ratio", defaults["rho_ratio"]), low=0.0)
+    if lat.dim in ker.dims and np.any(h > 1.0 / ker.radius):
+        wdp = ker.W(float(dp_f), h, dim=lat.dim)
+        if np.any((wdp <= 0) & (h > 1.0 / ker.radius)):
+            bad = float(h[(wdp <= 0) & (h > 1.0 / ker.radius)][0])
+            raise ValueError(f"dp_f={dp_f!r} is beyond the kernel support at h_over_dp="
+                             f"{bad!r}: W(Δp) = 0, f undefined")
+    summ = _needs_summation_mass(h_mode, density)
+    if summ:
+        if mass is not None and (isinstance(mass, (bool, np.bool_, str, bytes))
+                                 or not np.isscalar(mass)):
+            raise ValueError(f"mass must be a number or None, got {mass!r}")
+        m = hmode_mass(ker, lat, h[:, None], rho[None, :])    # offsets only: cheap
         if mass is not None:
-            if isinstance(mass, (bool, np.bool_)) or not np.isscalar(mass):
-                raise ValueError(f"mass must be a number or None, got {mass!r}")
             bad = np.abs(float(mass) / m - 1) > 1e-9
             if np.any(bad):
                 raise ValueError(f"mass={mass!r} is not the summation mass of the lattice "
                                  f"(ρ̄/ΣW = {float(m[bad][0])!r}): with summation density "
                                  "and variable h the unperturbed density must be ρ̄")
-    else:
+    st = api.prepare(k, mass=None if summ else mass, **kwargs)   # validates the rest
+    if not summ:
         m = np.broadcast_to(st.mass[None, :], (h.size, rho.size))
+    ker, lat = st.kernel, st.lattice
     hh, nn = np.meshgrid(h, st.params["n"], indexing="ij")
     offsets = lat.offsets(ker.radius * h.max())
     kv = (st.khat[:, None, :] * st.k[None, :, None]).reshape(-1, lat.dim)
@@ -501,7 +511,11 @@ def critical_eps_hmode(*, lattice="chain", h_over_dp=1.5, rho_ratio=0.5, h_mode=
     for bad in ("eps", "direction", "k"):
         if bad in kwargs:
             raise ValueError(f"critical_eps_hmode sets {bad!r} itself")
-    from .lattices import get_lattice
+    api._flag("local_R", local_R)
+    for name, val, low in (("k_points", k_points, 1), ("n_directions", n_directions, 1),
+                           ("refine", refine, 0)):
+        if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {val!r}")
     lat = get_lattice(lattice)
     dirs = wedge_directions(lat, n_directions)
     khat = np.atleast_2d(np.stack([np.cos(dirs), np.sin(dirs)], -1)) if lat.dim == 2 \
@@ -511,13 +525,13 @@ def critical_eps_hmode(*, lattice="chain", h_over_dp=1.5, rho_ratio=0.5, h_mode=
     h_arr, h_sc = api._param("h_over_dp", h_over_dp, low=0.0)
     r_arr, r_sc = api._param("rho_ratio", rho_ratio, low=0.0)
 
-    def D01(sgrid):
+    def D01(sgrid, hv=h_arr, rv=r_arr):
         """D₀, D₁ on (ndir, ns) fractions of k_BZ: (nh, nr, ndir, ns, d, d)."""
         out = []
         for i in range(khat.shape[0]):                  # few directions, k vectorised
             kk = kmax[i] * sgrid[i] if sgrid.ndim == 2 else kmax[i] * sgrid
             direc = (float(dirs[i]) if lat.dim == 2 else (0.0 if lat.dim == 1 else khat[i]))
-            hst = prepare_hmode(kk, lattice=lattice, h_over_dp=h_arr, rho_ratio=r_arr,
+            hst = prepare_hmode(kk, lattice=lattice, h_over_dp=hv, rho_ratio=rv,
                                 h_mode=h_mode, eps=[0.0, 1.0, 2.0], direction=direc,
                                 **kwargs)
             D = _hmatrix(hst, local_R)[0, :, :, 0, :, :, 0]   # (nk, nh, ne, nr, d, d)
@@ -545,8 +559,9 @@ def critical_eps_hmode(*, lattice="chain", h_over_dp=1.5, rho_ratio=0.5, h_mode=
         frac = np.clip((ik[..., None] + 2.0 * np.arange(refine + 1) / refine) / k_points,
                        1e-6, 1.0)
         for p in np.ndindex(e.shape):                   # parameter points, not k
-            Dr0, Dr1 = D01(np.broadcast_to(frac[p], (nd, refine + 1)))
-            w2 = stable_window(Dr0[p][idir[p]][None], Dr1[p][idir[p]][None],
+            Dr0, Dr1 = D01(np.broadcast_to(frac[p], (nd, refine + 1)), h_arr[p[0]:p[0] + 1],
+                           r_arr[p[1]:p[1] + 1])                 # this point only
+            w2 = stable_window(Dr0[0, 0, idir[p]][None], Dr1[0, 0, idir[p]][None],
                                symmetric=False)
             e2 = float(w2["eps_crit"][0, -1])
             if e2 > e[p]:
