@@ -111,7 +111,7 @@ def test_scene_plans_the_run_and_the_study_records_it():
     for kernel in cc.KERNELS:
         for lattice in ("square", "hexagonal"):
             for h in (1.0, 1.3, 1.5, 2.0):
-                c = cc.min_cells(kernel, lattice, h)
+                c = cc.box_cells(kernel, lattice, h)
                 assert c % 2 == 0 and c >= max(8, lm.min_cells(lattice, kernel, h))
                 assert c <= max(8, lm.min_cells(lattice, kernel, h) + 1)
 
