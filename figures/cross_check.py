@@ -17,6 +17,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
+from dispersion.io import atomic_savefig
+
 __all__ = ["parity_plot"]
 
 _COLOURS = {"paper": "tab:orange", "longitudinal": "tab:green", "full_frozen": "tab:blue",
@@ -53,16 +55,13 @@ def parity_plot(nc_path, fig_path):
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from studies.cross_check import compute, quick_table
-    >>> from studies._common import atomic_to_netcdf
+    >>> from dispersion.io import atomic_to_netcdf
+    >>> from figures._examples import cross_check_example
     >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> p = atomic_to_netcdf(compute(quick_table()[:1], scheduler="sync", progress=False),
-    ...                      d / "cc.nc")
+    >>> p = atomic_to_netcdf(cross_check_example(), d / "cc.nc")
     >>> parity_plot(p, d / "cc.png").exists()
     True
     """
-    from studies._common import atomic_savefig
-
     ds = _open(nc_path)
     models = str(ds.attrs.get("models", "paper,longitudinal,full_frozen,full_local")).split(",")
     rel_tol = float(ds.attrs.get("rel_tol", 0.01))

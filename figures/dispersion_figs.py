@@ -21,6 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from dispersion.io import atomic_savefig  # noqa: E402
+
 __all__ = ["dispersion_figure", "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "draw_all"]
 
 _MARKERS = [dict(marker="o", mfc="none"), dict(marker="o"), dict(marker="D", mfc="none")]
@@ -58,7 +60,7 @@ def dispersion_figure(data, *, expect=None):
     Parameters
     ----------
     data : xarray.Dataset or path
-        The output of :func:`studies.dispersion_figures.compute_figure` (or its file).
+        A ``figN.nc`` written by ``python -m studies.dispersion_figures`` (or its Dataset).
     expect : int, optional
         Figure number the data must be (ValueError otherwise).
 
@@ -68,8 +70,8 @@ def dispersion_figure(data, *, expect=None):
 
     Examples
     --------
-    >>> from studies.dispersion_figures import compute_figure
-    >>> fig = dispersion_figure(compute_figure(3, nk=4))
+    >>> from figures._examples import dispersion_example
+    >>> fig = dispersion_figure(dispersion_example(3, nk=4))
     >>> [ax.get_title() for ax in fig.axes]
     ['paper (3.12)–(3.15)', 'full D(k), R linearised']
     """
@@ -121,8 +123,8 @@ def fig1(data):
 
     Examples
     --------
-    >>> from studies.dispersion_figures import compute_figure
-    >>> len(fig1(compute_figure(1, nk=3)).axes)
+    >>> from figures._examples import dispersion_example
+    >>> len(fig1(dispersion_example(1, nk=3)).axes)
     2
     """
     return dispersion_figure(data, expect=1)
@@ -133,8 +135,8 @@ def fig2(data):
 
     Examples
     --------
-    >>> from studies.dispersion_figures import compute_figure
-    >>> len(fig2(compute_figure(2, nk=3)).axes[0].lines) > 0
+    >>> from figures._examples import dispersion_example
+    >>> len(fig2(dispersion_example(2, nk=3)).axes[0].lines) > 0
     True
     """
     return dispersion_figure(data, expect=2)
@@ -145,8 +147,8 @@ def fig3(data):
 
     Examples
     --------
-    >>> from studies.dispersion_figures import compute_figure
-    >>> [round(float(x), 4) for x in fig3(compute_figure(3, nk=3)).axes[1].get_xlim()]
+    >>> from figures._examples import dispersion_example
+    >>> [round(float(x), 4) for x in fig3(dispersion_example(3, nk=3)).axes[1].get_xlim()]
     [0.0, 3.1416]
     """
     return dispersion_figure(data, expect=3)
@@ -157,8 +159,8 @@ def fig4(data):
 
     Examples
     --------
-    >>> from studies.dispersion_figures import compute_figure
-    >>> fig4(compute_figure(1, nk=3))
+    >>> from figures._examples import dispersion_example
+    >>> fig4(dispersion_example(1, nk=3))
     Traceback (most recent call last):
     ...
     ValueError: expected the data of Fig. 4, got Fig. 1
@@ -171,8 +173,8 @@ def fig5(data):
 
     Examples
     --------
-    >>> from studies.dispersion_figures import compute_figure
-    >>> fig5(compute_figure(5, nk=3)).axes[0].get_legend().get_texts()[1].get_text()
+    >>> from figures._examples import dispersion_example
+    >>> fig5(dispersion_example(5, nk=3)).axes[0].get_legend().get_texts()[1].get_text()
     '30°'
     """
     return dispersion_figure(data, expect=5)
@@ -183,8 +185,8 @@ def fig6(data):
 
     Examples
     --------
-    >>> from studies.dispersion_figures import compute_figure
-    >>> fig6(compute_figure(6, nk=3)).axes[0].get_legend().get_texts()[0].get_text()
+    >>> from figures._examples import dispersion_example
+    >>> fig6(dispersion_example(6, nk=3)).axes[0].get_legend().get_texts()[0].get_text()
     'h/Δp = 1'
     """
     return dispersion_figure(data, expect=6)
@@ -208,7 +210,6 @@ def draw_all(folder, *, save=True):
         if path.is_file():
             fig = fn(path)
             if save:
-                from studies._common import atomic_savefig
                 atomic_savefig(fig, folder / f"fig{n}.png")
             out[n] = fig
     return out

@@ -137,7 +137,7 @@ def main(argv=None):
         p.error(str(exc))
     ds = compute(h_over_dp=h, n=n, rho_ratio=a.rho, eps=a.eps)
     nc = atomic_to_netcdf(ds, out / "limits.nc")
-    from figures.maps import limits_figure
+    from figures.limits_figs import limits_figure
     png = limits_figure(nc, out / "limits.png")
     sub = ds.sel(n=4.0, method="nearest")
     rows = [[float(hv), float(sub.eps_short_lattice.sel(h_over_dp=hv)),

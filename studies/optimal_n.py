@@ -118,7 +118,7 @@ def main(argv=None):
                  k_points=a.k_points, n_directions=a.n_directions,
                  refine_iters=a.refine_iters, scheduler=a.scheduler, progress=not a.quiet)
     nc = atomic_to_netcdf(ds, out / "optimal_n.nc")
-    from figures.maps import optimal_n_figure
+    from figures.limits_figs import optimal_n_figure
     png = optimal_n_figure(nc, out / "optimal_n.png")
     rows = [[float(hv), float(ds.G_argmin_n.sel(h_over_dp=hv))]
             + [float(ds.best_n.sel(kernel=k, h_over_dp=hv)) for k in ds.kernel.values]
