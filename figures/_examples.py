@@ -65,17 +65,27 @@ def limits_example() -> xr.Dataset:
     """``limits.nc`` of ``studies.limits`` on a 3 × 2 (h/Δp, n) grid (toy values)."""
     h, n = np.array([1.0, 1.3, 1.6]), np.array([2.0, 4.0])
     dims = ("h_over_dp", "n")
-    err = np.outer(h - 1.0, np.ones(n.size))
-    return xr.Dataset({f"rel_error_{v}": (dims, err * s) for v, s in
-                       (("short_omega2", 1.0), ("short_eps", 0.5), ("1d_eps", 2.0),
-                        ("long_ap", -0.3))}, coords={"h_over_dp": h, "n": n})
+    one = np.ones((h.size, n.size))
+    eps2, eps1 = 0.2194 * one, 2 / (3 * n + 2) * one
+    data = {"eps_short_formula": eps2, "eps_short_lattice": eps2 * (1.6 - h)[:, None] / 0.6,
+            "eps_1d_formula": eps1, "eps_1d_lattice": eps1 * (1.6 - h)[:, None] / 0.6,
+            "error_short_omega2": (h - 1.0)[:, None] * one,
+            "rel_error_long_ap": -0.3 * (h - 1.0)[:, None] * one}
+    return xr.Dataset({k: (dims, v) for k, v in data.items()}, coords={"h_over_dp": h, "n": n},
+                      attrs={"param_rho_ratio": 0.95, "param_eps": 0.2})
 
 
 def optimal_n_example() -> xr.Dataset:
     """``optimal_n.nc`` of ``studies.optimal_n``: one kernel, two h/Δp, n = 1 … 4."""
     h, n = np.array([1.0, 1.3]), np.arange(1.0, 5.0)
-    cost = 0.01 * (1 + 1 / n)[None, None, :] * np.ones((1, 2, 1))
+    cost = 0.01 * (1 + 1 / n**3)[None, None, :] * np.ones((1, 2, 1))
     G = np.exp(n[None, :] / h[:, None] ** 2) / ((1 + 3 * n[None, :]) * (n[None, :] + 1) ** 2)
-    return xr.Dataset({"cs2_error_ap_at_crit": (("kernel", "h_over_dp", "n"), cost),
-                       "G": (("h_over_dp", "n"), G)},
-                      coords={"kernel": ["cubic_spline"], "h_over_dp": h, "n": n})
+    near = (cost <= 1.01 * cost.min(-1, keepdims=True)).astype(np.int8)
+    kh = ("kernel", "h_over_dp")
+    return xr.Dataset({"cs2_error_ap_at_crit": (kh + ("n",), cost), "G": (("h_over_dp", "n"), G),
+                       "within_band": (kh + ("n",), near),
+                       "best_n": (kh, [[3.0, 3.0]]), "best_n_max": (kh, [[4.0, 4.0]]),
+                       "best_at_edge": (kh, [[1, 1]]), "G_argmin_n": ("h_over_dp", [2.26, 4.31])},
+                      coords={"kernel": ["cubic_spline"], "h_over_dp": h, "n": n},
+                      attrs={"param_model": "longitudinal", "param_rho_ratio": 0.95,
+                             "param_band": 0.01})

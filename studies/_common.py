@@ -1,38 +1,65 @@
-"""Shared helpers of the studies: command line, output folder, atomic netCDF writes, dask chunks.
+"""Shared helpers of the studies: command line, output folder, dask, self-describing output.
 
 Every study uses them the same way::
 
     parser = argparse.ArgumentParser(...)
     add_common_args(parser, name="critical_eps")
     args = parser.parse_args(argv)
-    out = output_dir(args.out)                 # checked writable before any work
-    parts = compute_chunks(func, jobs, scheduler=args.scheduler, progress=not args.quiet)
-    atomic_to_netcdf(ds, out / "critical_eps.nc")
+    try:                                       # every input checked before any work
+        out = output_dir(args.out)             # created and probed
+        scheduler = connect(args.scheduler)    # a cluster address answers, or a clear error
+    except ValueError as exc:
+        fail(parser, exc)                      # one line on stderr, exit code 2
+    parts = compute_chunks(func, jobs, scheduler=scheduler, progress=not args.quiet)
+    save(ds, out / "critical_eps.nc", title=..., source=..., argv=argv, params=...)
+
+:func:`save` writes atomically (:mod:`dispersion.io`) after :func:`dispersion.io.describe`:
+units and long names on every variable, parameters as ``param_<name>``, title, source,
+history and version.
 """
 from __future__ import annotations
 
-import os
-import tempfile
+import contextlib
+import inspect
 from pathlib import Path
 
 import numpy as np
 
-from dispersion.io import atomic_savefig, atomic_to_netcdf
+from dispersion.io import (
+    atomic_savefig,
+    atomic_to_netcdf,
+    check_writable,
+    command_line,
+    describe,
+)
 
 __all__ = [
+    "LOCAL_SCHEDULERS",
     "add_common_args",
     "atomic_savefig",
+    "closing",
     "atomic_to_netcdf",
     "compute_chunks",
+    "connect",
+    "fail",
     "float_range",
     "output_dir",
+    "parameter_names",
     "print_table",
+    "save",
     "split",
 ]
 
+#: Local dask schedulers a study accepts by name (no cluster).
+LOCAL_SCHEDULERS = ("threads", "sync", "processes")
+#: Seconds to wait for a dask.distributed scheduler to answer before giving up.
+CONNECT_TIMEOUT = 3
 
-def add_common_args(parser, *, name):
-    """Add ``--out``, ``--scheduler`` and ``--quiet`` to an argparse parser.
+
+def add_common_args(parser, *, name, scheduler=True, local="threads"):
+    """Add ``--out``, ``--scheduler`` (unless ``scheduler=False``) and ``--quiet``.
+
+    ``local`` is the scheduler used when ``--scheduler`` is omitted (named in the help).
 
     Examples
     --------
@@ -43,31 +70,124 @@ def add_common_args(parser, *, name):
     'out/demo'
     """
     parser.add_argument("--out", default=f"out/{name}",
-                        help=f"output folder (default out/{name}/)")
-    parser.add_argument("--scheduler", default=None,
-                        help="dask scheduler: omitted = local threads; tcp://host:port = an "
-                             "existing dask.distributed cluster")
+                        help=f"output folder (default out/{name}/); it and any missing "
+                             "parent folders are created")
+    if scheduler:
+        parser.add_argument("--scheduler", default=None,
+                            help=f"dask scheduler: omitted = local {local}; "
+                                 f"{', '.join(LOCAL_SCHEDULERS)}; or tcp://host:port, an "
+                                 f"existing dask.distributed cluster (must answer within "
+                                 f"{CONNECT_TIMEOUT} s)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def output_dir(path) -> Path:
-    """Create the output folder and check that it is writable; ValueError otherwise.
+    """Create the output folder (and missing parents) and check that it is writable.
+
+    ValueError naming the path otherwise (see :func:`dispersion.io.check_writable`).
 
     Examples
     --------
     >>> import tempfile
     >>> output_dir(tempfile.mkdtemp()).is_dir()
     True
+    >>> output_dir("")
+    Traceback (most recent call last):
+    ...
+    ValueError: --out is empty: give a folder to write to
     """
-    p = Path(path)
+    return check_writable(path, kind="folder", name="--out")
+
+
+def fail(parser, error):
+    """End a study's command line on bad input: one line on stderr, exit code 2.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> fail(argparse.ArgumentParser(prog="demo"), ValueError("eps must be > 0, got -1"))
+    Traceback (most recent call last):
+    ...
+    SystemExit: 2
+    """
+    parser.exit(2, f"{parser.prog}: error: {error}\n")
+
+
+def connect(scheduler, *, timeout=CONNECT_TIMEOUT):
+    """The scheduler to compute on: a local name as is, an address as a connected
+    ``distributed.Client`` (ValueError naming the address if it does not answer within
+    ``timeout`` s).
+
+    Examples
+    --------
+    >>> connect(None), connect("sync")
+    (None, 'sync')
+    >>> connect("tcp://127.0.0.1:1", timeout=0.5)
+    Traceback (most recent call last):
+    ...
+    ValueError: --scheduler tcp://127.0.0.1:1: no dask scheduler answered there within 0.5 s ...
+    """
+    if scheduler is None or scheduler in LOCAL_SCHEDULERS or hasattr(scheduler, "submit"):
+        return scheduler
+    if not isinstance(scheduler, str) or not scheduler.startswith(
+            ("tcp://", "tls://", "inproc://", "ucx://")):
+        raise ValueError(f"--scheduler must be omitted, one of {', '.join(LOCAL_SCHEDULERS)} "
+                         f"or an address like tcp://host:port, got {scheduler!r}")
+    from distributed import Client
+
     try:
-        p.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(dir=p, prefix=".write-test-")
-        os.close(fd)
-        os.remove(probe)
-    except OSError as exc:
-        raise ValueError(f"output folder {str(path)!r} is not writable: {exc}") from None
-    return p
+        return Client(scheduler, timeout=timeout, set_as_default=False)
+    except (OSError, ValueError, TypeError) as exc:
+        raise ValueError(f"--scheduler {scheduler}: no dask scheduler answered there within "
+                         f"{timeout:g} s ({exc})") from None
+
+
+def closing(scheduler):
+    """A context that closes ``scheduler`` on exit if it is a client :func:`connect` opened.
+
+    Examples
+    --------
+    >>> with closing("sync") as s:
+    ...     s
+    'sync'
+    """
+    if hasattr(scheduler, "close") and hasattr(scheduler, "submit"):
+        return scheduler
+    return contextlib.nullcontext(scheduler)
+
+
+def parameter_names(func):
+    """The keyword names of ``func``: the attributes of its output that are parameters.
+
+    Examples
+    --------
+    >>> parameter_names(lambda k, *, eps=0.2, n=4: None)
+    ('k', 'eps', 'n')
+    """
+    return tuple(inspect.signature(func).parameters)
+
+
+def save(ds, path, *, title, source, argv=None, params=None, param_names=(), units=None,
+         long_names=None, comment=None) -> Path:
+    """Describe ``ds`` (:func:`dispersion.io.describe`) and write it atomically.
+
+    ``source`` is the study's command (``python -m studies.limits``), ``argv`` its
+    arguments (the history records both; None: ``sys.argv[1:]``).  Returns the path.
+
+    Examples
+    --------
+    >>> import tempfile, xarray as xr
+    >>> p = save(xr.Dataset({"eps_crit": ("n", [0.2])}, coords={"n": [4.0]}),
+    ...          Path(tempfile.mkdtemp()) / "d.nc", title="demo", source="doctest", argv=[],
+    ...          params={"rho_ratio": 0.95})
+    >>> with xr.open_dataset(p, engine="scipy") as ds:
+    ...     ds.eps_crit.attrs["units"], float(ds.attrs["param_rho_ratio"])
+    ('1', 0.95)
+    """
+    ds = describe(ds, title=title, source=source, history=command_line(source, argv),
+                  params=params, param_names=param_names, units=units,
+                  long_names=long_names, comment=comment)
+    return atomic_to_netcdf(ds, path)
 
 
 def split(values, size):
@@ -149,7 +269,7 @@ def compute_chunks(func, jobs, *, scheduler=None, progress=True):
     import dask
 
     tasks = [dask.delayed(func)(**job) for job in jobs]
-    if scheduler is None or scheduler in ("threads", "sync", "processes"):
+    if scheduler is None or scheduler in LOCAL_SCHEDULERS:
         sched = scheduler or "threads"
         if progress:
             import sys
@@ -169,10 +289,7 @@ def compute_chunks(func, jobs, *, scheduler=None, progress=True):
             from distributed import progress as dprogress
             dprogress(futures)
         return scheduler.gather(futures)
-    if not str(scheduler).startswith(("tcp://", "tls://", "inproc://", "ucx://")):
-        raise ValueError(f"scheduler must be omitted or an address like tcp://host:port, "
-                         f"got {scheduler!r}")
-    with Client(scheduler) as client:
+    with connect(scheduler) as client:
         futures = client.compute(tasks)
         if progress:
             from distributed import progress as dprogress
