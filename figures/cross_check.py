@@ -82,7 +82,7 @@ def parity_plot(nc_path, fig_path):
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_xlabel(r"measured $\omega^2$ $(c_0/\Delta p)^2$ ($<0$: growth)")
-    ax.set_ylabel(r"predicted $\omega^2$")
+    ax.set_ylabel(r"predicted $\omega^2$ $(c_0/\Delta p)^2$")
     ax.set_title(f"(a) parity, {ds.sizes['case']} runs (solver: R local)")
     ax.legend(fontsize=8, loc="upper left")
     ax = axes[1]
@@ -96,8 +96,8 @@ def parity_plot(nc_path, fig_path):
     xs = np.logspace(np.log10(max(np.nanmin(a[a > 0]), 1e-8)), np.log10(lim), 200)
     ax.loglog(xs, np.maximum(rel_tol * xs, abs_tol), "k--", lw=0.8,
               label=f"max({rel_tol:g}|ω²|, {abs_tol:g})")
-    ax.set_xlabel(r"$|\omega^2_{meas}|$")
-    ax.set_ylabel(r"$|\omega^2_{model} - \omega^2_{meas}|$")
+    ax.set_xlabel(r"$|\omega^2_{meas}|$ $(c_0/\Delta p)^2$")
+    ax.set_ylabel(r"$|\omega^2_{model} - \omega^2_{meas}|$ $(c_0/\Delta p)^2$")
     ax.set_title("(b) model error: below the dashed line = match")
     ax.legend(fontsize=7, loc="upper left")
     if has_dt:
@@ -112,12 +112,13 @@ def parity_plot(nc_path, fig_path):
             ax.loglog(s.dt.values, err, "o-", label=f"{lab}: raw")
             ax.loglog(s.dt.values, np.maximum(err0, 1e-16), "x:",
                       label=f"{lab}: phase error removed")
-            ax.loglog(s.dt.values, err[-1] * (s.dt.values / s.dt.values[-1]) ** 2, "k-",
-                      lw=0.5)
+            ax.loglog(s.dt.values, err[-1] * (s.dt.values / s.dt.values[-1]) ** 2, "--",
+                      color="0.5", lw=0.8, zorder=0)
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel(r"$\Delta t$ $(\Delta p/c_0)$")
-        ax.set_ylabel(r"$|\omega^2_{meas} - \omega^2_{full,local}| / |\omega^2|$")
-        ax.set_title(r"(c) leapfrog error (thin: $\propto \Delta t^2$)")
+        ax.set_ylabel(r"$|\omega^2_{meas} - \omega^2_{full,local}| / |\omega^2|$ "
+                      "(dimensionless)")
+        ax.set_title(r"(c) leapfrog error (grey dashed: $\propto \Delta t^2$)")
         ax.legend(fontsize=7)
     fig.tight_layout()
     atomic_savefig(fig, fig_path)

@@ -1,10 +1,12 @@
-"""Study: the dispersion curves of Monaghan (2000) Figs. 1–6, paper and full models (default run ≈ 2 s).
+"""Study: the dispersion curves of Monaghan (2000) Figs. 1–6, paper and full models (default run ≈ 5 s).
 
-``python -m studies.dispersion_figures --out DIR`` computes, for each of the paper's
-six dispersion figures, ω²(k) on 0 < k ≤ π/Δp with the ``paper`` model (eqs. 3.12–3.15
-as printed) and the ``full`` D(k) (both branches, R linearised as the algorithm
-computes it), and writes one netCDF file per figure, ``fig1.nc`` … ``fig6.nc``
-(written atomically).  ``figures.dispersion_figs`` draws them.
+``python -m studies.dispersion_figures [--out DIR]`` computes, for each of the paper's
+six dispersion figures, ω²(k) on 0 < k ≤ π/Δp with the ``paper`` model (3.12)–(3.15)
+as printed and the ``full`` D(k) (both branches, R linearised as the algorithm
+computes it), writes one netCDF file per figure, ``fig1.nc`` … ``fig6.nc`` (atomically),
+and draws each as ``fig1.png`` … ``fig6.png`` beside it (:mod:`figures.dispersion_figs`;
+``--no-figures`` skips the drawing, ``python -m figures.dispersion_figs DIR`` redraws
+from the saved files).  One vectorised call per figure: no ``--scheduler``.
 
 Cases (γ = 7, n = 4, h = 1.3Δp, ε = 0.2, ρ̄ = 0.95ρ₀, along x unless varied; square
 lattice, cubic spline):
@@ -22,10 +24,15 @@ import numpy as np
 import xarray as xr
 
 import dispersion
+from dispersion.io import param_attrs
 
-from ._common import atomic_to_netcdf, output_dir
+from ._common import add_common_args, fail, output_dir
+from ._common import save as save_netcdf
 
-__all__ = ["FIGURES", "BASE", "compute_figure", "compute", "main"]
+__all__ = ["FIGURES", "BASE", "SMOKE", "compute_figure", "compute", "main"]
+
+#: A tiny run for the smoke test of every study.
+SMOKE = ["--nk", "4", "--figures", "5", "--quiet"]
 
 #: Parameters common to all six figures (section 3, "Numerical Results").
 BASE = {
@@ -103,30 +110,39 @@ def compute_figure(number, *, nk=200) -> xr.Dataset:
     paper = np.asarray(paper, float)
     full = np.asarray(full, complex)
     tol = 1e-12
-    attrs = {f"param_{name}": float(val) if not isinstance(val, str) else val
-             for name, val in {**BASE, **over}.items() if name != varied}
+    attrs = param_attrs({name: val for name, val in {**BASE, **over}.items()
+                         if name != varied})
+    attrs.update(param_attrs({"positive_term": True, "eos": "tait", "local_R_full": True}))
     attrs.update(figure=number, varied=varied, caption=caption, model_paper="paper",
-                 model_full="full, local_R=True", positive_term=1, eos="tait",
-                 units="omega2 in (c0/dp)^2, k in 1/dp, c_s in c0; rho0 = c0 = dp = 1",
-                 source="python -m studies.dispersion_figures",
-                 reference="Monaghan 2000, J. Comput. Phys. 159, Figs. 1-6")
-    case_attrs = {"long_name": varied, "units": "rad" if varied == "direction" else "1"}
+                 model_full="full, local_R=True",
+                 unit_system="omega2 in (c0/dp)^2, k in 1/dp, c_s in c0; rho0 = c0 = dp = 1",
+                 figure_reference="Monaghan 2000, J. Comput. Phys. 159, Figs. 1-6")
+    case_attrs = {"long_name": f"varied parameter: {varied}",
+                  "units": "rad" if varied == "direction" else "1"}
+    w2 = "(c0/dp)^2"
     return xr.Dataset(
         {
-            "omega2_paper": (("case", "k"), paper, {"long_name": "omega^2, paper eqs 3.12-3.15"}),
+            "omega2_paper": (("case", "k"), paper, {"long_name": "omega^2, paper (3.12)-(3.15)",
+                                                     "units": w2}),
             "omega2_full_real": (("case", "k", "branch"), full.real,
-                                 {"long_name": "Re omega^2, full D(k)"}),
+                                 {"long_name": "Re omega^2, full D(k)", "units": w2}),
             "omega2_full_imag": (("case", "k", "branch"), full.imag,
-                                 {"long_name": "Im omega^2, full D(k)"}),
+                                 {"long_name": "Im omega^2, full D(k)", "units": w2}),
             "c_s": (("case",), np.asarray(cs), {"long_name": "sound speed (3.10)", "units": "c0"}),
-            "unstable_paper": (("case", "k"), (paper < 0).astype(np.int8)),
+            "unstable_paper": (("case", "k"), (paper < 0).astype(np.int8),
+                               {"long_name": "1 where the paper model's omega^2 < 0",
+                                "units": "1"}),
             "unstable_full": (("case", "k", "branch"),
-                              ((full.real < 0) | (np.abs(full.imag) > tol)).astype(np.int8)),
+                              ((full.real < 0) | (np.abs(full.imag) > tol)).astype(np.int8),
+                              {"long_name": "1 where the full model's omega^2 < 0 or complex",
+                               "units": "1"}),
         },
         coords={"case": ("case", np.asarray(values, float), case_attrs),
-                "k": ("k", k, {"units": "1/dp"}),
+                "k": ("k", k, {"units": "1/dp", "long_name": "wavenumber"}),
                 "branch": ("branch", np.array([0, 1]),
-                           {"meaning": "0 transverse-like, 1 longitudinal-like"})},
+                           {"long_name": "branch of D(k): 0 transverse-like, 1 "
+                                         "longitudinal-like (ordered by Re omega^2)",
+                            "units": "1"})},
         attrs=attrs,
     )
 
@@ -150,35 +166,49 @@ def compute(*, nk=200, figures=tuple(FIGURES)) -> dict:
 
 
 def main(argv=None):
-    """Command line: compute the six figures' curves and write ``figN.nc`` to ``--out``.
+    """Command line: compute the six figures' curves, write ``figN.nc`` (and ``figN.png``)
+    to ``--out``.
 
-    Returns the list of files written.
+    Returns the list of netCDF files written.
 
     Examples
     --------
     >>> import tempfile
     >>> [p.name for p in main(["--out", tempfile.mkdtemp(), "--nk", "2", "--figures", "5",
-    ...                        "--quiet"])]
+    ...                        "--quiet", "--no-figures"])]
     ['fig5.nc']
     """
     ap = argparse.ArgumentParser(prog="python -m studies.dispersion_figures",
                                  description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out/dispersion_figures",
-                    help="output folder (default out/dispersion_figures/)")
     ap.add_argument("--nk", type=int, default=200, help="k points on (0, pi] (default 200)")
     ap.add_argument("--figures", type=int, nargs="+", default=list(FIGURES),
                     help="figure numbers to compute (default 1 2 3 4 5 6)")
-    ap.add_argument("--quiet", action="store_true", help="print nothing")
+    ap.add_argument("--no-figures", action="store_true", help="write the .nc files only")
+    add_common_args(ap, name="dispersion_figures", scheduler=False)
     a = ap.parse_args(argv)
-    _check_nk(a.nk)
-    for f in a.figures:
-        if f not in FIGURES:
-            raise SystemExit(f"error: figure number must be one of {sorted(FIGURES)}, got {f}")
-    out = output_dir(a.out)
+    try:
+        _check_nk(a.nk)
+        for f in a.figures:
+            if f not in FIGURES:
+                raise ValueError(f"figure number must be one of {sorted(FIGURES)}, got {f}")
+        out = output_dir(a.out)
+    except ValueError as exc:
+        fail(ap, exc)
     paths = []
     for f in a.figures:
         ds = compute_figure(f, nk=a.nk)
-        paths.append(atomic_to_netcdf(ds, out / f"fig{f}.nc"))
+        path = save_netcdf(ds, out / f"fig{f}.nc", source="python -m studies.dispersion_figures",
+                           argv=argv, title=f"Monaghan (2000) Fig. {f}: dispersion curves, "
+                                            f"{ds.attrs['caption']}")
+        paths.append(path)
+        if not a.no_figures:
+            import matplotlib.pyplot as plt
+
+            from dispersion.io import atomic_savefig
+            from figures.dispersion_figs import dispersion_figure
+            fig = dispersion_figure(path, expect=f)
+            atomic_savefig(fig, out / f"fig{f}.png")
+            plt.close(fig)
         if not a.quiet:
             unst_p = ds.unstable_paper.any("k").values.astype(bool)
             unst_f = ds.unstable_full.any("k").values.astype(bool)
@@ -187,6 +217,9 @@ def main(argv=None):
                               f"{' (' + ','.join('TL'[b] for b in np.flatnonzero(uf)) + ')' if uf.any() else ''}"
                               for c, up, uf in zip(ds.case.values, unst_p, unst_f))
             print(f"fig{f}: {cases}")
+    if not a.quiet:
+        print(f"wrote {', '.join(p.name for p in paths)}"
+              + ("" if a.no_figures else " and the .png of each") + f" in {out}")
     return paths
 
 

@@ -165,11 +165,14 @@ def test_bad_input_raises_naming_the_value(call, needle):
     (["--steps-per-period", "2"], "2"),
     (["--max-cases", "0"], "0"),
 ])
-def test_cli_bad_input_raises_before_any_work(tmp_path, argv, needle):
+def test_cli_bad_input_fails_before_any_work(tmp_path, capsys, argv, needle):
+    """One line on stderr naming the value, exit code 2, nothing written."""
     out = tmp_path / "never"
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(SystemExit) as err:
         cc.main(argv + ["--out", str(out), "--quiet"])
-    assert needle in str(err.value)
+    assert err.value.code == 2
+    msg = capsys.readouterr().err
+    assert needle in msg and len(msg.strip().splitlines()) == 1, msg
     assert not out.exists()
 
 

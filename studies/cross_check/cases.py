@@ -18,7 +18,7 @@ import dispersion
 from simulate.mode_analysis import eps_crit_at, nearest_commensurate, propagation_angle
 from simulate.scenes import lattice_mode
 
-__all__ = ["ABS_TOL", "CASE_META", "DEFAULTS", "GROUPS", "INTEGRATOR", "KERNELS", "LATTICES",
+__all__ = ["ABS_TOL", "CASE_FIELDS", "CASE_META", "DEFAULTS", "GROUPS", "INTEGRATOR", "KERNELS", "LATTICES",
            "MODELS", "ONE_BRANCH", "REL_TOL", "SCENE_KEYS", "SPOT_POINTS", "TABLES",
            "box_cells", "case_table", "dt_cases", "quick_table", "spot_cases", "table_modes",
            "unstable_cases"]
@@ -62,6 +62,26 @@ SCENE_KEYS = ("kernel", "lattice", "h_over_dp", "n", "eps", "rho_ratio", "cells"
 #: Optional per-group metadata of a case and its type (a missing value is NaN or "").
 CASE_META = {"eps_crit_map": float, "eps_crit_k": float, "k_star": float, "delta": float,
              "growth_map": float, "side": str}
+
+#: (units, long_name) of every case key (text keys have no units).
+CASE_FIELDS = {
+    "group": (None, "group of the case: table, dt, spot or unstable"),
+    "kernel": (None, "kernel"), "lattice": (None, "lattice"),
+    "h_over_dp": ("1", "smoothing length / particle spacing h/dp"),
+    "n": ("1", "artificial-pressure exponent n (2.4)"),
+    "eps": ("1", "artificial-pressure coefficient epsilon (2.8)"),
+    "rho_ratio": ("1", "lattice density rho_bar/rho0"),
+    "cells": ("1", "particles per side of the periodic box"),
+    "mode": (None, "mode indices i,j: k = 2 pi (i/Lx, j/Ly)"),
+    "mode_label": (None, "where the mode lies in the zone"),
+    "branch": (None, "polarisation seeded: longitudinal or transverse"),
+    "eps_crit_map": ("1", "critical eps of the map point (dispersion.critical_eps)"),
+    "eps_crit_k": ("1", "critical eps at the commensurate k run"),
+    "k_star": ("1/dp", "critical wavenumber |k*| of the map"),
+    "delta": ("1", "spot checks run at eps_crit_k (1 -/+ delta)"),
+    "growth_map": ("c0/dp", "growth rate the map predicts"),
+    "side": (None, "spot check below or above eps_crit_k"),
+}
 
 _PAPER = DEFAULTS["paper_point"]
 

@@ -7,9 +7,10 @@ import time
 
 import numpy as np
 
+from dispersion.io import param_attrs
 from simulate.scenes import lattice_mode
 
-from .._common import add_common_args, atomic_to_netcdf, output_dir, print_table
+from .._common import add_common_args, closing, connect, fail, output_dir, print_table, save
 from .analysis import attrs_from_summary, select, summarise
 from .cases import (
     ABS_TOL,
@@ -90,7 +91,7 @@ def _parser():
         prog="python -m studies.cross_check",
         description="Measure omega^2 of lattice eigenmodes on the time-domain solver and "
                     "compare every dispersion model (default ~2 min on 2 cores).")
-    add_common_args(p, name="cross_check")
+    add_common_args(p, name="cross_check", local="processes")
     p.add_argument("--table", choices=TABLES, default="default",
                    help="default: designed subset; full: the whole product; quick: 8 cases")
     p.add_argument("--full", action="store_true", help="same as --table full")
@@ -110,43 +111,51 @@ def _parser():
 
 
 def main(argv=None):
-    """Command line: run, save ``cross_check.nc`` (+ figure), print the tables."""
-    args = _parser().parse_args(argv)
-    groups = tuple(g for g in args.groups.split(",") if g)
-    check_names("group", groups, GROUPS)
-    check_run_options(steps_per_period=args.steps_per_period, periods=args.periods,
-                       t_cap=args.t_cap, amplitude=args.amplitude, delta=args.delta)
-    check_scheduler(args.scheduler)
-    if args.max_cases is not None:
-        check_int("--max-cases", args.max_cases, 1)
-    out = output_dir(args.out)
+    """Command line: run, save ``cross_check.nc`` (+ figure), print the tables.
+
+    Bad input (a value, an unwritable ``--out``, a scheduler address that does not
+    answer) ends it before any run: one line on stderr, exit code 2.
+    """
+    p = _parser()
+    args = p.parse_args(argv)
+    try:
+        groups = tuple(g for g in args.groups.split(",") if g)
+        check_names("group", groups, GROUPS)
+        check_run_options(steps_per_period=args.steps_per_period, periods=args.periods,
+                          t_cap=args.t_cap, amplitude=args.amplitude, delta=args.delta)
+        check_scheduler(args.scheduler)
+        if args.max_cases is not None:
+            check_int("--max-cases", args.max_cases, 1)
+        out = output_dir(args.out)
+        scheduler = connect(args.scheduler or "processes")
+    except ValueError as exc:
+        fail(p, exc)
     table = "full" if args.full else args.table
     t0 = time.perf_counter()
-    cases = []
-    if "table" in groups:
-        cases += quick_table() if table == "quick" else case_table(full=table == "full")
-    if "dt" in groups:
-        cases += dt_cases()
-    if "spot" in groups:
-        cases += spot_cases(delta=args.delta)
-    if "unstable" in groups:
-        cases += unstable_cases()
-    if args.max_cases is not None:
-        cases = cases[:check_int("--max-cases", args.max_cases, 1)]
-    print(f"{len(cases)} runs ({', '.join(groups)}; table {table})", file=sys.stderr)
-    ds = compute(cases, steps_per_period=args.steps_per_period, periods=args.periods,
-                 t_cap=args.t_cap, amplitude=args.amplitude,
-                 scheduler=args.scheduler or "processes",
-                 progress=not args.quiet)
+    with closing(scheduler):
+        cases = []
+        if "table" in groups:
+            cases += quick_table() if table == "quick" else case_table(full=table == "full")
+        if "dt" in groups:
+            cases += dt_cases()
+        if "spot" in groups:
+            cases += spot_cases(delta=args.delta)
+        if "unstable" in groups:
+            cases += unstable_cases()
+        if args.max_cases is not None:
+            cases = cases[:args.max_cases]
+        print(f"{len(cases)} runs ({', '.join(groups)}; table {table})", file=sys.stderr)
+        ds = compute(cases, steps_per_period=args.steps_per_period, periods=args.periods,
+                     t_cap=args.t_cap, amplitude=args.amplitude, scheduler=scheduler,
+                     progress=not args.quiet)
     elapsed = time.perf_counter() - t0
-    ds.attrs.update({"table": table, "groups": ",".join(groups), "elapsed_s": elapsed,
-                     "scheduler": str(args.scheduler or "processes"),
-                     "command": "python -m studies.cross_check " + " ".join(
-                         sys.argv[1:] if argv is None else argv)})
-    path = atomic_to_netcdf(ds, out / "cross_check.nc")     # saved before any summary
+    ds.attrs.update({**param_attrs({"table": table, "groups": ",".join(groups)}),
+                     "elapsed_s": elapsed, "scheduler": str(args.scheduler or "processes")})
+    kw = dict(title=ds.attrs["title"], source="python -m studies.cross_check", argv=argv)
+    path = save(ds, out / "cross_check.nc", **kw)     # saved before any summary
     summ = summarise(ds)
     ds.attrs.update(attrs_from_summary(summ))
-    path = atomic_to_netcdf(ds, out / "cross_check.nc")
+    path = save(ds, out / "cross_check.nc", **kw)
     if not args.no_figure:
         from figures.cross_check import parity_plot
         parity_plot(path, out / "cross_check.png")

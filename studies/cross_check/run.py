@@ -13,6 +13,7 @@ import xarray as xr
 
 import dispersion
 import simulate
+from dispersion.io import param_attrs
 from simulate.mode_analysis import leapfrog_true_omega2, mode_wavevector
 from simulate.scenes import lattice_mode
 from simulate.scenes.lattice_mode import parse_mode
@@ -20,6 +21,7 @@ from simulate.scenes.lattice_mode import parse_mode
 from .._common import compute_chunks
 from .cases import (
     ABS_TOL,
+    CASE_FIELDS,
     CASE_META,
     DEFAULTS,
     INTEGRATOR,
@@ -36,44 +38,56 @@ __all__ = ["Result", "check_scheduler", "compute", "run_case", "to_dataset"]
 _NAN = float("nan")
 
 
+def _f(units, long_name, default=dataclasses.MISSING):
+    """A Result field with its units and long_name (they go into the Dataset)."""
+    return dataclasses.field(default=default, metadata={"units": units, "long_name": long_name})
+
+
 @dataclasses.dataclass(frozen=True)
 class Result:
     """What one case measured: one row of the Dataset beside the case's own keys.
 
     A null mode (not run) has ``status="null mode"``, its planned ω² and the lattice's
-    extremes, and NaN (or 0) for everything measured.  Units: ω² in (c₀/Δp)², times in
-    Δp/c₀, k in 1/Δp, ``wall_time`` in s.
+    extremes, and NaN (or 0) for everything measured.  Each field carries its units and
+    long name (``dataclasses.fields(Result)[i].metadata``), which the Dataset inherits.
     """
 
-    omega_max_lattice: float          # largest Re ω of the box's commensurate modes (c0/dp)
-    growth_max_lattice: float         # fastest growth rate of the box's modes (c0/dp)
-    t_max: float                      # longest run allowed (scene cap, study's t_cap)
-    status: str                       # "ok" or "null mode"
-    steps_per_period: int             # steps per period (or e-folding time) actually run
-    periods: float                    # periods (or e-folding times) actually run
-    omega2_planned: float             # ω² of the seeded mode the scene planned with
-    omega2_measured: float = _NAN     # fitted (cos ωt / cosh γt)
-    omega2_measured_fd: float = _NAN  # −⟨a a''⟩/⟨a²⟩ from second differences
-    fit_residual: float = _NAN        # relative rms residual of the fit
-    fit_form: str = "none"            # cos, cosh or none
-    dt: float = _NAN
-    duration: float = _NAN
-    k: float = _NAN
-    n_particles: int = 0
-    wall_time: float = 0.0
-    growth_factor: float = _NAN       # max |a| / |a(0)|
-    final_ratio: float = _NAN         # a(t_end) / a(0)
-    energy_drift_relative: float = _NAN
-    dt_max: float = _NAN
-    dt_limited: int = 0
-    run_capped: int = 0
-    omega2_paper: float = _NAN
-    omega2_longitudinal: float = _NAN
-    omega2_full_frozen: float = _NAN
-    omega2_full_local: float = _NAN
-    omega2_full_local_imag: float = _NAN
-    kx: float = _NAN
-    ky: float = _NAN
+    omega_max_lattice: float = _f("c0/dp", "largest Re omega over the box's commensurate "
+                                  "modes, all branches")
+    growth_max_lattice: float = _f("c0/dp", "fastest growth rate over the box's modes")
+    t_max: float = _f("dp/c0", "longest run allowed (scene's e-folding cap, study's t_cap)")
+    status: str = _f(None, "ok, or null mode (not run: no period)")
+    steps_per_period: int = _f("1", "steps per period (or e-folding time) actually run")
+    periods: float = _f("1", "periods (or e-folding times) actually run")
+    omega2_planned: float = _f("(c0/dp)^2", "omega^2 the scene planned the run with (full, "
+                               "R local)")
+    omega2_measured: float = _f("(c0/dp)^2", "omega^2 fitted to the mode amplitude "
+                                "(cos/cosh)", _NAN)
+    omega2_measured_fd: float = _f("(c0/dp)^2", "omega^2 from second differences, "
+                                   "-<a a''>/<a^2>", _NAN)
+    fit_residual: float = _f("1", "relative rms residual of the fit", _NAN)
+    fit_form: str = _f(None, "fitted form: cos, cosh or none", "none")
+    dt: float = _f("dp/c0", "time step", _NAN)
+    duration: float = _f("dp/c0", "run length", _NAN)
+    k: float = _f("1/dp", "wavenumber |k| of the seeded mode", _NAN)
+    n_particles: int = _f("1", "number of particles", 0)
+    wall_time: float = _f("s", "wall-clock time of the run", 0.0)
+    growth_factor: float = _f("1", "max |a| / |a(0)| of the mode amplitude", _NAN)
+    final_ratio: float = _f("1", "a(t_end) / a(0)", _NAN)
+    energy_drift_relative: float = _f("1", "max |E - E(0)| / max E_kin", _NAN)
+    dt_max: float = _f("dp/c0", "largest time step the scene allowed", _NAN)
+    dt_limited: int = _f("1", "1 where dt_max shortened the step", 0)
+    run_capped: int = _f("1", "1 where the run was cut at 12 e-foldings of the fastest mode",
+                         0)
+    omega2_paper: float = _f("(c0/dp)^2", "omega^2, paper model (3.12) as printed", _NAN)
+    omega2_longitudinal: float = _f("(c0/dp)^2", "omega^2, k.D.k model, R frozen", _NAN)
+    omega2_full_frozen: float = _f("(c0/dp)^2", "omega^2, full D(k) with R frozen, the "
+                                   "seeded polarisation", _NAN)
+    omega2_full_local: float = _f("(c0/dp)^2", "Re omega^2, full D(k) with R linearised "
+                                  "from the local pressure, the seeded polarisation", _NAN)
+    omega2_full_local_imag: float = _f("(c0/dp)^2", "Im omega^2 of full_local", _NAN)
+    kx: float = _f("1/dp", "x component of k", _NAN)
+    ky: float = _f("1/dp", "y component of k (0 on the chain)", _NAN)
 
 
 #: Column types of the Result fields (annotations are strings under __future__.annotations).
@@ -209,26 +223,43 @@ def to_dataset(rows, *, options):
         ds[f"match_{m}"] = (np.abs(d) <= tol) & ds[f"applies_{m}"]
     ds["tolerance"] = ("case", tol.values)
     ds["integrator_rel_error_estimate"] = ds.omega2_measured * ds.dt**2 / 12
-    units = {"omega2": "(c0/dp)^2", "dt": "dp/c0", "duration": "dp/c0", "k": "1/dp",
-             "kx": "1/dp", "ky": "1/dp", "wall_time": "s"}
-    for v in ds.data_vars:
-        for pre, u in units.items():
-            if v == pre or v.startswith((pre + "_", "abs_diff")):
-                ds[v].attrs["units"] = "(c0/dp)^2" if v.startswith("abs_diff") else u
-    ds.omega2_measured.attrs["long_name"] = "omega^2 fitted to the mode amplitude (cos/cosh)"
-    ds.omega2_measured_dt0.attrs["long_name"] = ("measured omega^2 with the leapfrog's exact "
-                                                 "phase error (4/dt^2) sin^2(w dt/2) removed")
+    for name, (units, long_name) in _descriptions().items():
+        if name in ds.variables:
+            ds[name].attrs.update({"long_name": long_name}
+                                  | ({"units": units} if units else {}))
     ds.attrs.update({
         "title": "cross-check: dispersion models against the time-domain solver",
         "models": ",".join(MODELS), "rel_tol": REL_TOL, "abs_tol": ABS_TOL,
         "match_rule": "|omega2_model - omega2_measured| <= max(rel_tol |omega2_measured|, "
                       "abs_tol); paper/longitudinal apply to the longitudinal branch only",
         "local_R_in_solver": 1, "integrator": INTEGRATOR, "density": "summation",
-        "units": "dp = rho0 = c0 = 1",
-        "reference": "Monaghan 2000, J. Comput. Phys. 159, sec. 3; DESIGN.md",
-        **{f"option_{k}": v for k, v in options.items()},
+        "unit_system": "dp = rho0 = c0 = 1",
+        "comment": "details and results: docs/cross_check.md",
+        **param_attrs(options),
     })
     return ds
+
+
+def _descriptions():
+    """(units, long_name) of every variable :func:`to_dataset` writes."""
+    out = {f.name: (f.metadata["units"], f.metadata["long_name"])
+           for f in dataclasses.fields(Result)}
+    out.update(CASE_FIELDS)
+    out.update({
+        "case": ("1", "case index"),
+        "omega2_measured_dt0": ("(c0/dp)^2", "measured omega^2 with the leapfrog's exact "
+                                "phase error (4/dt^2) sin^2(w dt/2) removed"),
+        "tolerance": ("(c0/dp)^2", "match tolerance max(rel_tol |omega2|, abs_tol)"),
+        "integrator_rel_error_estimate": ("(c0/dp)^2", "leapfrog error estimate "
+                                          "omega^2 dt^2/12")})
+    for m in MODELS:
+        out.update({
+            f"abs_diff_{m}": ("(c0/dp)^2", f"omega2_{m} - omega2_measured"),
+            f"rel_diff_{m}": ("1", f"(omega2_{m} - omega2_measured) / |omega2_measured|"),
+            f"abs_diff_dt0_{m}": ("(c0/dp)^2", f"omega2_{m} - omega2_measured_dt0"),
+            f"applies_{m}": ("1", f"1 where the {m} model describes the seeded branch"),
+            f"match_{m}": ("1", f"1 where {m} matches the measurement (match_rule)")})
+    return out
 
 
 def check_scheduler(scheduler):
