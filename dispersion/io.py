@@ -36,6 +36,7 @@ import numpy as np
 import xarray as xr
 
 __all__ = ["PARAM_PREFIX", "QUANTITIES", "REFERENCE", "atomic_savefig", "atomic_to_netcdf",
+           "atomic_write_text",
            "check_described", "check_writable", "command_line", "describe", "encodable",
            "netcdf_safe", "param_attrs", "units_of"]
 
@@ -123,6 +124,19 @@ def atomic_to_netcdf(ds: xr.Dataset, path) -> Path:
     """
     enc = encodable(ds)
     return _replace_atomically(lambda tmp: enc.to_netcdf(tmp, engine="scipy"), Path(path),
+                               ".tmp")
+
+
+def atomic_write_text(text, path) -> Path:
+    """Write a text file atomically (UTF-8); return the path.
+
+    Examples
+    --------
+    >>> atomic_write_text("a table", Path(tempfile.mkdtemp()) / "t.txt").read_text()
+    'a table'
+    """
+    path = Path(path)
+    return _replace_atomically(lambda tmp: Path(tmp).write_text(text, encoding="utf-8"), path,
                                ".tmp")
 
 
@@ -235,6 +249,21 @@ QUANTITIES = {
     "gamma": ("Tait exponent gamma (2.2)", "1"), "c_s": ("sound speed (3.10)", "c0"),
     "kernel": ("kernel", None), "lattice": ("lattice", None), "model": ("dispersion model", None),
     "branch": ("branch of D(k), by increasing Re omega^2", "1"), "case": ("case index", "1"),
+    # the critical-eps map (dispersion.critical_eps); "<name>_branch" is per branch
+    "eps_crit": ("critical eps: smallest eps >= 0 stable at every k", "1"),
+    "eps_max": ("upper end of the stable eps window", "1"),
+    "k_crit": ("critical wavenumber |k*|", "1/dp"),
+    "kvec_crit": ("critical wavevector k*", "1/dp"),
+    "direction_crit": ("azimuth of k* from the x axis", "rad"),
+    "k_max": ("wavenumber that ends the stable window", "1/dp"),
+    "polarisation": ("polarisation at k* (eigenvector of D(k*; eps_c), real part)", "1"),
+    "longitudinal_fraction": ("|polarisation . k*/|k*||^2", "1"),
+    "growth_max_eps0": ("largest growth rate over k at eps = 0", "c0/dp"),
+    "growth_max": ("largest growth rate over k at the given eps", "c0/dp"),
+    "kvec_unstable": ("most unstable wavevector at the given eps", "1/dp"),
+    "direction_unstable": ("azimuth of the most unstable wavevector at the given eps", "rad"),
+    "branch_crit": ("branch that sets eps_crit (-1: no single branch)", "1"),
+    "stable": ("1 where stable at the given eps", "1"),
 }
 #: Families of dispersion quantities by name prefix (reduced units): (prefix, units).
 _FAMILIES = (("omega2", "(c0/dp)^2"), ("abs_diff", "(c0/dp)^2"), ("rel_diff", "1"),
@@ -388,6 +417,9 @@ def describe(ds: xr.Dataset, *, title, source, history=None, params=None, param_
     for name, var in out.variables.items():
         attrs = dict(var.attrs)
         entry = QUANTITIES.get(name)
+        if entry is None and name.endswith("_branch") and name[:-7] in QUANTITIES:
+            stem = QUANTITIES[name[:-7]]
+            entry = (stem[0] + " (per branch)", stem[1])
         if name in long_names:
             attrs["long_name"] = long_names[name]
         elif "long_name" not in attrs and entry is not None:

@@ -5,7 +5,7 @@ import dataclasses
 
 import xarray as xr
 
-from dispersion.io import atomic_to_netcdf, netcdf_safe
+from dispersion.io import atomic_to_netcdf, check_writable, describe, param_attrs
 
 from .scenes import get_scene, make_params
 from .solver import SimulationError, integrate
@@ -14,8 +14,17 @@ __all__ = ["params_attrs", "run", "write_netcdf"]
 
 
 def params_attrs(params) -> dict:
-    """Scene parameters as netCDF-safe attrs (``param.<name>``)."""
-    return {f"param.{k}": netcdf_safe(v) for k, v in dataclasses.asdict(params).items()}
+    """Scene parameters as netCDF-safe attrs ``param_<name>`` (:func:`dispersion.io.param_attrs`)."""
+    return param_attrs(dataclasses.asdict(params))
+
+
+def _describe(ds, scene, mod):
+    """Units, long names, title, source, version (:func:`dispersion.io.describe`); units
+    in the scene's ``UNIT_SYSTEM`` ("reduced": dp = rho0 = c0 = 1, else its own)."""
+    doc = (mod.__doc__ or scene).strip().splitlines()[0]
+    return describe(ds, title=f"{scene}: {doc.removeprefix('Scene: ')}",
+                    source=f"tensile simulate.run({scene!r})",
+                    system=getattr(mod, "UNIT_SYSTEM", "scene"))
 
 
 def write_netcdf(ds: xr.Dataset, path) -> None:
@@ -31,8 +40,9 @@ def run(scene, *, out=None, progress=True, **params) -> xr.Dataset:
     scene : str
         ``lattice_mode``, ``disk`` or ``expansion_1d``.
     out : path, optional
-        netCDF file to write (atomically); on a stopped run the partial Dataset is
-        written before :class:`SimulationError` is raised.
+        netCDF file to write (atomically; missing parent folders are created, and a
+        path that cannot be written is a ValueError before any work); on a stopped run
+        the partial Dataset is written before :class:`SimulationError` is raised.
     progress : bool
         Progress bar on stderr.
     **params
@@ -46,6 +56,8 @@ def run(scene, *, out=None, progress=True, **params) -> xr.Dataset:
     """
     mod = get_scene(scene)
     p = make_params(mod, **params)
+    if out is not None:
+        check_writable(out, kind="file", name="out")       # before any work
     built = mod.build(p)
     attrs = {"scene": scene, **params_attrs(p), **built.attrs}
     try:
@@ -54,12 +66,14 @@ def run(scene, *, out=None, progress=True, **params) -> xr.Dataset:
     except SimulationError as err:
         ds = err.dataset
         ds.attrs.update(attrs)
+        err.dataset = ds = _describe(ds, scene, mod)
         if out is not None:
             write_netcdf(ds, out)
         raise
     if built.finish is not None:
         ds = built.finish(ds)
     ds.attrs.update(attrs)
+    ds = _describe(ds, scene, mod)
     if out is not None:
         write_netcdf(ds, out)
     return ds

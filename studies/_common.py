@@ -37,6 +37,7 @@ __all__ = [
     "LOCAL_SCHEDULERS",
     "add_common_args",
     "atomic_savefig",
+    "check_scheduler",
     "closing",
     "atomic_to_netcdf",
     "compute_chunks",
@@ -113,10 +114,10 @@ def fail(parser, error):
     parser.exit(2, f"{parser.prog}: error: {error}\n")
 
 
-def connect(scheduler, *, timeout=CONNECT_TIMEOUT):
+def connect(scheduler, *, timeout=None):
     """The scheduler to compute on: a local name as is, an address as a connected
     ``distributed.Client`` (ValueError naming the address if it does not answer within
-    ``timeout`` s).
+    ``timeout`` s, default :data:`CONNECT_TIMEOUT`).
 
     Examples
     --------
@@ -135,11 +136,28 @@ def connect(scheduler, *, timeout=CONNECT_TIMEOUT):
                          f"or an address like tcp://host:port, got {scheduler!r}")
     from distributed import Client
 
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
     try:
         return Client(scheduler, timeout=timeout, set_as_default=False)
     except (OSError, ValueError, TypeError) as exc:
         raise ValueError(f"--scheduler {scheduler}: no dask scheduler answered there within "
                          f"{timeout:g} s ({exc})") from None
+
+
+def check_scheduler(scheduler, *, timeout=None):
+    """ValueError unless ``scheduler`` is a local name, a client or an address that
+    answers within ``timeout`` s (the probe connection is closed again).
+
+    Examples
+    --------
+    >>> check_scheduler("threads")
+    >>> check_scheduler("localhost:8786")
+    Traceback (most recent call last):
+    ...
+    ValueError: --scheduler must be omitted, one of threads, sync, processes or an address like tcp://host:port, got 'localhost:8786'
+    """
+    with closing(connect(scheduler, timeout=timeout)):
+        pass
 
 
 def closing(scheduler):

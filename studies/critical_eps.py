@@ -22,12 +22,15 @@ from dispersion.critical import check_critical_args
 from ._common import (
     add_common_args,
     add_grid_args,
-    atomic_to_netcdf,
+    check_scheduler,
     compute_chunks,
+    fail,
     float_range,
     grid_values,
     output_dir,
+    parameter_names,
     print_table,
+    save,
     split,
 )
 
@@ -47,6 +50,10 @@ DEFAULTS = {
     "refine_iters": 20,                       # golden-section iterations of the k refinement
     "chunk": 2,                               # h/Δp values per dask task
 }
+
+#: A tiny run for the smoke test of every study.
+SMOKE = ["--n", "4", "--h", "1.3", "--rho", "0.95", "--model", "paper", "--k-points", "8",
+         "--n-directions", "2", "--refine-iters", "5", "--quiet"]
 
 
 def _job(**kw):
@@ -213,14 +220,17 @@ def main(argv=None):
                             eps=a.eps, eos="tait", positive_term=True, k_points=a.k_points,
                             n_directions=a.n_directions, refine_iters=a.refine_iters)
         out = output_dir(a.out)
+        check_scheduler(a.scheduler)
     except ValueError as exc:
-        p.error(str(exc))
+        fail(p, exc)
     ds = compute(kernel=a.kernel, lattice=a.lattice, n=n, h_over_dp=h, rho_ratio=rho,
                  model=a.model, eps=a.eps, direction=direction, local_R=not a.frozen_R,
                  k_points=a.k_points, n_directions=a.n_directions,
                  refine_iters=a.refine_iters, chunk=a.chunk, scheduler=a.scheduler,
                  progress=not a.quiet)
-    nc = atomic_to_netcdf(ds, out / "critical_eps.nc")
+    nc = save(ds, out / "critical_eps.nc", title=ds.attrs["title"], argv=argv,
+              source="python -m studies.critical_eps",
+              param_names=parameter_names(dispersion.critical_eps))
     from figures.maps import stability_map
     png = stability_map(nc, out / "critical_eps.png")
     _table(ds)

@@ -180,18 +180,3 @@ def test_cli_help():
     r = subprocess.run([sys.executable, "-m", "studies.cross_check", "--help"],
                        check=False, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "--scheduler" in r.stdout and "--full" in r.stdout
-
-
-def test_cli_tiny_run(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "studies.cross_check", "--table", "quick",
-                        "--groups", "table", "--max-cases", "2", "--scheduler", "sync",
-                        "--quiet", "--out", str(tmp_path)],
-                       check=False, capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    assert "full_local" in r.stdout
-    with xr.open_dataset(tmp_path / "cross_check.nc", engine="scipy") as ds:
-        assert ds.sizes["case"] == 2
-        for m in cc.MODELS:
-            assert f"omega2_{m}" in ds and f"rel_diff_{m}" in ds and f"abs_diff_{m}" in ds
-        assert {"omega2_measured", "dt", "duration"} <= set(ds.data_vars)
-    assert (tmp_path / "cross_check.png").stat().st_size > 0

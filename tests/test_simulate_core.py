@@ -92,7 +92,7 @@ def test_command_line_round_trip(tmp_path, capsys):
     assert main(["expansion_1d", "--half-length", "1", "--t-end", "0.05", "--eps", "0",
                  "--h-follows", "false", "--out", str(out), "--quiet"]) == 0
     ds = xr.open_dataset(out, engine="scipy")
-    assert ds.attrs["param.eps"] == 0.0 and ds.attrs["param.h_follows"] == 0
+    assert ds.attrs["param_eps"] == 0.0 and ds.attrs["param_h_follows"] == 0
     ds.close()
 
 

@@ -75,7 +75,7 @@ def test_integrators_agree_within_one_percent(runs):
 
 def test_linear_momentum_conserved_to_round_off(runs):
     ds = runs[0.0, "leapfrog"]
-    p_scale = float(np.sum(ds.attrs["param.rho0"] * ds.attrs["param.dp"]
+    p_scale = float(np.sum(ds.attrs["param_rho0"] * ds.attrs["param_dp"]
                            * np.abs(ds.v.isel(time=0).values)))
     assert np.max(np.abs(ds.momentum.values)) < 1e-13 * p_scale
 

@@ -272,6 +272,6 @@ def test_command_line_takes_the_optional_run_options(tmp_path):
     assert main(["lattice_mode", "--cells", "8", "--mode", "1", "--t-end", "0.5",
                  "--dt-max", "0.1", "--max-efold", "inf", "--out", str(out), "--quiet"]) == 0
     with xr.open_dataset(out, engine="scipy") as ds:
-        assert ds.attrs["param.t_end"] == 0.5 and ds.attrs["param.dt_max"] == 0.1
+        assert ds.attrs["param_t_end"] == 0.5 and ds.attrs["param_dt_max"] == 0.1
         assert ds.attrs["t_end"] == pytest.approx(0.5) and ds.attrs["dt"] <= 0.1
-        assert ds.attrs["param.max_efold"] == np.inf
+        assert ds.attrs["param_max_efold"] == np.inf

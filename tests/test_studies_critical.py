@@ -32,6 +32,8 @@ def test_distributed_cluster_gives_identical_dataset(tmp_path):
     xr.testing.assert_identical(local, remote)
     a = xr.open_dataset(tmp_path / "local" / "critical_eps.nc", engine="scipy")
     b = xr.open_dataset(tmp_path / "cluster" / "critical_eps.nc", engine="scipy")
+    for d in (a, b):           # the history records the time and the (different) command
+        assert "python -m studies.critical_eps" in d.attrs.pop("history")
     xr.testing.assert_identical(a.load(), b.load())
     a.close()
     b.close()

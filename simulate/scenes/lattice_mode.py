@@ -77,6 +77,7 @@ __all__ = ["NullModeError", "Params", "RunCappedWarning", "branch_index", "build
            "min_cells", "parse_mode", "plan", "plan_run", "predictions", "wavevector"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
+UNIT_SYSTEM = "reduced"   # outputs in dp = rho0 = c0 = 1 (dispersion.io.units_of)
 SKIN = 0.05          # Verlet skin, fraction of the kernel support (Model(skin=SKIN))
 DT_SAFETY = 0.5      # default dt_max = DT_SAFETY x min(2/omega_max, h/c)
 NULL_OMEGA2_REL = 1e-10   # |omega^2| <= this x max|omega^2| of the lattice: a null mode

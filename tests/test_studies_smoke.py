@@ -1,0 +1,181 @@
+"""Every study, found by discovery, run once at its tiny ``SMOKE`` size into a temporary
+folder: its files describe themselves (units, long names, parameters as ``param_*``,
+title/source/history/version), bad ``--out`` and ``--scheduler`` values end it in one line
+with exit code 2 before any work, and the figures' doctest stand-ins match the real
+files.  A new ``studies/NAME.py`` (or package) without ``SMOKE`` fails here."""
+import importlib
+import pkgutil
+import subprocess
+import sys
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+import xarray as xr
+
+import studies
+from dispersion.io import check_described
+from figures import _examples
+from studies import _common
+
+STUDIES = sorted(m.name for m in pkgutil.iter_modules(studies.__path__)
+                 if not m.name.startswith("_"))
+#: Functions that start the work of a study (patched to fail in the "before any work" tests).
+WORK = ("compute", "compute_chunks", "compute_figure", "case_table", "quick_table",
+        "spot_cases", "dt_cases", "unstable_cases", "jobs")
+
+
+def _study(name):
+    return importlib.import_module(f"studies.{name}")
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    """{study: (output folder, seconds)} after running every study's SMOKE."""
+    out = {}
+    for name in STUDIES:
+        folder = tmp_path_factory.mktemp(name)
+        t0 = time.perf_counter()
+        _study(name).main(list(_study(name).SMOKE) + ["--out", str(folder)])
+        out[name] = (folder, time.perf_counter() - t0)
+        plt.close("all")
+    return out
+
+
+def test_discovery_finds_every_study_with_a_smoke_config():
+    assert {"critical_eps", "cross_check", "dispersion_figures", "limits", "optimal_n",
+            "paper_scenes"} <= set(STUDIES)
+    for name in STUDIES:
+        mod = _study(name)
+        assert callable(mod.main), name
+        assert isinstance(mod.SMOKE, list) and all(isinstance(a, str) for a in mod.SMOKE), name
+        assert "--out" not in mod.SMOKE, name
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_smoke_output_describes_itself(smoke, name):
+    folder, seconds = smoke[name]
+    files = sorted(folder.glob("*.nc"))
+    assert files, f"{name} wrote no netCDF file"
+    assert list(folder.glob("*.png")), f"{name} drew no figure"
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")], "temporary left"
+    for path in files:
+        with xr.open_dataset(path, engine="scipy") as ds:
+            check_described(ds)                       # units, long_name, global attrs
+            assert ds.attrs["version"] == importlib.import_module("dispersion").__version__
+            params = [k for k in ds.attrs if k.lower().startswith("param")]
+            assert params and all(k.startswith("param_") for k in params), (path.name, params)
+            assert "python -m studies." in ds.attrs["history"] or \
+                "simulate.run" in ds.attrs["source"], path.name
+    assert seconds < 30, f"{name} smoke run took {seconds:.1f} s"
+
+
+def test_paper_scenes_smoke_files_and_figures(smoke):
+    folder, _ = smoke["paper_scenes"]
+    names = {p.name for p in folder.iterdir()}
+    for f in ("fig7_disk_eps0.png", "fig8_disk_eps0.2.png", "fig9_velocity_t2.26_hfollows.png",
+              "fig10_velocity_t2.94_hfollows.png", "fig11_central_density_hfixed.png",
+              "paper_scenes_table.txt", "disk_eps0.0_seed1e-06.nc", "paper_scenes.nc"):
+        assert f in names
+    with xr.open_dataset(folder / "paper_scenes.nc", engine="scipy") as ds:
+        assert ds.sizes["run"] == 2 + 8 + 1
+        assert set(ds.file.values) <= names
+    with xr.open_dataset(folder / "disk_eps0.0_seed1e-06.nc", engine="scipy") as ds:
+        assert ds.x.attrs["units"] == "length" and ds.dim.values.tolist() == ["x", "y"]
+        assert ds.attrs["param_eps"] == 0.0 and ds.attrs["param_seed"] == 1e-6
+
+
+def test_cross_check_smoke_file(smoke):
+    folder, _ = smoke["cross_check"]
+    with xr.open_dataset(folder / "cross_check.nc", engine="scipy") as ds:
+        assert ds.sizes["case"] == 2
+        for m in ("paper", "longitudinal", "full_frozen", "full_local"):
+            assert f"omega2_{m}" in ds and f"rel_diff_{m}" in ds and f"abs_diff_{m}" in ds
+        assert ds.omega2_measured.attrs["units"] == "(c0/dp)^2"
+        assert ds.attrs["param_table"] == "quick" and "summary_describes" in ds.attrs
+
+
+@pytest.mark.parametrize("example, study, file", [
+    (_examples.cross_check_example, "cross_check", "cross_check.nc"),
+    (lambda: _examples.dispersion_example(5), "dispersion_figures", "fig5.nc"),
+    (_examples.limits_example, "limits", "limits.nc"),
+    (_examples.optimal_n_example, "optimal_n", "optimal_n.nc"),
+])
+def test_figure_stand_ins_match_the_real_files(smoke, example, study, file):
+    """What the figures' doctests draw has the layout of what the studies write."""
+    fake = example()
+    with xr.open_dataset(smoke[study][0] / file, engine="scipy") as real:
+        assert set(fake.variables) <= set(real.variables), set(fake.variables) - set(
+            real.variables)
+        for v in fake.variables:
+            assert fake[v].dims == real[v].dims, v
+        assert set(fake.attrs) <= set(real.attrs), set(fake.attrs) - set(real.attrs)
+
+
+def _no_work(monkeypatch, name):
+    mod = sys.modules[_study(name).main.__module__]
+    for w in WORK:
+        if hasattr(mod, w):
+            monkeypatch.setattr(mod, w, lambda *a, **k: pytest.fail("work started"))
+
+
+@pytest.mark.parametrize("name", STUDIES)
+@pytest.mark.parametrize("kind", ["proc", "file", "empty"])
+def test_unwritable_out_fails_before_any_work(tmp_path, monkeypatch, capsys, name, kind):
+    """``/proc/x.nc`` (cannot be created), an existing file where the output folder is
+    expected, and ``""``: exit code 2, one line naming --out, nothing run."""
+    if kind == "file":
+        (tmp_path / "x.nc").write_text("a file")
+    out = {"proc": "/proc/x.nc", "file": str(tmp_path / "x.nc"), "empty": ""}[kind]
+    _no_work(monkeypatch, name)
+    with pytest.raises(SystemExit) as e:
+        _study(name).main(list(_study(name).SMOKE) + ["--out", out])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--out" in err, err
+    assert ("empty" in err) if kind == "empty" else (out in err and "not writable" in err)
+
+
+def _takes_scheduler(name, capsys):
+    with pytest.raises(SystemExit):
+        _study(name).main(["--help"])
+    text = capsys.readouterr().out
+    assert "missing parent folders are created" in " ".join(text.split()), name
+    return "--scheduler" in text
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_unreachable_scheduler_fails_fast_naming_it(tmp_path, monkeypatch, capsys, name):
+    if not _takes_scheduler(name, capsys):
+        pytest.skip(f"{name} runs one vectorised call: no --scheduler")
+    monkeypatch.setattr(_common, "CONNECT_TIMEOUT", 0.3)
+    _no_work(monkeypatch, name)
+    argv = [a for a in _study(name).SMOKE]
+    if "--scheduler" in argv:
+        i = argv.index("--scheduler")
+        del argv[i:i + 2]
+    with pytest.raises(SystemExit) as e:
+        _study(name).main(argv + ["--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path)])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "tcp://127.0.0.1:1" in err, err
+
+
+def test_unreachable_scheduler_on_the_command_line(tmp_path):
+    """The real command with the real 3 s timeout: one line, no traceback, exit 2."""
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "studies.optimal_n", "--scheduler",
+                        "tcp://127.0.0.1:1", "--out", str(tmp_path)], capture_output=True,
+                       text=True, timeout=60, check=False)
+    assert r.returncode == 2 and time.perf_counter() - t0 < 20
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "tcp://127.0.0.1:1" in lines[0] and "Traceback" not in r.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_history_records_the_command(smoke):
+    with xr.open_dataset(smoke["limits"][0] / "limits.nc", engine="scipy") as ds:
+        line = ds.attrs["history"].splitlines()[-1]
+        assert line.split(" ", 1)[1].startswith("python -m studies.limits --h 1.0 1.5 --n 4")
+        assert np.isfinite(ds.error_1d_eps).all()
