@@ -1,6 +1,4 @@
-"""Study: exact critical-ε stability maps over h/Δp, n, ρ̄/ρ₀, models (default run ≈ 20 s).
-
-The default run takes ≈ 15–30 s on 2 cores, depending on the machine's load.
+"""Study: exact critical-ε stability maps over h/Δp, n, ρ̄/ρ₀, models (default run ≈ 7 s).
 
 ``python -m studies.critical_eps`` computes :func:`dispersion.critical_eps` chunk by chunk
 (chunks of h/Δp) through dask — locally with threads by default, or on an existing

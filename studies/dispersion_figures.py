@@ -1,4 +1,4 @@
-"""Study: the dispersion curves of Monaghan (2000) Figs. 1–6, paper and full models (default run ≈ 5 s).
+"""Study: the dispersion curves of Monaghan (2000) Figs. 1–6, paper and full models (default run ≈ 3 s).
 
 ``python -m studies.dispersion_figures [--out DIR]`` computes, for each of the paper's
 six dispersion figures, ω²(k) on 0 < k ≤ π/Δp with the ``paper`` model (3.12)–(3.15)

@@ -1,4 +1,4 @@
-"""Study: best exponent n — G(n) of (3.26) vs lattice-sum cost at ε_c (default run ≈ 4 s).
+"""Study: best exponent n — G(n) of (3.26) vs lattice-sum cost at ε_c (default run ≈ 5 s).
 
 ``python -m studies.optimal_n`` computes, for each kernel and h/Δp, the exact critical ε
 for n = 1 … 8 (:func:`dispersion.critical_eps`, wedge scan, ρ̄/ρ₀ = 0.95) and the accuracy

@@ -1,4 +1,4 @@
-"""Study: the paper's fluid scenes (disk, 1D expansion) saved as .nc with Figs 7–11 (≈ 4 min on 2 cores).
+"""Study: the paper's fluid scenes (disk, 1D expansion) saved as .nc with Figs 7–11 (≈ 1 min on 2 cores).
 
 ``python -m studies.paper_scenes [--out DIR]`` (default ``out/paper_scenes/``) runs
 

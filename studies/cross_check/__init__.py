@@ -1,4 +1,4 @@
-"""Study: every dispersion model's ω² measured on the time-domain solver (default run ≈ 2 min on 2 cores; ``--full`` ≈ 7 min).
+"""Study: every dispersion model's ω² measured on the time-domain solver (default run ≈ 1 min on 2 cores; ``--full`` ≈ 7 min).
 
 ``python -m studies.cross_check`` runs the ``lattice_mode`` scene (one eigenmode of a
 periodic lattice, measured ω² from a cos ωt / cosh γt fit) for a table of cases and

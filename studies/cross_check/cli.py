@@ -90,7 +90,7 @@ def _parser():
     p = argparse.ArgumentParser(
         prog="python -m studies.cross_check",
         description="Measure omega^2 of lattice eigenmodes on the time-domain solver and "
-                    "compare every dispersion model (default ~2 min on 2 cores).")
+                    "compare every dispersion model (default ~1 min on 2 cores).")
     add_common_args(p, name="cross_check", local="processes")
     p.add_argument("--table", choices=TABLES, default="default",
                    help="default: designed subset; full: the whole product; quick: 8 cases")
