@@ -19,7 +19,7 @@ import xarray as xr
 
 from dispersion.io import atomic_savefig
 
-__all__ = ["parity_plot"]
+__all__ = ["draw_parity", "parity_plot"]
 
 _COLOURS = {"paper": "tab:orange", "longitudinal": "tab:green", "full_frozen": "tab:blue",
             "full_local": "tab:red"}
@@ -33,6 +33,8 @@ def _select(ds, mask):
 
 
 def _open(path):
+    if isinstance(path, xr.Dataset):
+        return path
     with xr.open_dataset(path, engine="scipy") as ds:
         return ds.load()
 
@@ -62,7 +64,22 @@ def parity_plot(nc_path, fig_path):
     >>> parity_plot(p, d / "cc.png").exists()
     True
     """
-    ds = _open(nc_path)
+    fig = draw_parity(nc_path)
+    atomic_savefig(fig, fig_path)
+    plt.close(fig)
+    return Path(fig_path)
+
+
+def draw_parity(data):
+    """The figure of :func:`parity_plot` (a path or a Dataset in, a Figure out).
+
+    Examples
+    --------
+    >>> from figures._examples import cross_check_example
+    >>> len(draw_parity(cross_check_example()).axes)        # with the dt panel
+    3
+    """
+    ds = _open(data)
     models = str(ds.attrs.get("models", "paper,longitudinal,full_frozen,full_local")).split(",")
     rel_tol = float(ds.attrs.get("rel_tol", 0.01))
     abs_tol = float(ds.attrs.get("abs_tol", 1e-4))
@@ -121,6 +138,4 @@ def parity_plot(nc_path, fig_path):
         ax.set_title(r"(c) leapfrog error (grey dashed: $\propto \Delta t^2$)")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    atomic_savefig(fig, fig_path)
-    plt.close(fig)
-    return Path(fig_path)
+    return fig

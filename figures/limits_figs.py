@@ -20,7 +20,7 @@ from matplotlib.patches import Patch  # noqa: E402
 
 from dispersion.io import atomic_savefig  # noqa: E402
 
-__all__ = ["limits_figure", "optimal_n_figure"]
+__all__ = ["draw_limits", "draw_optimal_n", "limits_figure", "optimal_n_figure"]
 
 
 def _open(path):
@@ -112,10 +112,7 @@ def draw_limits(data, *, n=4.0):
 
 
 def optimal_n_figure(nc_path, fig_path, *, h_over_dp=1.3):
-    """The best exponent n: (a) G(n) of (3.26) per h/Δp; (b) the lattice-sum cost at ε_c
-    against n per kernel at ``h_over_dp``, filled where within the band of the minimum;
-    (c) that band (best n to the largest n within it) against h/Δp per kernel, with the
-    n minimising G(n); an open marker flags a band reaching an end of the scanned n.
+    """Draw :func:`draw_optimal_n` from a saved ``optimal_n.nc`` and save it (atomically).
 
     Examples
     --------
@@ -127,7 +124,33 @@ def optimal_n_figure(nc_path, fig_path, *, h_over_dp=1.3):
     >>> optimal_n_figure(d / "o.nc", d / "o.png").exists()
     True
     """
-    ds = _open(nc_path)
+    return _save(draw_optimal_n(nc_path, h_over_dp=h_over_dp), fig_path)
+
+
+def draw_optimal_n(data, *, h_over_dp=1.3):
+    """The best exponent n: (a) G(n) of (3.26) per h/Δp; (b) the lattice-sum cost at ε_c
+    against n per kernel at ``h_over_dp``, filled where within the band of the minimum;
+    (c) that band (best n to the largest n within it) against h/Δp per kernel, with the
+    n minimising G(n); an open marker flags a band reaching an end of the scanned n.
+
+    Parameters
+    ----------
+    data : path or xarray.Dataset
+        ``optimal_n.nc`` of ``python -m studies.optimal_n``.
+    h_over_dp : float
+        h/Δp of panel (b) (nearest on the file's grid).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from figures._examples import optimal_n_example
+    >>> len(draw_optimal_n(optimal_n_example()).axes)
+    3
+    """
+    ds = _open(data)
     band = float(ds.attrs.get("param_band", 0.01))
     n = ds["n"].values
     kernels = [str(k) for k in np.atleast_1d(ds["kernel"].values)]
@@ -188,4 +211,4 @@ def optimal_n_figure(nc_path, fig_path, *, h_over_dp=1.3):
     fig.suptitle(f"Best artificial-pressure exponent n: model {a.get('param_model', '?')}, "
                  f"ρ̄/ρ₀ = {a.get('param_rho_ratio', '?')}, square lattice", fontsize=10)
     fig.tight_layout()
-    return _save(fig, fig_path)
+    return fig

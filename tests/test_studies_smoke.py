@@ -5,6 +5,7 @@ with exit code 2 before any work, and the figures' doctest stand-ins match the r
 files.  A new ``studies/NAME.py`` (or package) without ``SMOKE`` fails here."""
 import importlib
 import pkgutil
+import re
 import subprocess
 import sys
 import time
@@ -179,3 +180,65 @@ def test_history_records_the_command(smoke):
         line = ds.attrs["history"].splitlines()[-1]
         assert line.split(" ", 1)[1].startswith("python -m studies.limits --h 1.0 1.5 --n 4")
         assert np.isfinite(ds.error_1d_eps).all()
+
+
+#: How an axis label states its units: "[1/Δp]", "(dimensionless)", "(%)" or mathtext
+#: "$(c_0/\Delta p)^2$", "$(\Delta p/c_0)$".
+UNIT_RE = r"\[.+\]|\((dimensionless|%)\)|\$\((c_0|\\Delta)"
+
+
+def _axis_labels_have_units(fig):
+    """Every axis that shows its tick labels is labelled with its units (a panel sharing
+    an axis with its neighbour shows none)."""
+    fig.canvas.draw()                                  # tick labels exist once drawn
+    for ax in fig.axes:
+        for ticks, label in ((ax.get_xticklabels(), ax.get_xlabel()),
+                             (ax.get_yticklabels(), ax.get_ylabel())):
+            if any(t.get_visible() and t.get_text() for t in ticks):
+                assert re.search(UNIT_RE, label or ""), repr(label)
+
+
+def test_expansion_figures_tell_the_runs_apart(smoke):
+    """Fig. 9: a second panel holds v − ζ(t)x, on an axis fitted to it (not to v), with
+    one curve per ε that differ; Fig. 11: all four runs drawn, plus a panel of midpoint
+    minus leapfrog per ε; every axis has units; the captions name the seed, the viscosity
+    and how h is set."""
+    from figures import paper_sims as F
+
+    folder, _ = smoke["paper_scenes"]
+    f = {(e, i): folder / f"expansion_eps{e}_{i}_hfollows.nc"
+         for e in (0.0, 0.2) for i in ("leapfrog", "midpoint")}
+    fig = F.fig9(f[0.0, "leapfrog"], f[0.2, "leapfrog"])
+    top, diff = fig.axes
+    (lo, hi), (dlo, dhi) = top.get_ylim(), diff.get_ylim()
+    assert dhi - dlo < 0.5 * (hi - lo)
+    d0, d2 = (np.asarray(line.get_ydata()) for line in diff.get_lines()[:2])
+    assert np.max(np.abs(d0 - d2)) > 0.01 * np.max(np.abs(d0))
+    caption = top.get_title()
+    assert "seed 1e-06" in caption and "viscosity α = 1" in caption and "h follows" in caption
+    _axis_labels_have_units(fig)
+    fig11 = F.fig11(f[0.0, "leapfrog"], f[0.2, "leapfrog"], f[0.0, "midpoint"],
+                    f[0.2, "midpoint"])
+    a, b, c = fig11.axes
+    labels = [t.get_text() for t in a.get_legend().get_texts()]
+    assert len(set(labels)) == 5 and len(a.get_lines()) == 5          # 4 runs + (4.3)
+    assert len(c.get_lines()) == 2 and all("midpoint − leapfrog" in t.get_text()
+                                           for t in c.get_legend().get_texts())
+    assert "seed" in fig11._suptitle.get_text() and "viscosity" in fig11._suptitle.get_text()
+    _axis_labels_have_units(fig11)
+    fig7 = F.fig7(folder / "disk_eps0.0_seed1e-06.nc")
+    _axis_labels_have_units(fig7)
+    assert "seed 1e-06" in fig7.axes[0].get_title()
+    plt.close("all")
+
+
+def test_study_figures_label_every_axis_with_units(smoke):
+    from figures import cross_check, dispersion_figs, limits_figs
+
+    figs = [limits_figs.draw_limits(smoke["limits"][0] / "limits.nc"),
+            limits_figs.draw_optimal_n(smoke["optimal_n"][0] / "optimal_n.nc"),
+            cross_check.draw_parity(smoke["cross_check"][0] / "cross_check.nc"),
+            dispersion_figs.fig5(smoke["dispersion_figures"][0] / "fig5.nc")]
+    for fig in figs:
+        _axis_labels_have_units(fig)
+    plt.close("all")
