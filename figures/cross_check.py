@@ -17,7 +17,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-__all__ = ["parity_plot"]
+from dispersion.io import atomic_savefig
+
+__all__ = ["draw_parity", "parity_plot"]
 
 _COLOURS = {"paper": "tab:orange", "longitudinal": "tab:green", "full_frozen": "tab:blue",
             "full_local": "tab:red"}
@@ -31,6 +33,8 @@ def _select(ds, mask):
 
 
 def _open(path):
+    if isinstance(path, xr.Dataset):
+        return path
     with xr.open_dataset(path, engine="scipy") as ds:
         return ds.load()
 
@@ -53,17 +57,29 @@ def parity_plot(nc_path, fig_path):
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from studies.cross_check import compute, quick_table
-    >>> from studies._common import atomic_to_netcdf
+    >>> from dispersion.io import atomic_to_netcdf
+    >>> from figures._examples import cross_check_example
     >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> p = atomic_to_netcdf(compute(quick_table()[:1], scheduler="sync", progress=False),
-    ...                      d / "cc.nc")
+    >>> p = atomic_to_netcdf(cross_check_example(), d / "cc.nc")
     >>> parity_plot(p, d / "cc.png").exists()
     True
     """
-    from studies._common import atomic_savefig
+    fig = draw_parity(nc_path)
+    atomic_savefig(fig, fig_path)
+    plt.close(fig)
+    return Path(fig_path)
 
-    ds = _open(nc_path)
+
+def draw_parity(data):
+    """The figure of :func:`parity_plot` (a path or a Dataset in, a Figure out).
+
+    Examples
+    --------
+    >>> from figures._examples import cross_check_example
+    >>> len(draw_parity(cross_check_example()).axes)        # with the dt panel
+    3
+    """
+    ds = _open(data)
     models = str(ds.attrs.get("models", "paper,longitudinal,full_frozen,full_local")).split(",")
     rel_tol = float(ds.attrs.get("rel_tol", 0.01))
     abs_tol = float(ds.attrs.get("abs_tol", 1e-4))
@@ -83,7 +99,7 @@ def parity_plot(nc_path, fig_path):
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_xlabel(r"measured $\omega^2$ $(c_0/\Delta p)^2$ ($<0$: growth)")
-    ax.set_ylabel(r"predicted $\omega^2$")
+    ax.set_ylabel(r"predicted $\omega^2$ $(c_0/\Delta p)^2$")
     ax.set_title(f"(a) parity, {ds.sizes['case']} runs (solver: R local)")
     ax.legend(fontsize=8, loc="upper left")
     ax = axes[1]
@@ -97,8 +113,8 @@ def parity_plot(nc_path, fig_path):
     xs = np.logspace(np.log10(max(np.nanmin(a[a > 0]), 1e-8)), np.log10(lim), 200)
     ax.loglog(xs, np.maximum(rel_tol * xs, abs_tol), "k--", lw=0.8,
               label=f"max({rel_tol:g}|ω²|, {abs_tol:g})")
-    ax.set_xlabel(r"$|\omega^2_{meas}|$")
-    ax.set_ylabel(r"$|\omega^2_{model} - \omega^2_{meas}|$")
+    ax.set_xlabel(r"$|\omega^2_{meas}|$ $(c_0/\Delta p)^2$")
+    ax.set_ylabel(r"$|\omega^2_{model} - \omega^2_{meas}|$ $(c_0/\Delta p)^2$")
     ax.set_title("(b) model error: below the dashed line = match")
     ax.legend(fontsize=7, loc="upper left")
     if has_dt:
@@ -113,14 +129,13 @@ def parity_plot(nc_path, fig_path):
             ax.loglog(s.dt.values, err, "o-", label=f"{lab}: raw")
             ax.loglog(s.dt.values, np.maximum(err0, 1e-16), "x:",
                       label=f"{lab}: phase error removed")
-            ax.loglog(s.dt.values, err[-1] * (s.dt.values / s.dt.values[-1]) ** 2, "k-",
-                      lw=0.5)
+            ax.loglog(s.dt.values, err[-1] * (s.dt.values / s.dt.values[-1]) ** 2, "--",
+                      color="0.5", lw=0.8, zorder=0)
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel(r"$\Delta t$ $(\Delta p/c_0)$")
-        ax.set_ylabel(r"$|\omega^2_{meas} - \omega^2_{full,local}| / |\omega^2|$")
-        ax.set_title(r"(c) leapfrog error (thin: $\propto \Delta t^2$)")
+        ax.set_ylabel(r"$|\omega^2_{meas} - \omega^2_{full,local}| / |\omega^2|$ "
+                      "(dimensionless)")
+        ax.set_title(r"(c) leapfrog error (grey dashed: $\propto \Delta t^2$)")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    atomic_savefig(fig, fig_path)
-    plt.close(fig)
-    return Path(fig_path)
+    return fig

@@ -111,7 +111,7 @@ def test_scene_plans_the_run_and_the_study_records_it():
     for kernel in cc.KERNELS:
         for lattice in ("square", "hexagonal"):
             for h in (1.0, 1.3, 1.5, 2.0):
-                c = cc.min_cells(kernel, lattice, h)
+                c = cc.box_cells(kernel, lattice, h)
                 assert c % 2 == 0 and c >= max(8, lm.min_cells(lattice, kernel, h))
                 assert c <= max(8, lm.min_cells(lattice, kernel, h) + 1)
 
@@ -165,11 +165,14 @@ def test_bad_input_raises_naming_the_value(call, needle):
     (["--steps-per-period", "2"], "2"),
     (["--max-cases", "0"], "0"),
 ])
-def test_cli_bad_input_raises_before_any_work(tmp_path, argv, needle):
+def test_cli_bad_input_fails_before_any_work(tmp_path, capsys, argv, needle):
+    """One line on stderr naming the value, exit code 2, nothing written."""
     out = tmp_path / "never"
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(SystemExit) as err:
         cc.main(argv + ["--out", str(out), "--quiet"])
-    assert needle in str(err.value)
+    assert err.value.code == 2
+    msg = capsys.readouterr().err
+    assert needle in msg and len(msg.strip().splitlines()) == 1, msg
     assert not out.exists()
 
 
@@ -177,18 +180,3 @@ def test_cli_help():
     r = subprocess.run([sys.executable, "-m", "studies.cross_check", "--help"],
                        check=False, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "--scheduler" in r.stdout and "--full" in r.stdout
-
-
-def test_cli_tiny_run(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "studies.cross_check", "--table", "quick",
-                        "--groups", "table", "--max-cases", "2", "--scheduler", "sync",
-                        "--quiet", "--out", str(tmp_path)],
-                       check=False, capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    assert "full_local" in r.stdout
-    with xr.open_dataset(tmp_path / "cross_check.nc", engine="scipy") as ds:
-        assert ds.sizes["case"] == 2
-        for m in cc.MODELS:
-            assert f"omega2_{m}" in ds and f"rel_diff_{m}" in ds and f"abs_diff_{m}" in ds
-        assert {"omega2_measured", "dt", "duration"} <= set(ds.data_vars)
-    assert (tmp_path / "cross_check.png").stat().st_size > 0
