@@ -414,7 +414,8 @@ def elastic_dynamical_matrix(k, *, direction=0.0, eps=0.2, **kwargs) -> xr.DataA
     return _da(st, karr, khat, dsc, D, ("i", "j"), "D", _attrs(st, e))
 
 
-def elastic_omega2(k, *, direction=0.0, eps=0.2, kernel="cubic_spline", lattice="square",
+def elastic_omega2(k=None, *, direction=0.0, kvec=None, eps=0.2, kernel="cubic_spline",
+                   lattice="square",
                    h_over_dp=1.5, n=4, rho_ratio=1.0, stress=None, mu=0.22,
                    stress_rule="component", trace_factor=1 / 3, local_R=True, xsph=0.0,
                    eos="linear", gamma=7.0, mass=None, density="continuity",
@@ -426,6 +427,9 @@ def elastic_omega2(k, *, direction=0.0, eps=0.2, kernel="cubic_spline", lattice=
     k : float or 1-D array
         Wavenumber in 1/Δp.
     direction : float, 1-D array (2D angles, rad), 0 (1D) or 3-vector(s) (3D)
+    kvec : (K, d) array, optional
+        Arbitrary wavevectors instead of ``k`` × ``direction`` (then ``k`` must be None);
+        the result has a dim ``kpoint``.
     eps : float
         Artificial-stress coefficient ε of (4.13).
     kernel, lattice, h_over_dp, n : as in :func:`dispersion.omega2` (h/Δp, exponent of f).
@@ -472,6 +476,21 @@ def elastic_omega2(k, *, direction=0.0, eps=0.2, kernel="cubic_spline", lattice=
                          rho_ratio=rho_ratio, stress=stress, mu=mu, stress_rule=stress_rule,
                          trace_factor=trace_factor, local_R=local_R, xsph=xsph, eos=eos,
                          gamma=gamma, mass=mass, density=density, switch_slope=switch_slope)
+    if kvec is not None:
+        if k is not None:
+            raise ValueError("give either k (with direction) or kvec, not both")
+        kv = _array("kvec", kvec)
+        if kv.ndim != 2 or kv.shape[1] != st.dim:
+            raise ValueError(f"kvec must be a (K, {st.dim}) array in 1/Δp, got shape {kv.shape}")
+        D0, D1 = elastic_D01(st, kv)
+        w = eigvals_sorted(D0 + e * D1)
+        da = xr.DataArray(w, dims=("kpoint", "state", "branch"), name="omega2",
+                          attrs=_attrs(st, e),
+                          coords={f"k_{ax}": ("kpoint", kv[:, i], {"units": "1/Δp"})
+                                  for i, ax in enumerate("xyz"[:st.dim])})
+        return da if st.batch else da.squeeze("state", drop=True)
+    if k is None:
+        raise ValueError("k (1/Δp) or kvec is required")
     karr, khat, dsc, kv = _kvecs(k, direction, st.dim)
     D0, D1 = elastic_D01(st, kv.reshape(-1, st.dim))
     w = eigvals_sorted(D0 + e * D1).reshape(kv.shape[:2] + (st.rho.size, st.dim))
