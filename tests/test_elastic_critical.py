@@ -58,7 +58,7 @@ def test_critical_eps_equals_brute_force_on_the_grid(lattice, principal, angle, 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case,tol", zip(CASES, (5e-3, 5e-3, 4e-2, 5e-3)))
+@pytest.mark.parametrize("case,tol", list(zip(CASES, (5e-3, 5e-3, 4e-2, 5e-3))))
 def test_refined_search_against_dense_brute_force(case, tol):
     """Refined search from the default 48-grid vs brute force on a 144-grid.  Measured:
     0.15889 / 0.15873, 0.05515 / 0.05506, 0.07934 / 0.08135, 0.02154 / 0.02149.  The third

@@ -217,11 +217,13 @@ _S2 = _Q * sp.diag(_R(3, 100), _R(-2, 100)) * _Q.T
 _SYM = [(lat, k, S, rule, local, xsph)
         for lat, k, S in (("chain", sp.pi, [[_R(3, 100)]]), ("chain", 2, [[_R(-1, 50)]]),
                           ("square", sp.pi, _S2.tolist()),
-                          ("square", sp.Rational(9, 10), _S2.tolist()))
+                          ("square", sp.pi / 3, _S2.tolist()))
         for rule in ("component", "principal")
         for local, xsph in ((False, 0), (True, _R(1, 2)))]
-# the generic-k square cases take 2-4 s each in sympy: one by default, the rest slow
-_SYM = [c if c[0] == "chain" or c[1] == sp.pi or (c[3], c[4]) == ("principal", True)
+# k = π/3 on the square lattice: every stress term present (sin(π/3 r_x) ≠ 0), ≈ 1 s
+# each in sympy; two by default, the other two slow
+_SYM = [c if c[0] == "chain" or c[1] == sp.pi or (c[3], c[4]) in (("principal", True),
+                                                                  ("component", False))
         else pytest.param(*c, marks=pytest.mark.slow) for c in _SYM]
 
 

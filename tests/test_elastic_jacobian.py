@@ -93,6 +93,11 @@ CASES_2D = [(lat, cells, mode, name, rule, local)
             for mode in modes[(len(name) + (rule == "principal") + local) % 3:][:1]]
 
 
+# default run: every square case and the hexagonal ones with R local; the rest slow
+CASES_2D = [c if c[0] == "square" or c[5] else pytest.param(*c, marks=pytest.mark.slow)
+            for c in CASES_2D]
+
+
 @pytest.mark.parametrize("lattice,cells,mode,state,rule,local", CASES_2D)
 def test_elastic_D_equals_reference_jacobian_2d(lattice, cells, mode, state, rule, local):
     rho_b, S_b = STATES_2D[state]
@@ -113,6 +118,7 @@ def test_elastic_D_equals_reference_jacobian_chain(rho_b, S_b, mode, rule, local
     assert _err(D_ref, D) < TOL
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule,local,xsph,mode", [
     ("principal", True, 0.5, (2, 1, 1)),
     pytest.param("component", True, 0.0, (1, 2, 0), marks=pytest.mark.slow),
