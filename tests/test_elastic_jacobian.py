@@ -210,3 +210,25 @@ def test_bloch_check_rejects_incommensurate_k():
     S0 = np.zeros((len(x0), 2, 2))
     with pytest.raises(ValueError, match="not a Bloch wave"):
         ref.bloch_jacobian(fn, x0, np.full(len(x0), 0.98), S0, np.array([1.1, 0.3]))
+
+
+if __name__ == "__main__":           # python tests/test_elastic_jacobian.py: the error table
+    rows = []
+    for lat, cells, mode, state, rule, local in [c.values if hasattr(c, "marks") else c
+                                                 for c in CASES_2D]:
+        for xsph in (0.0, 0.5):
+            D_ref, D, _, _ = _case(lat, cells, mode, *STATES_2D[state], rule, local, xsph,
+                                   switch_slope=0.5 if state == "biaxial_exact" else 0.0)
+            rows.append((lat, _err(D_ref, D)))
+    for rho_b, S_b, mode in [(0.98, 0.012, (3,)), (1.02, -0.01, (2,)), (0.99, -0.02, (1,))]:
+        for rule in ("component", "principal"):
+            for local in (False, True):
+                D_ref, D, _, _ = _case("chain", 10, mode, rho_b, [[S_b]], rule, local, 0.5)
+                rows.append(("chain", _err(D_ref, D)))
+    S3 = np.array([[0.02, 0.01, -0.005], [0.01, -0.01, 0.004], [-0.005, 0.004, 0.006]])
+    D_ref, D, _, _ = _case("cubic", 6, (2, 1, 1), 0.985, S3, "principal", True, 0.5)
+    rows.append(("cubic", _err(D_ref, D)))
+    for lat in ("chain", "square", "hexagonal", "cubic"):
+        e = [r[1] for r in rows if r[0] == lat]
+        print(f"{lat:10s} cases {len(e):3d}  max |D_ref − D|/max|D| = {max(e):.2e}  "
+              f"median {np.median(e):.2e}")
