@@ -8,7 +8,7 @@ square and hexagonal lattices, for both artificial-stress rules, R frozen and lo
 0 and 0.5, over representative stress states (uniaxial tension 0.01–0.05 ρ₀c₀² at several
 angles to the lattice axes, biaxial tension, pure shear, tension with compression).  It
 saves ``elastic_eps.nc`` and prints the table beside the paper's "0.1 fails, 0.15–0.2
-works".  ``--quick`` is a smoke run (coarse grid, three states).
+works".  ``--quick`` is a smoke run (coarse grid, three states, XSPH 0.5 only).
 """
 from __future__ import annotations
 
@@ -44,13 +44,13 @@ def states(quick=False):
 
 
 def compute(*, quick=False, k_grid=48, refine_iters=4, lattices=("square", "hexagonal"),
-            progress=True):
+            xsph_values=(0.0, 0.5), progress=True):
     """The map as an xarray Dataset with dims (lattice, rule, R, xsph, state[, eps])."""
     st = states(quick)
     principal = np.array([[s1, s2] for _, s1, s2, _ in st])
     angle = np.radians([a for *_, a in st])
     combos = [(lat, rule, R, xs) for lat in lattices for rule in ("component", "principal")
-              for R in ("frozen", "local") for xs in (0.0, 0.5)]
+              for R in ("frozen", "local") for xs in xsph_values]
     parts = {}
     t0 = time.time()
     for i, (lat, rule, R, xs) in enumerate(combos):   # loop over 16 models; states vectorised
@@ -66,13 +66,13 @@ def compute(*, quick=False, k_grid=48, refine_iters=4, lattices=("square", "hexa
     keep = ["eps_crit", "eps_crit_strict", "eps_max", "k_crit", "direction_crit", "eps_opt",
             "growth_opt", "growth_max"]
     arr = xr.concat([xr.concat([xr.concat([xr.concat([parts[(lat, rule, R, xs)][keep]
-                                                      for xs in (0.0, 0.5)], "xsph")
+                                                      for xs in xsph_values], "xsph")
                                            for R in ("frozen", "local")], "R")
                                 for rule in ("component", "principal")], "rule")
                      for lat in lattices], "lattice")
     first = parts[combos[0]]
     arr = arr.assign_coords(lattice=list(lattices), rule=["component", "principal"],
-                            R=["frozen", "local"], xsph=[0.0, 0.5],
+                            R=["frozen", "local"], xsph=list(xsph_values),
                             state=[s[0] for s in st])
     arr["sigma1"] = ("state", principal[:, 0], {"units": "rho0 c0^2"})
     arr["sigma2"] = ("state", principal[:, 1], {"units": "rho0 c0^2"})
@@ -169,11 +169,13 @@ def main(argv=None):
         out = output_dir(args.out)
         k_grid = args.k_grid or (16 if args.quick else 48)
         ds = compute(quick=args.quick, k_grid=k_grid, refine_iters=1 if args.quick else 4,
+                     xsph_values=(0.5,) if args.quick else (0.0, 0.5),
                      progress=not args.quiet)
         path = atomic_to_netcdf(ds, out / "elastic_eps.nc")
-    for xs in ((args.xsph,) if args.xsph is not None else (0.5, 0.0)):
+    xs_list = [args.xsph] if args.xsph is not None else sorted(ds.xsph.values, reverse=True)
+    for xs in xs_list:
         print(summary(ds, xsph=xs))
-    for xs in ((args.xsph,) if args.xsph is not None else (0.5, 0.0)):
+    for xs in xs_list:
         print(table(ds, xsph=xs))
     print(f"\nsaved {path}" if args.source is None else f"\nfrom {path}")
     return ds
