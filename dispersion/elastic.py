@@ -40,7 +40,8 @@ from .lattice_sums import lattice_sums, radial_tables
 from .lattices import direction_vector, get_lattice
 
 __all__ = ["DENSITIES", "ElasticSetup", "prepare_elastic", "elastic_D01", "stress_state",
-           "elastic_dynamical_matrix", "elastic_omega2", "elastic_modes", "eigvals_sorted"]
+           "elastic_dynamical_matrix", "elastic_omega2", "elastic_modes", "eigvals_sorted",
+           "long_wave_moments"]
 
 #: Density formulations: ``continuity`` (3.2), the solid scenes' choice; ``summation``.
 DENSITIES = ("continuity", "summation")
@@ -356,6 +357,36 @@ def stress_state(principal, angle=0.0, *, mu=0.22, trace_factor=1 / 3, eos="line
     if single:
         return rho[:1], S[:1]
     return rho, S
+
+
+def long_wave_moments(lattice="square", h_over_dp=1.5, n=4, *, kernel="cubic_spline",
+                      khat=None):
+    """Lattice moments of the long-wave limit (docs/elastic_dispersion.md, "Long waves").
+
+    α = −(V/d) Σ r W'(r) (t → −(α/V) k), α_R the same for ψ = W^{n+1}/((n+1)W(Δp)^n),
+    and 𝒩_W(k̂) = V Σ (k̂·r)² Hess W(r), 𝒩_R(k̂) likewise (G_W → k² 𝒩_W/(2V)); in the
+    continuum α = 1, 𝒩_W = 2k̂k̂ᵀ.
+
+    Examples
+    --------
+    >>> a, aR, NW, NR = long_wave_moments("square", 1.5)
+    >>> round(a, 4), (NW.round(4) + 0.0).tolist()
+    (1.0067, [[1.7617, 0.0], [0.0, 0.0156]])
+    """
+    ker, lat = get_kernel(kernel), get_lattice(lattice)
+    h = _number("h_over_dp", h_over_dp, low=1.0 / ker.radius, strict_low=True)
+    d = lat.dim
+    kh = np.eye(d)[0] if khat is None else np.asarray(khat, float) / np.linalg.norm(khat)
+    off = lat.offsets(ker.radius * h)
+    tab = radial_tables(ker, d, off, np.array([h]), np.array([float(n)]))
+    r = np.linalg.norm(off, axis=1)
+    w2 = (off @ kh) ** 2
+    alpha = -lat.volume * np.sum(r * np.einsum("mi,mi->m", tab["gW"][0], off / r[:, None])) / d
+    alpha_R = -lat.volume * np.sum(r * np.einsum("mi,mi->m", tab["gWf"][0],
+                                                 off / r[:, None])) / d
+    NW = lat.volume * np.einsum("m,mij->ij", w2, tab["HW"][0]) + 0.0
+    NR = lat.volume * np.einsum("m,mij->ij", w2, tab["HR"][0]) + 0.0
+    return float(alpha), float(alpha_R), NW, NR
 
 
 # ----------------------------------------------------------------------------- public ω²
