@@ -1,4 +1,4 @@
-"""Critical artificial-stress ε for the rubber rings' material (issue 13), ≈ 2 min.
+"""Critical artificial-stress ε for the rubber rings' material (issue 13), ≈ 5 min.
 
 ``python -m studies.elastic_eps`` maps the elastic critical ε (prototype
 :func:`dispersion.elastic_critical.elastic_critical_eps`, whole Brillouin zone) and the
@@ -44,7 +44,7 @@ def states(quick=False):
 
 
 def compute(*, quick=False, k_grid=48, refine_iters=4, lattices=("square", "hexagonal"),
-            xsph_values=(0.0, 0.5), progress=True):
+            xsph_values=(0.0, 0.5), switch_slope=0.0, progress=True):
     """The map as an xarray Dataset with dims (lattice, rule, R, xsph, state[, eps])."""
     st = states(quick)
     principal = np.array([[s1, s2] for _, s1, s2, _ in st])
@@ -57,7 +57,8 @@ def compute(*, quick=False, k_grid=48, refine_iters=4, lattices=("square", "hexa
         ds = elastic_critical_eps(principal=principal, angle=angle, stress_rule=rule,
                                   local_R=(R == "local"), xsph=xs, lattice=lat,
                                   eps=list(EPS_REPORT), k_grid=k_grid,
-                                  refine_iters=refine_iters, **MATERIAL)
+                                  refine_iters=refine_iters, switch_slope=switch_slope,
+                                  **MATERIAL)
         parts[(lat, rule, R, xs)] = ds
         if progress:
             print(f"\r[{i + 1}/{len(combos)}] {time.time() - t0:.0f} s", end="", file=sys.stderr)
@@ -80,6 +81,7 @@ def compute(*, quick=False, k_grid=48, refine_iters=4, lattices=("square", "hexa
     arr["rho_ratio"] = ("state", first.rho_ratio.values)
     arr.attrs = {k: v for k, v in first.attrs.items()
                  if k not in ("stress_rule", "local_R", "xsph", "stress", "lattice")}
+    arr.attrs["switch_slope"] = float(switch_slope)
     arr.attrs.update(title="elastic critical artificial-stress ε, rings' material (issue 13)",
                      paper="Monaghan 2000 sec. 4.3: eps = 0.1 fails, 0.15 (text) / 0.2 "
                            "(Fig. 13) works", command="python -m studies.elastic_eps")
@@ -155,12 +157,17 @@ def main(argv=None):
                         help="zone grid points per reciprocal axis (default 48; 16 quick)")
     parser.add_argument("--xsph", type=float, default=None, choices=(0.0, 0.5),
                         help="print only this XSPH coefficient (default: both)")
+    parser.add_argument("--switch-slope", type=float, default=0.0,
+                        help="slope of the rule at switch points (0 default, 0.5, 1); see "
+                             "dispersion.artificial_stress")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     parser.add_argument("--from", dest="source", default=None,
                         help="print the tables of a saved elastic_eps.nc (no computation)")
     args = parser.parse_args(argv)
     if args.k_grid is not None and (args.k_grid < 4 or args.k_grid % 2):
         parser.error(f"--k-grid must be an even integer >= 4, got {args.k_grid}")
+    if not 0.0 <= args.switch_slope <= 1.0:
+        parser.error(f"--switch-slope must be in [0, 1], got {args.switch_slope}")
     if args.source is not None:
         ds = xr.open_dataset(args.source, engine="scipy").load()
         path = args.source
@@ -170,7 +177,7 @@ def main(argv=None):
         k_grid = args.k_grid or (16 if args.quick else 48)
         ds = compute(quick=args.quick, k_grid=k_grid, refine_iters=1 if args.quick else 4,
                      xsph_values=(0.5,) if args.quick else (0.0, 0.5),
-                     progress=not args.quiet)
+                     switch_slope=args.switch_slope, progress=not args.quiet)
         path = atomic_to_netcdf(ds, out / "elastic_eps.nc")
     xs_list = [args.xsph] if args.xsph is not None else sorted(ds.xsph.values, reverse=True)
     for xs in xs_list:
