@@ -95,7 +95,7 @@ def _flag(name, value):
     raise ValueError(f"{name} must be True or False, got {value!r}")
 
 
-def _stress_batch(stress, dim, ns_hint):
+def _stress_batch(stress, dim):
     S = _array("stress", 0.0 if stress is None else stress)
     if S.ndim == 0 and S == 0:
         S = np.zeros((dim, dim))
@@ -163,7 +163,7 @@ def prepare_elastic(*, kernel="cubic_spline", lattice="square", h_over_dp=1.5, n
     mu_a = _array("mu", mu, low=0.0)
     if rho.ndim > 1 or mu_a.ndim > 1:
         raise ValueError("rho_ratio and mu must be numbers or 1-D arrays over the states")
-    S, s_batch = _stress_batch(stress, lat.dim, None)
+    S, s_batch = _stress_batch(stress, lat.dim)
     batch = s_batch or rho.ndim == 1 or mu_a.ndim == 1
     S = S.reshape((-1, lat.dim, lat.dim))
     try:
