@@ -282,7 +282,7 @@ def eigvals_sorted(D):
     D = np.asarray(D, dtype=float)
     if D.shape[-1] == 1:
         w = D[..., 0, :].astype(complex)
-    elif D.shape[-1] == 2:                       # closed form: 10x faster than eigvals
+    elif D.shape[-1] == 2:                       # closed form: 3.8x faster than eigvals
         a, b, c, dd = D[..., 0, 0], D[..., 0, 1], D[..., 1, 0], D[..., 1, 1]
         half, disc = 0.5 * (a + dd), (0.5 * (a - dd)) ** 2 + b * c
         root = np.sqrt(disc.astype(complex))
