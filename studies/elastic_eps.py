@@ -20,7 +20,6 @@ import numpy as np
 import xarray as xr
 
 from dispersion.elastic_critical import elastic_critical_eps
-from dispersion.io import atomic_to_netcdf
 
 MATERIAL = dict(mu=0.22, kernel="cubic_spline", h_over_dp=1.5, n=4, eos="linear",
                 trace_factor=1 / 3)
@@ -148,10 +147,28 @@ def summary(ds, *, xsph=0.5):
     return "\n".join(lines)
 
 
+#: Units and long names of the saved variables that dispersion.io does not know.
+UNITS = {"angle_deg": "degree", "xsph": "1", "sigma1": "rho0 c0^2", "sigma2": "rho0 c0^2"}
+LONG_NAMES = {
+    "sigma1": "first principal prestress (tension > 0)",
+    "sigma2": "second principal prestress (tension > 0)",
+    "angle_deg": "axis of sigma1 from the x axis",
+    "growth_opt": "smallest max growth rate over eps (at eps_opt)",
+    "state": "prestress state", "rule": "artificial-stress rule",
+    "R": "artificial stress frozen at the prestress or from the local stress",
+    "xsph": "XSPH coefficient (4.14)",
+}
+
+#: Tiny configuration of the discovery smoke test (tests/test_studies_smoke.py).
+SMOKE = ["--quick"]
+
+
 def main(argv=None):
+    """Command line entry point (``python -m studies.elastic_eps --help``)."""
+    from studies._common import add_common_args, fail, output_dir, save
+
     parser = argparse.ArgumentParser(prog="python -m studies.elastic_eps", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", default="out/elastic_eps", help="output folder")
     parser.add_argument("--quick", action="store_true", help="smoke run: 3 states, 16-grid")
     parser.add_argument("--k-grid", type=int, default=None,
                         help="zone grid points per reciprocal axis (default 48; 16 quick)")
@@ -160,25 +177,38 @@ def main(argv=None):
     parser.add_argument("--switch-slope", type=float, default=0.0,
                         help="slope of the rule at switch points (0 default, 0.5, 1); see "
                              "dispersion.artificial_stress")
-    parser.add_argument("--quiet", action="store_true", help="no progress line")
+    add_common_args(parser, name="elastic_eps", scheduler=False)
     parser.add_argument("--from", dest="source", default=None,
                         help="print the tables of a saved elastic_eps.nc (no computation)")
     args = parser.parse_args(argv)
-    if args.k_grid is not None and (args.k_grid < 4 or args.k_grid % 2):
-        parser.error(f"--k-grid must be an even integer >= 4, got {args.k_grid}")
-    if not 0.0 <= args.switch_slope <= 1.0:
-        parser.error(f"--switch-slope must be in [0, 1], got {args.switch_slope}")
+    try:
+        if args.k_grid is not None and (args.k_grid < 4 or args.k_grid % 2):
+            raise ValueError(f"--k-grid must be an even integer >= 4, got {args.k_grid}")
+        if not 0.0 <= args.switch_slope <= 1.0:
+            raise ValueError(f"--switch-slope must be in [0, 1], got {args.switch_slope}")
+        out = output_dir(args.out) if args.source is None else None
+    except ValueError as exc:
+        fail(parser, exc)
     if args.source is not None:
         ds = xr.open_dataset(args.source, engine="scipy").load()
         path = args.source
     else:
-        from studies._common import output_dir
-        out = output_dir(args.out)
         k_grid = args.k_grid or (16 if args.quick else 48)
         ds = compute(quick=args.quick, k_grid=k_grid, refine_iters=1 if args.quick else 4,
                      xsph_values=(0.5,) if args.quick else (0.0, 0.5),
                      switch_slope=args.switch_slope, progress=not args.quiet)
-        path = atomic_to_netcdf(ds, out / "elastic_eps.nc")
+        title = ds.attrs.pop("title")
+        ds.attrs.pop("command", None)
+        paper = ds.attrs.pop("paper", None)
+        for key in ("units", "reference", "prototype"):      # described by save() itself
+            ds.attrs.pop(key, None)
+        params = {k: ds.attrs.pop(k) for k in list(ds.attrs)}
+        path = save(ds, out / "elastic_eps.nc", title=title,
+                    source="python -m studies.elastic_eps", argv=argv, params=params,
+                    comment=paper, units=UNITS, long_names=LONG_NAMES)
+        from figures.elastic_figs import elastic_eps_figure
+        png = elastic_eps_figure(path, out / "elastic_eps.png")
+        print(f"wrote {png}")
     xs_list = [args.xsph] if args.xsph is not None else sorted(ds.xsph.values, reverse=True)
     for xs in xs_list:
         print(summary(ds, xsph=xs))

@@ -1,0 +1,100 @@
+"""Figure of the elastic critical-ε study drawn from saved data (figures only read files).
+
+``elastic_eps_figure(nc_path, fig_path)``: the largest growth rate over the Brillouin zone
+against ε for each stress state, per lattice and per treatment of R, both artificial-stress
+rules, with the paper's "ε = 0.1 fails, 0.15–0.2 works" for the rings marked
+(``python -m studies.elastic_eps``).
+"""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+
+from dispersion.io import atomic_savefig  # noqa: E402
+
+__all__ = ["draw_elastic_eps", "elastic_eps_figure"]
+
+_STYLE = {"component": "-", "principal": "--"}
+
+
+def _open(path):
+    if isinstance(path, xr.Dataset):
+        return path
+    with xr.open_dataset(path, engine="scipy") as ds:
+        return ds.load()
+
+
+def elastic_eps_figure(nc_path, fig_path, *, xsph=None):
+    """Draw :func:`draw_elastic_eps` from ``elastic_eps.nc`` and save it atomically.
+
+    Returns the path of the figure.
+    """
+    fig = draw_elastic_eps(_open(nc_path), xsph=xsph)
+    atomic_savefig(fig, fig_path)
+    plt.close(fig)
+    return fig_path
+
+
+def draw_elastic_eps(data, *, xsph=None):
+    """Growth rate of the worst mode against ε: rows = lattice, columns = R frozen / local.
+
+    Each colour is a stress state, solid = component rule (4.13), dashed = principal-axis
+    rule; the grey band is the ε range the paper found to work for the rings (0.15–0.2),
+    the dotted line the ε it found to fail (0.1).  ``xsph`` selects the XSPH coefficient
+    (default: the largest saved).
+
+    Examples
+    --------
+    >>> ds = xr.Dataset(
+    ...     {"growth_max": (("lattice", "rule", "R", "xsph", "state", "eps"),
+    ...                     np.abs(np.random.default_rng(0).normal(size=(1, 2, 2, 1, 2, 3))))},
+    ...     coords={"lattice": ["square"], "rule": ["component", "principal"],
+    ...             "R": ["frozen", "local"], "xsph": [0.5], "state": ["a", "b"],
+    ...             "eps": [0.0, 0.1, 0.2]})
+    >>> fig = draw_elastic_eps(ds)
+    >>> len(fig.axes)
+    2
+    """
+    ds = data
+    xs = float(ds.xsph.max()) if xsph is None else float(xsph)
+    ds = ds.sel(xsph=xs)
+    lattices = [str(v) for v in np.atleast_1d(ds.lattice.values)]
+    Rs = [str(v) for v in np.atleast_1d(ds.R.values)]
+    states = [str(v) for v in np.atleast_1d(ds.state.values)]
+    colours = plt.cm.tab10(np.arange(len(states)) % 10)
+    fig, axes = plt.subplots(len(lattices), len(Rs), figsize=(5.2 * len(Rs), 3.6 * len(lattices)),
+                             squeeze=False, sharex=True)
+    eps = ds.eps.values
+    for r, lat in enumerate(lattices):
+        for c, R in enumerate(Rs):
+            ax = axes[r, c]
+            ax.axvspan(0.15, 0.2, color="0.85", zorder=0)
+            ax.axvline(0.1, color="0.5", ls=":", zorder=0)
+            for s, st in enumerate(states):
+                for rule, ls in _STYLE.items():
+                    if rule not in ds.rule.values:
+                        continue
+                    g = ds.growth_max.sel(lattice=lat, R=R, rule=rule, state=st).values
+                    ax.plot(eps, g, ls=ls, color=colours[s], marker="o", ms=3)
+            ax.set_title(f"{lat} lattice, R {R}, XSPH {xs:g}", fontsize=10)
+            ax.set_ylabel("max growth rate (c₀/Δp)")
+            if r == len(lattices) - 1:
+                ax.set_xlabel("artificial-stress coefficient ε (dimensionless)")
+            ax.set_ylim(bottom=0)
+    handles = [Line2D([], [], color=colours[s], marker="o", ms=3, label=st)
+               for s, st in enumerate(states)]
+    handles += [Line2D([], [], color="k", ls=ls, label=f"{rule} rule")
+                for rule, ls in _STYLE.items()]
+    handles += [matplotlib.patches.Patch(color="0.85", label="paper: works (0.15–0.2)"),
+                Line2D([], [], color="0.5", ls=":", label="paper: fails (0.1)")]
+    fig.legend(handles=handles, loc="lower center", ncol=min(4, len(handles)), fontsize=8,
+               frameon=False)
+    fig.suptitle("Elastic lattice under prestress (rings' material): growth of the worst "
+                 "mode over the Brillouin zone; 0 = stable", fontsize=10)
+    fig.tight_layout(rect=(0, 0.06 + 0.03 * (len(handles) // 4), 1, 0.96))
+    return fig
