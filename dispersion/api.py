@@ -10,7 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from .artificial_pressure import linearised_R
+from . import operator as op
+from .checks import check_flag as _flag
+from .checks import check_param as _param
 from .eos import get_eos
 from .kernels import get_kernel
 from .lattice_sums import lattice_sums, radial_tables
@@ -24,31 +26,6 @@ __all__ = ["omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass
 MODELS = ("paper", "longitudinal", "full")
 
 _PARAM_DIMS = ("h_over_dp", "n", "eps", "rho_ratio", "gamma")
-
-
-def _flag(name, value):
-    """A switch must be a bool (or 0/1, as stored in netCDF attrs): a string such as "no"
-    would otherwise count as True."""
-    if isinstance(value, (bool, np.bool_)) or (isinstance(value, (int, np.integer))
-                                               and value in (0, 1)):
-        return bool(value)
-    raise ValueError(f"{name} must be True or False, got {value!r}")
-
-
-def _param(name, value, *, low=None, strict=True):
-    arr = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
-    if arr is None or arr.ndim > 1:
-        raise ValueError(f"{name} must be a number or a 1-D array of numbers, got {value!r}")
-    if arr.size == 0:
-        raise ValueError(f"{name} is empty")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if low is not None:
-        bad = arr <= low if strict else arr < low
-        if np.any(bad):
-            op = ">" if strict else ">="
-            raise ValueError(f"{name} must be {op} {low}, got {float(arr[bad][0])!r}")
-    return np.atleast_1d(arr), arr.ndim == 0
 
 
 @dataclass(frozen=True)
@@ -138,8 +115,7 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
     tables = radial_tables(ker, lat.dim, offsets, hh.ravel(), nn.ravel())
     s = lattice_sums(kv, offsets, tables)
     shp = (khat.shape[0], karr.size, hh.shape[0], hh.shape[1])
-    sums = type(s)(**{f: getattr(s, f).reshape(shp + getattr(s, f).shape[2:])
-                      for f in ("GW", "GR", "t", "tf", "SW")})
+    sums = s.map(lambda a: a.reshape(shp + a.shape[2:]))
     m = params["rho_ratio"] * lat.volume if mass is None else np.full_like(
         params["rho_ratio"], float(mass))
     return Setup(ker, lat, eo, np.atleast_1d(karr), khat,
@@ -147,83 +123,19 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
                  _flag("positive_term", positive_term), xs)
 
 
-def _coefficients(st: Setup, local_R: bool):
-    """Ā, R̄, B, κ, m, c_s² on the (eps, rho_ratio, gamma) grid, shape (ne, nr, ng)."""
-    eps = st.params["eps"][:, None, None]
-    rho = st.params["rho_ratio"][None, :, None]
-    gam = st.params["gamma"][None, None, :]
-    P = st.eos.pressure(rho, gamma=gam)
-    cs2 = st.eos.sound_speed2(rho, gamma=gam)
-    B = st.eos.B(rho, gamma=gam)
-    Rbar, kappa = linearised_R(P, rho, B, eps, positive_term=st.positive_term)
-    shape = np.broadcast_shapes(eps.shape, rho.shape, gam.shape)
-    A = np.broadcast_to(P / rho**2, shape)
-    if not local_R:
-        kappa = np.zeros(shape)
-    m = np.broadcast_to(st.mass[None, :, None], shape)
-    return (A, np.broadcast_to(Rbar, shape), np.broadcast_to(B, shape),
-            np.broadcast_to(kappa, shape), m, np.broadcast_to(cs2, shape))
-
-
-def _expand(a, ntrail):
-    """(ndir, nk, nh, nn, *trail) -> (ndir, nk, nh, nn, 1, 1, 1, *trail)."""
-    return a.reshape(a.shape[:4] + (1, 1, 1) + a.shape[4:4 + ntrail])
-
-
-def _coef(c, ntrail):
-    return c.reshape((1, 1, 1, 1) + c.shape + (1,) * ntrail)
+def coefficients(st: Setup, local_R: bool) -> op.FluidCoefficients:
+    """The operator's coefficients on the (eps, rho_ratio, gamma) grid of ``st``."""
+    return op.fluid_coefficients(st.params, st.eos, st.mass, positive_term=st.positive_term,
+                                 local_R=local_R)
 
 
 def _matrix(st: Setup, local_R: bool):
     """D on the full grid: (ndir, nk, nh, nn, ne, nr, ng, d, d)."""
-    A, Rb, B, kap, m, _ = _coefficients(st, local_R)
-    s = st.sums
-    # Coefficients are combined on the small (ne, nr, ng) grid first and the full-size
-    # products accumulated in place: 3 full-size temporaries instead of 8 (2x faster).
-    D = _coef(2 * m * A, 2) * _expand(s.GW, 2)
-    D += _coef(m * Rb, 2) * _expand(s.GR, 2)
-    t = _expand(s.t, 1)
-    u = _coef(m**2 * B, 1) * t
-    if local_R:
-        u += _coef(m**2 * kap, 1) * _expand(s.tf, 1)
-    D += u[..., :, None] * t[..., None, :]
-    return D
+    return op.assemble(st.sums, coefficients(st, local_R), op.fluid_terms(local_R))
 
 
 def _xsph_factor(st: Setup):
-    if st.xsph == 0.0:
-        return 1.0
-    _, _, _, _, m, _ = _coefficients(st, False)
-    rho = st.params["rho_ratio"][None, :, None]
-    return 1.0 - st.xsph * _coef(m / rho, 0) * _expand(st.sums.SW, 0)
-
-
-def _eig2(D):
-    a, b, c, d = D[..., 0, 0], D[..., 0, 1], D[..., 1, 0], D[..., 1, 1]
-    half_tr = 0.5 * (a + d)
-    disc = (0.5 * (a - d)) ** 2 + b * c
-    return half_tr, disc
-
-
-def _eigvals(D, symmetric):
-    d = D.shape[-1]
-    if d == 1:
-        return D[..., 0, :].astype(float if symmetric else complex)
-    if d == 2:
-        half_tr, disc = _eig2(D)
-        if symmetric:
-            root = np.sqrt(np.maximum(disc, 0.0))
-            return np.stack([half_tr - root, half_tr + root], axis=-1)
-        root = np.sqrt(disc.astype(complex))
-        # order by real part, then imaginary part (a complex pair: −Im first)
-        lo, hi = half_tr - root, half_tr + root
-        swap = (lo.real > hi.real) | ((lo.real == hi.real) & (lo.imag > hi.imag))
-        return np.stack([np.where(swap, hi, lo), np.where(swap, lo, hi)], axis=-1)
-    if symmetric:
-        return np.linalg.eigvalsh(0.5 * (D + np.swapaxes(D, -1, -2)))
-    w = np.linalg.eigvals(D).astype(complex)     # complex dtype even when all are real
-    order = np.lexsort((w.imag, w.real), axis=-1)
-    return np.take_along_axis(w, order, axis=-1)
+    return op.xsph_factor(st.sums, coefficients(st, False), st.params["rho_ratio"], st.xsph)
 
 
 def _coords(st: Setup):
@@ -238,7 +150,7 @@ def _coords(st: Setup):
         coords["direction"] = ("direction", ang, {"units": "rad"})
     for name in _PARAM_DIMS:
         coords[name] = (name, st.params[name])
-    _, _, _, _, _, cs2 = _coefficients(st, False)
+    cs2 = coefficients(st, False).cs2
     coords["c_s"] = (("rho_ratio", "gamma"), np.sqrt(cs2[0]),
                      {"units": "c0", "long_name": "sound speed at rho_ratio (eq. 3.10)"})
     return coords
@@ -334,22 +246,11 @@ def _omega2(st: Setup, model: str, local_R: bool):
     chi = _xsph_factor(st)
     if model == "full":
         D = _matrix(st, local_R)
-        w2 = _eigvals(D, symmetric=not local_R)
+        w2 = op.eigvals(D, symmetric=not local_R)
         if not np.isscalar(chi):
             w2 = w2 * chi[..., None]
         return _finish(st, w2, _DIMS7 + ("branch",), attrs, "omega2")
-    A, Rb, B, _, m, _ = _coefficients(st, False)
-    s = st.sums
-    khat = st.khat.reshape(-1, 1, 1, 1, st.dim)
-    tl = _expand(np.einsum("...i,...i->...", s.t, np.broadcast_to(khat, s.t.shape)), 0)
-    if model == "paper":
-        gw = _expand(np.trace(s.GW, axis1=-2, axis2=-1), 0)
-        gr = _expand(np.trace(s.GR, axis1=-2, axis2=-1), 0)
-    else:
-        kk = khat[..., :, None] * khat[..., None, :]
-        gw = _expand(np.einsum("...ij,...ij->...", s.GW, kk), 0)
-        gr = _expand(np.einsum("...ij,...ij->...", s.GR, kk), 0)
-    w2 = _coef(m, 0) * (2 * _coef(A, 0) * gw + _coef(Rb, 0) * gr) + _coef(m**2 * B, 0) * tl**2
+    w2 = op.projected_omega2(st.sums, coefficients(st, False), st.khat, model)
     return _finish(st, w2 * chi, _DIMS7, attrs, "omega2")
 
 
@@ -384,14 +285,7 @@ def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
     _flag("local_R", local_R)
     st = prepare(k, **kwargs)
     D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
-    if local_R:
-        w, v = np.linalg.eig(D)
-        w, v = w.astype(complex), v.astype(complex)
-        order = np.lexsort((w.imag, w.real), axis=-1)
-        w = np.take_along_axis(w, order, axis=-1)
-        v = np.take_along_axis(v, order[..., None, :], axis=-1)
-    else:
-        w, v = np.linalg.eigh(0.5 * (D + np.swapaxes(D, -1, -2)))
+    w, v = op.eig(D, symmetric=not local_R)
     v = np.swapaxes(v, -1, -2)                     # (..., branch, dim)
     attrs = _attrs(st, "full", local_R)
     da_w = _finish(st, w, _DIMS7 + ("branch",), attrs, "omega2")

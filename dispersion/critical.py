@@ -22,272 +22,46 @@ Units: Δp = ρ₀ = c₀ = 1, k in 1/Δp, growth rates in c₀/Δp.
 """
 from __future__ import annotations
 
-import dataclasses
-import itertools
+from dataclasses import dataclass
 from numbers import Integral
 
 import numpy as np
 import xarray as xr
 
 from . import api
+from . import operator as op
+from .checks import check_param
+from .eps_window import EPS_CAP, eps_intervals, next_stable, run_end, stable_window
 from .kernels import get_kernel
-from .lattice_sums import LatticeSums, radial_tables
-from .lattices import get_lattice
+from .lattice_sums import LatticeSums, lattice_sums, radial_tables
+from .lattices import direction_vector, get_lattice
 
 __all__ = ["critical_eps", "eps_intervals", "stable_window", "brillouin_kmax",
-           "wedge_directions"]
+           "wedge_directions", "check_critical_args", "EPS_CAP"]
 
-#: ε beyond this is treated as "never" (roots larger than this are discarded).
-EPS_CAP = 1e6
 #: Wavenumber of the long-wavelength sound-speed check (1/Δp).
 K_LONG = 0.01
 _GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
 
 
 # --------------------------------------------------------------------------------------
-# polynomials in ε, vectorised over leading axes (coefficients ascending on the last axis)
-# --------------------------------------------------------------------------------------
-def _pmul(p, q):
-    out = np.zeros(np.broadcast_shapes(p.shape[:-1], q.shape[:-1])
-                   + (p.shape[-1] + q.shape[-1] - 1,))
-    for i in range(p.shape[-1]):                    # loop over polynomial degree only
-        out[..., i:i + q.shape[-1]] += p[..., i:i + 1] * q
-    return out
-
-
-def _padd(*ps, signs=None):
-    n = max(p.shape[-1] for p in ps)
-    shape = np.broadcast_shapes(*(p.shape[:-1] for p in ps))
-    out = np.zeros(shape + (n,))
-    for p, s in zip(ps, signs or [1] * len(ps)):
-        out[..., :p.shape[-1]] += s * p
-    return out
-
-
-def _minor_poly(E, idx):
-    """det of the principal sub-matrix ``idx`` of the polynomial matrix E (Leibniz)."""
-    terms, signs = [], []
-    for perm in itertools.permutations(range(len(idx))):
-        inv = sum(1 for a in range(len(perm)) for b in range(a + 1, len(perm))
-                  if perm[a] > perm[b])
-        t = E[idx[0]][idx[perm[0]]]
-        for a in range(1, len(idx)):
-            t = _pmul(t, E[idx[a]][idx[perm[a]]])
-        terms.append(t)
-        signs.append(-1 if inv % 2 else 1)
-    return _padd(*terms, signs=signs)
-
-
-def _polys(D0, D1, symmetric):
-    """det(D₀ + εD₁) and (non-symmetric, d ≥ 2) the discriminant of its characteristic
-    polynomial, as coefficient arrays in ε."""
-    d = D0.shape[-1]
-    E = [[np.stack([D0[..., i, j], D1[..., i, j]], axis=-1) for j in range(d)]
-         for i in range(d)]
-    det = _minor_poly(E, tuple(range(d)))
-    if symmetric or d == 1:
-        return [det]
-    e1 = _padd(*[E[i][i] for i in range(d)])
-    if d == 2:
-        return [det, _padd(_pmul(e1, e1), det, signs=[1, -4])]
-    if d != 3:
-        raise ValueError(f"critical ε is implemented for d ≤ 3, got d = {d}")
-    e2 = _padd(*[_minor_poly(E, c) for c in itertools.combinations(range(3), 2)])
-    a, b, c = -e1, e2, -det                     # λ³ + aλ² + bλ + c
-    ab = _pmul(a, b)
-    disc = _padd(18 * _pmul(ab, c), 4 * _pmul(_pmul(_pmul(a, a), a), c), _pmul(ab, ab),
-                 4 * _pmul(_pmul(b, b), b), 27 * _pmul(c, c), signs=[1, -1, 1, -1, -1])
-    return [det, disc]
-
-
-def _polyval(p, x):
-    out = np.zeros(np.broadcast_shapes(p.shape[:-1], x.shape))
-    for i in range(p.shape[-1] - 1, -1, -1):
-        out = out * x + p[..., i]
-    return out
-
-
-def _nonneg_real_roots(p):
-    """Real roots 0 ≤ r < EPS_CAP of each polynomial (NaN where absent), shape (..., deg)."""
-    deg = p.shape[-1] - 1
-    scale = np.max(np.abs(p), axis=-1, keepdims=True)
-    zero = scale[..., 0] == 0
-    pn = p / np.where(scale == 0, 1.0, scale)
-    lead = pn[..., -1]
-    tiny = 1e-13
-    lead = np.where(np.abs(lead) < tiny, np.where(lead < 0, -tiny, tiny), lead)
-    if deg == 1:
-        r = (-pn[..., 0] / lead)[..., None].astype(complex)
-    elif deg == 2:
-        a, b, c = lead, pn[..., 1], pn[..., 0]
-        disc = b * b - 4 * a * c
-        disc = np.where((disc < 0) & (disc > -1e-12 * np.maximum(b * b, np.abs(4 * a * c))),
-                        0.0, disc)
-        sq = np.sqrt(disc.astype(complex))
-        qq = -0.5 * (b + np.where(b >= 0, 1.0, -1.0) * sq)
-        qs = np.where(qq == 0, 1.0, qq)
-        r = np.stack([qq / a, np.where(qq == 0, 0.0, c / qs)], axis=-1)
-    else:
-        C = np.zeros(pn.shape[:-1] + (deg, deg))
-        C[..., np.arange(1, deg), np.arange(deg - 1)] = 1.0
-        C[..., :, -1] = -pn[..., :deg] / lead[..., None]
-        r = np.linalg.eigvals(C)
-    real = np.abs(r.imag) <= 1e-7 * np.maximum(1.0, np.abs(r.real))
-    x = np.where(real, r.real, np.nan)
-    dp = p[..., 1:] * np.arange(1, deg + 1)
-    for _ in range(2):                           # Newton polish of the real roots
-        f, g = _polyval(p[..., None, :], x), _polyval(dp[..., None, :], x)
-        step = np.where(np.abs(g) > 0, f / np.where(g == 0, 1.0, g), 0.0)
-        ok = np.isfinite(step) & (np.abs(step) < 1e-3 * (1 + np.abs(x)))
-        x = np.where(ok, x - step, x)
-    x = np.where(x < 0, np.where(x > -1e-12, 0.0, np.nan), x)
-    x = np.where(x < EPS_CAP, x, np.nan)
-    return np.where(zero[..., None], np.nan, x)
-
-
-def _unstable(lam, D, tol=1e-10):
-    """Branch-wise instability of eigenvalues ``lam`` (..., branch) of D (..., d, d)."""
-    scale = np.max(np.abs(D), axis=(-2, -1))[..., None]
-    lam = np.asarray(lam)
-    return (lam.real < -tol * scale) | (np.abs(lam.imag) > tol * scale)
-
-
-def eps_intervals(D0, D1, *, symmetric):
-    """Exact classification of the ε ≥ 0 axis for each branch of D₀ + εD₁.
-
-    Parameters
-    ----------
-    D0, D1 : array (..., d, d)
-        D at ε = 0 and dD/dε (d ≤ 3); a one-branch model is the d = 1 case.
-    symmetric : bool
-        D symmetric (R frozen): eigenvalues always real.
-
-    Returns
-    -------
-    start, end : arrays (..., nc)
-        The ε intervals between consecutive roots (0 first, the last ends at inf;
-        unused slots start at inf).
-    stable : bool array (..., nc, d + 1)
-        Per interval, whether each branch (eigenvalues ordered by increasing real part;
-        the last column: all branches together) has real ω² ≥ 0 there.
-    n_eval : int
-        Eigenvalue evaluations per wavevector it cost (one per interval).
-
-    Examples
-    --------
-    >>> s, e, ok, n = eps_intervals(np.array([[-2.0]]), np.array([[4.0]]), symmetric=True)
-    >>> s.tolist(), e.tolist(), ok[..., 0].tolist()                 # ω² = −2 + 4ε
-    ([0.0, 0.5], [0.5, inf], [False, True])
-    """
-    D0 = np.asarray(D0, dtype=float)
-    D1 = np.asarray(D1, dtype=float)
-    roots = [_nonneg_real_roots(p) for p in _polys(D0, D1, symmetric)]
-    c = np.concatenate([np.zeros(D0.shape[:-2] + (1,))] + roots, axis=-1)
-    c = np.sort(np.where(np.isnan(c), np.inf, c), axis=-1)
-    right = np.concatenate([c[..., 1:], np.full(c.shape[:-1] + (1,), np.inf)], axis=-1)
-    with np.errstate(invalid="ignore"):
-        point = np.isfinite(c) & ~(right - c > 1e-12 * (1 + np.abs(c)))
-    test = np.where(np.isfinite(right), 0.5 * (c + right), 2 * c + 1)
-    test = np.where(np.isfinite(c), test, 0.0)
-    D = D0[..., None, :, :] + test[..., None, None] * D1[..., None, :, :]
-    lam = api._eigvals(D, symmetric)                                   # (..., nc, d)
-    ok = ~_unstable(lam, D)
-    ok = np.concatenate([ok, ok.all(axis=-1, keepdims=True)], axis=-1)
-    ok = (ok | point[..., None]) & np.isfinite(c)[..., None]
-    return c, right, ok, c.shape[-1]
-
-
-def _next_stable(c, right, ok, e):
-    """Smallest stable ε ≥ e per wavevector: (..., nc), (..., nc, nb) and e (..., nb)."""
-    e = e[..., None, :]
-    cc, rr = c[..., None], right[..., None]
-    inside = ok & (cc <= e) & (e <= rr)
-    ahead = ok & (cc > e)
-    return np.where(inside, e, np.where(ahead, cc, np.inf)).min(axis=-2)
-
-
-def _run_end(c, right, ok, e):
-    """End of the stable run of intervals that contains e (e itself if e is unstable)."""
-    nc = c.shape[-1]
-    run = np.empty(ok.shape)
-    run[..., nc - 1, :] = np.where(ok[..., nc - 1, :], right[..., nc - 1, None], -np.inf)
-    for i in range(nc - 2, -1, -1):                 # loop over ≤ 7 intervals, not over k
-        run[..., i, :] = np.where(ok[..., i, :], np.where(ok[..., i + 1, :], run[..., i + 1, :],
-                                                            right[..., i, None]), -np.inf)
-    ee = e[..., None, :]
-    inside = ok & (c[..., None] <= ee) & (ee <= right[..., None])
-    end = np.where(inside, run, -np.inf).max(axis=-2)
-    return np.where(np.isfinite(e) & (end >= e), end, e)
-
-
-def stable_window(D0, D1, *, symmetric, max_iter=100):
-    """Exact stable ε window of each branch over a set of wavevectors (axis −3 of D).
-
-    The set of ε ≥ 0 where the branch is stable at every wavevector is the intersection of
-    the per-k interval sets of :func:`eps_intervals`; its infimum ε_c is the fixed point of
-    ε ← max_k (smallest stable ε ≥ ε at k), and ε_max is the end of the stable run that
-    contains ε_c (the smallest over k).
-
-    Returns
-    -------
-    dict of arrays (..., d + 1): ``eps_crit`` (inf: no ε ≥ 0 stabilises), ``eps_max``,
-    ``eps_prev`` (the iterate before ε_c), ``i_crit`` and ``i_max`` (the binding
-    wavevector index); and ``n_eval``.
-
-    Examples
-    --------
-    >>> D0 = np.array([[[-2.0]], [[1.0]]]); D1 = np.array([[[4.0]], [[-1.0]]])
-    >>> w = stable_window(D0, D1, symmetric=True)   # ω² = −2 + 4ε and 1 − ε
-    >>> float(w["eps_crit"][0]), float(w["eps_max"][0])
-    (0.5, 1.0)
-    """
-    c, right, ok, n_eval = eps_intervals(D0, D1, symmetric=symmetric)
-    c, right, ok = c[..., :, :], right, ok
-    e = np.zeros(ok.shape[:-3] + ok.shape[-1:])
-    prev = e.copy()
-    for _ in range(max_iter):
-        s = _next_stable(c, right, ok, e[..., None, :])                # (..., K, nb)
-        new = s.max(axis=-2)
-        if np.array_equal(new, e):
-            break
-        prev = np.where(new != e, e, prev)
-        e = new
-    s = _next_stable(c, right, ok, prev[..., None, :])
-    i_crit = np.argmax(s, axis=-2)
-    run = _run_end(c, right, ok, np.broadcast_to(e[..., None, :], s.shape))
-    i_max = np.argmin(run, axis=-2)
-    emax = np.where(np.isfinite(e), run.min(axis=-2), np.inf)
-    return {"eps_crit": e, "eps_max": emax, "eps_prev": prev, "i_crit": i_crit,
-            "i_max": i_max, "n_eval": n_eval}
-
-
-# --------------------------------------------------------------------------------------
-# directions, Brillouin zone, lattice sums on arbitrary wavevectors
+# directions and Brillouin zone (the lattice objects own them)
 # --------------------------------------------------------------------------------------
 def brillouin_kmax(lattice, khat):
-    """Distance from k = 0 to the first Brillouin-zone boundary along each unit vector.
+    """Distance from k = 0 to the first Brillouin-zone boundary along each unit vector
+    (:meth:`dispersion.lattices.Lattice.brillouin_kmax`).
 
     Examples
     --------
     >>> round(float(brillouin_kmax("square", np.array([[1.0, 1.0]]) / np.sqrt(2))[0]), 6)
     4.442883
     """
-    lat = get_lattice(lattice)
-    khat = np.atleast_2d(np.asarray(khat, dtype=float))
-    ints = np.stack(np.meshgrid(*([np.arange(-2, 3)] * lat.dim), indexing="ij"),
-                    axis=-1).reshape(-1, lat.dim)
-    G = ints[np.any(ints != 0, axis=1)] @ lat.reciprocal
-    proj = khat @ G.T
-    dist = np.where(proj > 1e-12, (G**2).sum(axis=1) / (2 * np.where(proj > 1e-12, proj, 1)),
-                    np.inf)
-    return dist.min(axis=1)
+    return get_lattice(lattice).brillouin_kmax(khat)
 
 
 def wedge_directions(lattice, n_directions):
-    """Directions scanning the irreducible wedge: angles (2D) or unit vectors (3D).
-
-    2D: ``n_directions`` equally spaced angles over the wedge; 3D: a triangular grid
-    with ``n_directions`` points per edge of the irreducible spherical triangle; 1D: 0.
+    """Directions scanning the irreducible wedge
+    (:meth:`dispersion.lattices.Lattice.wedge_directions`).
 
     Examples
     --------
@@ -296,33 +70,15 @@ def wedge_directions(lattice, n_directions):
     >>> wedge_directions("cubic", 3).shape
     (6, 3)
     """
-    lat = get_lattice(lattice)
-    if lat.dim == 1:
-        return np.array([0.0])
-    if lat.dim == 2:
-        if n_directions == 1:
-            return np.array([float(lat.wedge[0])])
-        return np.linspace(lat.wedge[0], lat.wedge[1], n_directions)
-    a, b, c = (np.asarray(v, dtype=float) for v in lat.wedge)
-    m = max(n_directions - 1, 0)
-    pts = [a] if m == 0 else [(i * a + j * b + (m - i - j) * c) / m
-                              for i in range(m + 1) for j in range(m + 1 - i)]
-    v = np.array(pts)
-    return v / np.linalg.norm(v, axis=1)[:, None]
+    return get_lattice(lattice).wedge_directions(n_directions)
 
 
-def _khat(direction, dim):
-    if dim == 1:
-        return np.ones((np.size(direction), 1)) * np.sign(np.cos(np.atleast_1d(direction)))[:, None]
-    if dim == 2:
-        ang = np.atleast_1d(direction)
-        return np.stack([np.cos(ang), np.sin(ang)], axis=-1)
-    v = np.atleast_2d(direction)
-    return v / np.linalg.norm(v, axis=1)[:, None]
-
-
+# --------------------------------------------------------------------------------------
+# D₀ and D₁ at arbitrary wavevectors
+# --------------------------------------------------------------------------------------
 class _Engine:
-    """Lattice sums and D₀, D₁ for one (kernel, lattice) on the (h, n, ρ̄, γ) grid."""
+    """Lattice sums and D₀, D₁ (D = D₀ + εD₁) for one (kernel, lattice, model) on the
+    (h, n, ρ̄, γ) grid of ``st`` (a :class:`dispersion.api.Setup` made with eps = [0, 1])."""
 
     def __init__(self, st, model, local_R):
         self.st, self.model, self.local_R = st, model, local_R
@@ -332,26 +88,19 @@ class _Engine:
         self.offsets = lat.offsets(ker.radius * st.params["h_over_dp"].max())
         self.tables = radial_tables(ker, lat.dim, self.offsets, hh.ravel(), nn.ravel())
         self.nh, self.nn = hh.shape
+        full = model == "full"
+        self.coef = op.fluid_coefficients(st.params, st.eos, st.mass,
+                                          positive_term=st.positive_term,
+                                          local_R=full and local_R)
+        self.terms = op.fluid_terms(full and local_R)
 
-    def _st(self, sums, khat, shape):
-        sums = LatticeSums(**{f: getattr(sums, f).reshape(shape + getattr(sums, f).shape[2:])
-                              for f in ("GW", "GR", "t", "tf", "SW")})
-        if self.st.dim == 2:
-            direction = np.arctan2(khat[:, 1], khat[:, 0])
-        elif self.st.dim == 1:
-            direction = np.where(khat[:, 0] > 0, 0.0, np.pi)
-        else:
-            direction = khat
-        scalar = {k: False for k in self.st.scalar}
-        return dataclasses.replace(self.st, k=np.arange(shape[1], dtype=float), khat=khat,
-                                   direction=direction, sums=sums, scalar=scalar)
-
-    def _D01(self, st):
+    def _D01(self, sums, khat):
+        """(..., ne=2, nr, ng[, d, d]) -> D₀, D₁ (..., nr, ng, d, d)."""
         if self.model == "full":
-            D = api._matrix(st, self.local_R)            # (..., ne=2, nr, ng, d, d)
+            D = op.assemble(sums, self.coef, self.terms)      # (..., ne=2, nr, ng, d, d)
             D0, D1 = D[..., 0, :, :, :, :], D[..., 1, :, :, :, :] - D[..., 0, :, :, :, :]
             return D0, D1
-        w = api._omega2(st, self.model, False).transpose(*api._DIMS7).values
+        w = op.projected_omega2(sums, self.coef, khat, self.model)
         A = w[..., 0, :, :]
         return A[..., None, None], (w[..., 1, :, :] - A)[..., None, None]
 
@@ -359,9 +108,9 @@ class _Engine:
         """D₀, D₁ at kvec = khat[i] kmag[i, j] for every (h, n, ρ̄, γ):
         (ndir, nk, nh, nn, nr, ng, d, d)."""
         kv = (khat[:, None, :] * kmag[..., None]).reshape(-1, self.st.dim)
-        from .lattice_sums import lattice_sums
         s = lattice_sums(kv, self.offsets, self.tables)
-        return self._D01(self._st(s, khat, (khat.shape[0], kmag.shape[1], self.nh, self.nn)))
+        shape = (khat.shape[0], kmag.shape[1], self.nh, self.nn)
+        return self._D01(s.map(lambda a: a.reshape(shape + a.shape[2:])), khat)
 
     def points(self, kvec, ih, in_, ir, ig):
         """D₀, D₁ at one wavevector per parameter point: (P, d, d)."""
@@ -372,21 +121,17 @@ class _Engine:
 
         def contract(trig, name):
             t = np.take(tab[name], p, axis=0)                     # (P, M, ...)
-            return np.einsum("pm,pm...->p...", trig, t)
-        s = LatticeSums(GW=contract(omc, "HW")[:, None], GR=contract(omc, "HR")[:, None],
-                        t=contract(sn, "gW")[:, None], tf=contract(sn, "gWf")[:, None],
-                        SW=contract(omc, "W")[:, None])
+            return np.einsum("pm,pm...->p...", trig, t)[:, None, None, None]
+        s = LatticeSums(GW=contract(omc, "HW"), GR=contract(omc, "HR"),
+                        t=contract(sn, "gW"), tf=contract(sn, "gWf"), SW=contract(omc, "W"))
         khat = kvec / np.linalg.norm(kvec, axis=1)[:, None]
-        st = self._st(s, khat, (kvec.shape[0], 1, 1, 1))
-        st = dataclasses.replace(st, params={**st.params, "h_over_dp": np.array([np.nan]),
-                                             "n": np.array([np.nan])})
-        D0, D1 = self._D01(st)                                    # (P,1,1,1,nr,ng,d,d)
+        D0, D1 = self._D01(s, khat)                                # (P,1,1,1,nr,ng,d,d)
         P = np.arange(kvec.shape[0])
         return D0[P, 0, 0, 0, ir, ig], D1[P, 0, 0, 0, ir, ig]
 
 
 # --------------------------------------------------------------------------------------
-# the search
+# the search, step by step
 # --------------------------------------------------------------------------------------
 def _golden_max(f, lo, hi, iters):
     """Lock-step bounded golden-section maximisation of f over [lo, hi] (arrays); the
@@ -407,29 +152,51 @@ def _golden_max(f, lo, hi, iters):
     return np.take_along_axis(cands, i[None], 0)[0], np.take_along_axis(vals, i[None], 0)[0]
 
 
-def _eig_sorted(D, symmetric):
-    if symmetric:
-        w, v = np.linalg.eigh(0.5 * (D + np.swapaxes(D, -1, -2)))
-        return w.astype(complex), v.astype(complex)
-    w, v = np.linalg.eig(D)
-    order = np.lexsort((w.imag, w.real), axis=-1)
-    return np.take_along_axis(w, order, -1), np.take_along_axis(v, order[..., None, :], -1)
-
-
 def _pad3(v):
     out = np.zeros(v.shape[:-1] + (3,), dtype=v.dtype)
     out[..., :v.shape[-1]] = v
     return out
 
 
-def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direction,
-           local_R, eos, positive_term, k_points, n_directions, refine_iters):
-    """All outputs for one (kernel, lattice, model) over the parameter arrays."""
+@dataclass
+class _Grid:
+    """The wavevector grid of one search and D₀, D₁ on it.
+
+    ``D0``, ``D1``: (nh, nn, nr, ng, K, d, d) with K = every (direction, k) of a wedge
+    scan, or (nh, nn, nr, ng, ndir, k_points, d, d) for given directions.
+    """
+
+    eng: _Engine
+    lattice: object
+    scan: bool
+    dirs: np.ndarray
+    khat: np.ndarray
+    kmax: np.ndarray
+    kv: np.ndarray
+    k_points: int
+    D0: np.ndarray
+    D1: np.ndarray
+
+    @property
+    def ndir(self):
+        return self.khat.shape[0]
+
+    def dir_k(self, i, pidx):
+        """(direction index, k index) of flat K index i for point indices pidx."""
+        if self.scan:
+            return i // self.k_points, i % self.k_points
+        return pidx[4], i
+
+
+def _setup_grid(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, direction,
+                local_R, eos, positive_term, k_points, n_directions) -> _Grid:
+    """Step 1: the directions (the wedge scan or the given ones), k = k_BZ(k̂) j/k_points
+    and D₀, D₁ on that grid."""
     lat = get_lattice(lattice)
     dim = lat.dim
     scan = direction is None
     if scan:
-        dirs = wedge_directions(lat, n_directions)
+        dirs = lat.wedge_directions(n_directions)
     else:
         dirs = np.asarray(direction, dtype=float)
         dirs = np.atleast_2d(dirs) if dim == 3 else np.atleast_1d(dirs)
@@ -438,97 +205,100 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
                      direction=dirs[0] if dim == 3 else float(dirs[0]),
                      gamma=gamma, eos=eos, positive_term=positive_term)
     eng = _Engine(st, model, local_R)
-    khat = _khat(dirs, dim)
-    ndir = khat.shape[0]
-    kmax = brillouin_kmax(lat, khat)
+    khat = lat.unit_vectors(dirs)
+    kmax = lat.brillouin_kmax(khat)
     sgrid = np.arange(1, k_points + 1) / k_points
     kmag = kmax[:, None] * sgrid[None, :]
     kv = khat[:, None, :] * kmag[..., None]                            # (ndir, nk, d)
     D0, D1 = eng.grid(khat, kmag)                      # (ndir, nk, nh, nn, nr, ng, d, d)
     D0 = np.moveaxis(D0, (0, 1), (4, 5))               # (nh, nn, nr, ng, ndir, nk, d, d)
     D1 = np.moveaxis(D1, (0, 1), (4, 5))
-    pshape = D0.shape[:4]
     if scan:                                           # K = every (direction, k)
-        D0 = D0.reshape(pshape + (ndir * k_points,) + D0.shape[-2:])
-        D1 = D1.reshape(pshape + (ndir * k_points,) + D1.shape[-2:])
-    win = stable_window(D0, D1, symmetric=eng.symmetric)
-    e_c, e_m, e_prev = win["eps_crit"], win["eps_max"], win["eps_prev"]     # (*lead, nbb)
-    nbb = e_c.shape[-1]
-    nb = nbb - 1
+        pshape = D0.shape[:4]
+        D0 = D0.reshape(pshape + (khat.shape[0] * k_points,) + D0.shape[-2:])
+        D1 = D1.reshape(pshape + (khat.shape[0] * k_points,) + D1.shape[-2:])
+    return _Grid(eng, lat, scan, dirs, khat, kmax, kv, k_points, D0, D1)
 
-    def dir_k(i, pidx):
-        """(direction index, k index) of flat K index i for point indices pidx."""
-        if scan:
-            return i // k_points, i % k_points
-        return pidx[4], i
 
-    def objective(kind, e_ref, pidx, ib):
-        ih, in_, ir, ig = pidx[:4]
+def _objective(g, kind, e_ref, pidx, ib, nbb):
+    """The function of the wavevector that the refinement maximises: the smallest stable
+    ε ≥ e_ref (``lo``) or minus the end of the stable run containing e_ref (``hi``)."""
+    ih, in_, ir, ig = pidx[:4]
 
-        def f(kvec):
-            a, b = eng.points(kvec, ih, in_, ir, ig)
-            c, r, ok, _ = eps_intervals(a, b, symmetric=eng.symmetric)
-            er = np.repeat(e_ref[:, None], nbb, axis=1)
-            if kind == "lo":
-                v = _next_stable(c, r, ok, er)
-            else:
-                v = -_run_end(c, r, ok, er)
-            return v[np.arange(kvec.shape[0]), ib]
-        return f
+    def f(kvec):
+        a, b = g.eng.points(kvec, ih, in_, ir, ig)
+        c, r, ok, _ = eps_intervals(a, b, symmetric=g.eng.symmetric)
+        er = np.repeat(e_ref[:, None], nbb, axis=1)
+        if kind == "lo":
+            v = next_stable(c, r, ok, er)
+        else:
+            v = -run_end(c, r, ok, er)
+        return v[np.arange(kvec.shape[0]), ib]
+    return f
 
-    def refine(kind, mask, i_bind, e_ref, value):
-        """Golden-section refinement of the binding wavevector (k, then angle in 2D)."""
-        pidx = np.nonzero(mask)
-        *pp, ib = pidx
-        ib = np.asarray(ib)
-        idr, ik = dir_k(i_bind[pidx], pp)
-        kvec = kv[idr, ik]
-        best = value[pidx].copy()
-        if ib.size == 0 or refine_iters == 0:
-            return pidx, kvec, best
-        f = objective(kind, e_ref[pidx], pp, ib)
-        sign = 1.0 if kind == "lo" else -1.0
-        # grid point i is s = (i + 1)/k_points: bracket [s_{i-1}, s_{i+1}] within (0, 1]
-        lo = np.where(ik == 0, 0.5, ik.astype(float)) / k_points
-        hi = np.minimum(ik + 2.0, k_points) / k_points
-        u = khat[idr]
-        s_b, v_b = _golden_max(lambda sv: f(u * (sv * kmax[idr])[:, None]), lo, hi,
-                               refine_iters)
+
+def _refine(g, kind, mask, i_bind, e_ref, value, refine_iters, nbb):
+    """Step 2: golden-section refinement of the binding wavevector (k, then angle in 2D)."""
+    pidx = np.nonzero(mask)
+    *pp, ib = pidx
+    ib = np.asarray(ib)
+    idr, ik = g.dir_k(i_bind[pidx], pp)
+    kvec = g.kv[idr, ik]
+    best = value[pidx].copy()
+    if ib.size == 0 or refine_iters == 0:
+        return pidx, kvec, best
+    f = _objective(g, kind, e_ref[pidx], pp, ib, nbb)
+    sign = 1.0 if kind == "lo" else -1.0
+    k_points, kmax, lat = g.k_points, g.kmax, g.lattice
+    # grid point i is s = (i + 1)/k_points: bracket [s_{i-1}, s_{i+1}] within (0, 1]
+    lo = np.where(ik == 0, 0.5, ik.astype(float)) / k_points
+    hi = np.minimum(ik + 2.0, k_points) / k_points
+    u = g.khat[idr]
+    s_b, v_b = _golden_max(lambda sv: f(u * (sv * kmax[idr])[:, None]), lo, hi,
+                           refine_iters)
+    better = sign * v_b > sign * best
+    best = np.where(better, sign * v_b, best)
+    kvec = np.where(better[:, None], u * (s_b * kmax[idr])[:, None], kvec)
+    if g.scan and lat.dim == 2 and g.ndir > 1:
+        th = g.dirs
+        lo_t, hi_t = th[np.maximum(idr - 1, 0)], th[np.minimum(idr + 1, g.ndir - 1)]
+        kk = np.linalg.norm(kvec, axis=1)
+
+        def kv_t(t):
+            w = np.stack([np.cos(t), np.sin(t)], -1)
+            return w * np.minimum(kk, lat.brillouin_kmax(w))[:, None]
+        t_b, v_b = _golden_max(lambda t: f(kv_t(t)), lo_t, hi_t, refine_iters)
         better = sign * v_b > sign * best
         best = np.where(better, sign * v_b, best)
-        kvec = np.where(better[:, None], u * (s_b * kmax[idr])[:, None], kvec)
-        if scan and dim == 2 and ndir > 1:
-            th = dirs
-            lo_t, hi_t = th[np.maximum(idr - 1, 0)], th[np.minimum(idr + 1, ndir - 1)]
-            kk = np.linalg.norm(kvec, axis=1)
+        kvec = np.where(better[:, None], kv_t(t_b), kvec)
+        # and k once more along the refined direction
+        kk = np.linalg.norm(kvec, axis=1)
+        u = kvec / kk[:, None]
+        kb = lat.brillouin_kmax(u)
+        lo_k = np.maximum(kk - kb / k_points, 0.5 * kb / k_points)
+        hi_k = np.minimum(kk + kb / k_points, kb)
+        k_b, v_b = _golden_max(lambda x: f(u * x[:, None]), lo_k, hi_k, refine_iters)
+        better = sign * v_b > sign * best
+        best = np.where(better, sign * v_b, best)
+        kvec = np.where(better[:, None], u * k_b[:, None], kvec)
+    return pidx, kvec, best
 
-            def kv_t(t):
-                w = np.stack([np.cos(t), np.sin(t)], -1)
-                return w * np.minimum(kk, brillouin_kmax(lat, w))[:, None]
-            t_b, v_b = _golden_max(lambda t: f(kv_t(t)), lo_t, hi_t, refine_iters)
-            better = sign * v_b > sign * best
-            best = np.where(better, sign * v_b, best)
-            kvec = np.where(better[:, None], kv_t(t_b), kvec)
-            # and k once more along the refined direction
-            kk = np.linalg.norm(kvec, axis=1)
-            u = kvec / kk[:, None]
-            kb = brillouin_kmax(lat, u)
-            lo_k = np.maximum(kk - kb / k_points, 0.5 * kb / k_points)
-            hi_k = np.minimum(kk + kb / k_points, kb)
-            k_b, v_b = _golden_max(lambda x: f(u * x[:, None]), lo_k, hi_k, refine_iters)
-            better = sign * v_b > sign * best
-            best = np.where(better, sign * v_b, best)
-            kvec = np.where(better[:, None], u * k_b[:, None], kvec)
-        return pidx, kvec, best
 
+def _windows(g, refine_iters):
+    """Steps 1–2: the stable window per branch on the grid, refined; returns ε_c, ε_max
+    and their wavevectors, (*lead, nb + 1) and (*lead, nb + 1, d), and the grid window."""
+    win = stable_window(g.D0, g.D1, symmetric=g.eng.symmetric)
+    e_c, e_m, e_prev = win["eps_crit"], win["eps_max"], win["eps_prev"]     # (*lead, nbb)
+    nbb = e_c.shape[-1]
+    dim = g.lattice.dim
     kvec_c = np.full(e_c.shape + (dim,), np.nan)
     kvec_m = np.full(e_c.shape + (dim,), np.nan)
     m = np.isfinite(e_c) & (e_c > 0)
-    pidx, kq, best = refine("lo", m, win["i_crit"], e_prev, e_c)
+    pidx, kq, best = _refine(g, "lo", m, win["i_crit"], e_prev, e_c, refine_iters, nbb)
     e_c[pidx] = best
     kvec_c[pidx] = kq
     m = np.isfinite(e_c) & np.isfinite(e_m)
-    pidx, kq, best = refine("hi", m, win["i_max"], e_c, e_m)
+    pidx, kq, best = _refine(g, "hi", m, win["i_max"], e_c, e_m, refine_iters, nbb)
     e_m[pidx] = best
     kvec_m[pidx] = kq
     closed = e_c > e_m                                  # refinement closed the window
@@ -536,8 +306,14 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
     e_m = np.where(np.isfinite(e_c), e_m, np.nan)
     kvec_c[~(np.isfinite(e_c) & (e_c > 0))] = np.nan
     kvec_m[~np.isfinite(e_m)] = np.nan
+    return e_c, e_m, kvec_c, kvec_m, win
 
-    # --- which branch sets the overall ε_c, and the polarisations -----------------------
+
+def _polarisations(g, model, e_c, kvec_c):
+    """Step 3: which branch sets the overall ε_c, and each critical mode's polarisation
+    (the real eigenvector of D(k*; ε_c)) with its longitudinal fraction |X·k̂*|²."""
+    nb = e_c.shape[-1] - 1
+    dim = g.lattice.dim
     eb = e_c[..., :nb]
     overall_inf = ~np.isfinite(e_c[..., nb])
     any_inf = ~np.isfinite(eb).all(-1)
@@ -552,8 +328,8 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
         ih, in_, ir, ig = pidx[:4]
         kq = kvec_c[pidx]
         if model == "full":
-            a, b = eng.points(kq, ih, in_, ir, ig)
-            _, v = _eig_sorted(a + e_c[pidx][:, None, None] * b, eng.symmetric)
+            a, b = g.eng.points(kq, ih, in_, ir, ig)
+            _, v = op.eig(a + e_c[pidx][:, None, None] * b, g.eng.symmetric)
             pv = v[np.arange(kq.shape[0]), :, col_branch[pidx]].real
         else:
             pv = kq.copy()
@@ -562,23 +338,32 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
         pol[pidx] = pv * np.where(big < 0, -1.0, 1.0)
     khc = kvec_c / np.linalg.norm(kvec_c, axis=-1, keepdims=True)
     long_frac = np.einsum("...i,...i->...", pol, khc) ** 2
+    return b_crit, pol, long_frac
 
-    # --- growth rates at ε = 0 and at the user's ε; the most unstable mode -------------
-    eps_user = np.atleast_1d(np.asarray(eps, dtype=float))
-    g0 = api.growth_rate(api._eigvals(D0, eng.symmetric)).values.max(axis=-2)  # (*lead, nb)
+
+def _growth(g, eps_user):
+    """Step 4: the largest growth rate |Im √ω²| over the grid at ε = 0 and at each user ε,
+    and the wavevector of the most unstable mode."""
+    sym = g.eng.symmetric
+    D0, D1 = g.D0, g.D1
+    g0 = api.growth_rate(op.eigvals(D0, sym)).values.max(axis=-2)          # (*lead, nb)
     Du = D0[..., None, :, :, :] + eps_user[:, None, None, None] * D1[..., None, :, :, :]
-    gu = api.growth_rate(api._eigvals(Du, eng.symmetric)).values      # (*lead, ne, K, nb)
+    gu = api.growth_rate(op.eigvals(Du, sym)).values                  # (*lead, ne, K, nb)
     iu = np.argmax(gu, axis=-2)
     g_u = np.take_along_axis(gu, iu[..., None, :], -2)[..., 0, :]       # (*lead, ne, nb)
-    if scan:
-        kv_u = kv.reshape(-1, dim)[iu]
+    if g.scan:
+        kv_u = g.kv.reshape(-1, g.lattice.dim)[iu]
     else:
-        kv_u = kv[np.arange(ndir)[:, None, None], iu]     # lead ends with direction
-        kv_u = kv[np.arange(ndir).reshape((1,) * 4 + (ndir, 1, 1)), iu]
+        kv_u = g.kv[np.arange(g.ndir).reshape((1,) * 4 + (g.ndir, 1, 1)), iu]
     kv_u = np.where((g_u > 0)[..., None], kv_u, np.nan)
+    return g0, g_u, kv_u
 
-    # --- long-wavelength sound-speed error at the user's ε (through the public ω²) -----
-    d0 = 0.0 if dim != 3 else np.array([1.0, 0.0, 0.0])
+
+def _sound_speed(g, kernel, lattice, model, local_R, eos, positive_term, eps_user):
+    """Step 5: long-wavelength ω²/(k²c_s²) − 1 at the user's ε and its artificial-pressure
+    part, at k = K_LONG along x (through the public ω²)."""
+    st = g.eng.st
+    d0 = 0.0 if g.lattice.dim != 3 else np.array([1.0, 0.0, 0.0])
     w = api.omega2(K_LONG, kernel=kernel, lattice=lattice, h_over_dp=st.params["h_over_dp"],
                    n=st.params["n"], eps=np.concatenate([[0.0], eps_user]),
                    rho_ratio=st.params["rho_ratio"], direction=d0, model=model,
@@ -590,8 +375,38 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
     wv = w.values
     cs2_err = wv[..., 1:] / (K_LONG**2 * cs2) - 1
     cs2_ap = (wv[..., 1:] - wv[..., :1]) / (K_LONG**2 * cs2)
+    if not g.scan:
+        cs2_err = np.broadcast_to(cs2_err[..., None, :], cs2_err.shape[:4] + (g.ndir,)
+                                  + cs2_err.shape[4:])
+        cs2_ap = np.broadcast_to(cs2_ap[..., None, :], cs2_ap.shape[:4] + (g.ndir,)
+                                 + cs2_ap.shape[4:])
+    return cs2_err, cs2_ap
 
-    # --- assemble --------------------------------------------------------------------
+
+def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direction,
+           local_R, eos, positive_term, k_points, n_directions, refine_iters):
+    """All outputs for one (kernel, lattice, model) over the parameter arrays."""
+    g = _setup_grid(kernel, lattice, model, h_over_dp=h_over_dp, n=n, rho_ratio=rho_ratio,
+                    gamma=gamma, direction=direction, local_R=local_R, eos=eos,
+                    positive_term=positive_term, k_points=k_points,
+                    n_directions=n_directions)
+    e_c, e_m, kvec_c, kvec_m, win = _windows(g, refine_iters)
+    b_crit, pol, long_frac = _polarisations(g, model, e_c, kvec_c)
+    eps_user = np.atleast_1d(np.asarray(eps, dtype=float))
+    g0, g_u, kv_u = _growth(g, eps_user)
+    cs2_err, cs2_ap = _sound_speed(g, kernel, lattice, model, local_R, eos, positive_term,
+                                   eps_user)
+    ds = _dataset(g, e_c, e_m, kvec_c, kvec_m, b_crit, pol, long_frac, g0, g_u, kv_u,
+                  cs2_err, cs2_ap, eps_user)
+    ds.attrs["evals_per_k"] = int(win["n_eval"] + 2)
+    return ds
+
+
+def _dataset(g, e_c, e_m, kvec_c, kvec_m, b_crit, pol, long_frac, g0, g_u, kv_u, cs2_err,
+             cs2_ap, eps_user):
+    """Step 6: the Dataset of one (kernel, lattice, model)."""
+    st, dim, scan, dirs = g.eng.st, g.lattice.dim, g.scan, g.dirs
+    nb = e_c.shape[-1] - 1
     pdims = ("h_over_dp", "n", "rho_ratio", "gamma")
     ld = pdims if scan else pdims + ("direction",)
     coords = {p: st.params[p] for p in pdims}
@@ -599,12 +414,7 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
     coords["branch"] = np.arange(nb)
     coords["xyz"] = np.array(["x", "y", "z"])
     if not scan:
-        coords["direction"] = np.arange(ndir) if dim == 3 else dirs
-    if not scan:
-        cs2_err = np.broadcast_to(cs2_err[..., None, :], cs2_err.shape[:4] + (ndir,)
-                                  + cs2_err.shape[4:])
-        cs2_ap = np.broadcast_to(cs2_ap[..., None, :], cs2_ap.shape[:4] + (ndir,)
-                                 + cs2_ap.shape[4:])
+        coords["direction"] = np.arange(g.ndir) if dim == 3 else dirs
 
     def azim(v):
         if dim == 1:
@@ -661,7 +471,6 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
         },
         coords=coords,
     )
-    ds.attrs["evals_per_k"] = int(win["n_eval"] + 2)
     return ds
 
 
@@ -707,7 +516,7 @@ def check_critical_args(*, kernel, lattice, h_over_dp, n, rho_ratio, model, dire
     arrays = {}
     for name, val in (("h_over_dp", h_over_dp), ("n", n), ("rho_ratio", rho_ratio),
                       ("gamma", gamma), ("eps", eps)):
-        arr, scalar = api._param(name, val, low=0.0, strict=name not in ("n", "eps"))
+        arr, scalar = check_param(name, val, low=0.0, strict=name not in ("n", "eps"))
         arrays[name] = (arr, scalar)
     if direction is not None:
         darr = np.asarray(direction, dtype=float)
@@ -718,7 +527,7 @@ def check_critical_args(*, kernel, lattice, h_over_dp, n, rho_ratio, model, dire
         for lat in lattices:
             lt = get_lattice(lat)
             if direction is not None:
-                api.direction_vector(direction, lt.dim)
+                direction_vector(direction, lt.dim)
             api.prepare(1.0, kernel=ker, lattice=lat, h_over_dp=arrays["h_over_dp"][0],
                         n=arrays["n"][0], eps=arrays["eps"][0],
                         rho_ratio=arrays["rho_ratio"][0], gamma=arrays["gamma"][0],

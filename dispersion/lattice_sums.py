@@ -17,14 +17,30 @@ rule.  D is linear in (Ā, R̄, B, κ): the critical-ε search relies on that.
 The radial tables depend only on (h, n); the trigonometric factors only on k.
 The sums are therefore matrix products over the offsets (``(1−cos) @ table``),
 with no Python loop over k or lattice points.
+
+Which table is contracted with which factor is the spec :data:`LATTICE_SUMS` (sum name →
+(table name, ``"even"`` for 1 − cos or ``"odd"`` for sin)).  A new operator term that needs
+another sum (e.g. ∂_h of ∇W for variable h) adds its radial table to the dict of tables
+and its entry to a copy of the spec; :class:`LatticeSums` keeps it under ``extra`` and
+:meth:`LatticeSums.get` finds it by name.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["LatticeSums", "lattice_sums", "radial_tables"]
+__all__ = ["LatticeSums", "lattice_sums", "radial_tables", "LATTICE_SUMS"]
+
+#: Sum name -> (radial table, trigonometric factor): ``even`` = 1 − cos(k·r), ``odd`` = sin(k·r).
+LATTICE_SUMS = {
+    "GW": ("HW", "even"),     # Σ (1 − cos) Hess W
+    "GR": ("HR", "even"),     # Σ (1 − cos) Hess ψ
+    "t": ("gW", "odd"),       # Σ sin ∇W
+    "tf": ("gWf", "odd"),     # Σ sin f^n ∇W
+    "SW": ("W", "even"),      # Σ (1 − cos) W  (XSPH)
+}
+_FIELDS = ("GW", "GR", "t", "tf", "SW")
 
 
 @dataclass(frozen=True)
@@ -40,6 +56,22 @@ class LatticeSums:
     t: np.ndarray
     tf: np.ndarray
     SW: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+    def get(self, name):
+        """The sum called ``name`` (a field, or one of ``extra``)."""
+        if name in _FIELDS:
+            return getattr(self, name)
+        try:
+            return self.extra[name]
+        except KeyError:
+            raise ValueError(f"no lattice sum {name!r}; have {list(_FIELDS) + list(self.extra)}"
+                             ) from None
+
+    def map(self, fn):
+        """The same sums with ``fn`` applied to every array (e.g. a reshape)."""
+        return LatticeSums(**{f: fn(getattr(self, f)) for f in _FIELDS},
+                           extra={k: fn(v) for k, v in self.extra.items()})
 
 
 def radial_tables(kernel, dim, offsets, h, n):
@@ -85,8 +117,12 @@ def radial_tables(kernel, dim, offsets, h, n):
     }
 
 
-def lattice_sums(kvec, offsets, tables) -> LatticeSums:
+def lattice_sums(kvec, offsets, tables, spec=None) -> LatticeSums:
     """Contract trigonometric factors (Nk, M) with radial tables (Np, M, ...).
+
+    ``spec`` (default :data:`LATTICE_SUMS`) says which table goes with which factor; a
+    sum whose table is missing from ``tables`` is skipped if it is not one of the five
+    fluid sums.
 
     Examples
     --------
@@ -97,20 +133,25 @@ def lattice_sums(kvec, offsets, tables) -> LatticeSums:
     >>> round(float(s.GW[0, 0, 0, 0]), 12)     # 2 neighbours x (1 - cos pi) x W''(1) = 4 x 1
     4.0
     """
+    spec = LATTICE_SUMS if spec is None else spec
     phase = np.asarray(kvec, dtype=float) @ offsets.T        # (Nk, M)
-    omc = 2.0 * np.sin(0.5 * phase) ** 2          # = 1 − cos, without cancellation at small k
-    sn = np.sin(phase)
+    trig = {"even": 2.0 * np.sin(0.5 * phase) ** 2,  # = 1 − cos, without cancellation at small k
+            "odd": np.sin(phase)}
     Np, M = tables["W"].shape
 
-    def contract(trig, tab):
+    def contract(factor, tab):
         flat = tab.reshape(Np, M, -1)
-        out = np.einsum("km,pmx->kpx", trig, flat, optimize=True)
-        return out.reshape((trig.shape[0], Np) + tab.shape[2:])
+        out = np.einsum("km,pmx->kpx", factor, flat, optimize=True)
+        return out.reshape((factor.shape[0], Np) + tab.shape[2:])
 
-    return LatticeSums(
-        GW=contract(omc, tables["HW"]),
-        GR=contract(omc, tables["HR"]),
-        t=contract(sn, tables["gW"]),
-        tf=contract(sn, tables["gWf"]),
-        SW=contract(omc, tables["W"][..., None])[..., 0],
-    )
+    out, extra = {}, {}
+    for name, (table, kind) in spec.items():
+        if name not in _FIELDS and table not in tables:
+            continue
+        tab = tables[table]
+        scalar = tab.ndim == 2                    # (Np, M): one number per offset
+        val = contract(trig[kind], tab[..., None] if scalar else tab)
+        if scalar:
+            val = val[..., 0]
+        (out if name in _FIELDS else extra)[name] = val
+    return LatticeSums(**out, extra=extra)

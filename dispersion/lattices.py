@@ -4,8 +4,12 @@ Every lattice is scaled so that the nearest-neighbour distance is Δp = 1, the
 spacing that enters the artificial-pressure ratio f = W(r)/W(Δp) (Monaghan 2000
 eq. 2.3).  The particle volume V (the area per particle in 2D) then follows:
 1 for chain, square and simple cubic, √3/2 for hexagonal, 4/(3√3) for BCC and
-1/√2 for FCC.  Each lattice also knows its irreducible wedge of propagation
-directions, used by the critical-ε scans.
+1/√2 for FCC.  Each lattice also knows its reciprocal lattice and Brillouin zone
+(:meth:`Lattice.brillouin_kmax`), its irreducible wedge of propagation directions
+(:meth:`Lattice.wedge_directions`, used by the critical-ε search) and, where it has one,
+a rectangular periodic supercell with its commensurate wavevectors
+(:meth:`Lattice.supercell`, :meth:`Lattice.commensurate_kvectors`, used by the
+``lattice_mode`` scene).
 """
 from __future__ import annotations
 
@@ -31,6 +35,12 @@ class Lattice:
         2D: ``(theta_min, theta_max)`` in radians of the irreducible wedge;
         3D: the three corner directions of the irreducible spherical triangle;
         1D: ``()``.
+    cell : tuple of sympy numbers, optional
+        Side lengths of the smallest rectangular cell of ``cells`` = 1 along each axis
+        (rows along the last axis); ``None``: no rectangular supercell is defined.
+    stagger : tuple of sympy numbers, optional
+        Shift of every odd row (odd index along the last axis), e.g. Δp/2 along x for the
+        hexagonal lattice; ``None``: rows are not staggered.
 
     Examples
     --------
@@ -44,6 +54,8 @@ class Lattice:
     name: str
     basis: sp.Matrix
     wedge: tuple
+    cell: tuple = None
+    stagger: tuple = None
 
     @property
     def dim(self) -> int:
@@ -98,21 +110,143 @@ class Lattice:
         return out
 
 
+    # ---------------------------------------------------------------------------------
+    # Brillouin zone and directions
+    # ---------------------------------------------------------------------------------
+    def brillouin_kmax(self, khat) -> np.ndarray:
+        """Distance from k = 0 to the first Brillouin-zone boundary along each unit vector
+        (rows of ``khat``), in 1/Δp.
+
+        Examples
+        --------
+        >>> round(float(get_lattice("square").brillouin_kmax([[1.0, 0.0]])[0]), 6)
+        3.141593
+        """
+        khat = np.atleast_2d(np.asarray(khat, dtype=float))
+        ints = np.stack(np.meshgrid(*([np.arange(-2, 3)] * self.dim), indexing="ij"),
+                        axis=-1).reshape(-1, self.dim)
+        G = ints[np.any(ints != 0, axis=1)] @ self.reciprocal
+        proj = khat @ G.T
+        dist = np.where(proj > 1e-12,
+                        (G**2).sum(axis=1) / (2 * np.where(proj > 1e-12, proj, 1)), np.inf)
+        return dist.min(axis=1)
+
+    def wedge_directions(self, n_directions) -> np.ndarray:
+        """Directions scanning the irreducible wedge: angles (2D) or unit vectors (3D).
+
+        2D: ``n_directions`` equally spaced angles over the wedge; 3D: a triangular grid
+        with ``n_directions`` points per edge of the irreducible spherical triangle;
+        1D: 0.
+
+        Examples
+        --------
+        >>> np.degrees(get_lattice("hexagonal").wedge_directions(3)).round(6).tolist()
+        [0.0, 15.0, 30.0]
+        """
+        if self.dim == 1:
+            return np.array([0.0])
+        if self.dim == 2:
+            if n_directions == 1:
+                return np.array([float(self.wedge[0])])
+            return np.linspace(self.wedge[0], self.wedge[1], n_directions)
+        a, b, c = (np.asarray(v, dtype=float) for v in self.wedge)
+        m = max(n_directions - 1, 0)
+        pts = [a] if m == 0 else [(i * a + j * b + (m - i - j) * c) / m
+                                  for i in range(m + 1) for j in range(m + 1 - i)]
+        v = np.array(pts)
+        return v / np.linalg.norm(v, axis=1)[:, None]
+
+    def unit_vectors(self, direction) -> np.ndarray:
+        """Unit vectors (N, dim) of directions given as angles (1D: 0 or π; 2D: radians
+        from x) or vectors (3D), without validation (see :func:`direction_vector`).
+
+        Examples
+        --------
+        >>> get_lattice("square").unit_vectors([0.0, np.pi / 2]).round(12).tolist()
+        [[1.0, 0.0], [0.0, 1.0]]
+        """
+        if self.dim == 1:
+            return (np.ones((np.size(direction), 1))
+                    * np.sign(np.cos(np.atleast_1d(direction)))[:, None])
+        if self.dim == 2:
+            ang = np.atleast_1d(direction)
+            return np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+        v = np.atleast_2d(direction)
+        return v / np.linalg.norm(v, axis=1)[:, None]
+
+    # ---------------------------------------------------------------------------------
+    # rectangular periodic supercells
+    # ---------------------------------------------------------------------------------
+    @functools.cached_property
+    def cell_sides(self) -> tuple:
+        """Side lengths (floats) of the one-``cells`` rectangular cell (ValueError if none)."""
+        if self.cell is None:
+            raise ValueError(f"the {self.name} lattice has no rectangular supercell defined")
+        return tuple(float(c) for c in self.cell)
+
+    def supercell(self, cells) -> tuple:
+        """Positions (N, dim) of a periodic rectangular box of ``cells`` rows per axis, and
+        the box lengths.
+
+        Row index i_j along axis j gives x_j = i_j · cell_j, plus ``stagger`` on every odd
+        row of the last axis; staggered lattices need an even ``cells``.  Points are in
+        ``meshgrid(..., indexing="ij")`` order.
+
+        Examples
+        --------
+        >>> x, box = get_lattice("hexagonal").supercell(2)
+        >>> x.round(6).tolist(), round(box[1], 6)
+        ([[0.0, 0.0], [0.5, 0.866025], [1.0, 0.0], [1.5, 0.866025]], 1.732051)
+        """
+        sides = self.cell_sides
+        if self.stagger is not None and cells % 2:
+            raise ValueError(f"{self.name} cells must be even (rows pair up), got {cells!r}")
+        idx = np.meshgrid(*[np.arange(cells)] * self.dim, indexing="ij")
+        x = [i * s for i, s in zip(idx, sides)]
+        if self.stagger is not None:
+            odd = idx[-1] % 2
+            x = [xj + float(sj) * odd if sj != 0 else xj for xj, sj in zip(x, self.stagger)]
+        pos = np.stack([xj.ravel() for xj in x], -1).astype(float)
+        return pos, tuple(cells * s for s in sides)
+
+    def commensurate_kvectors(self, cells) -> np.ndarray:
+        """Every distinct non-zero wavevector of the periodic :meth:`supercell`, (M, dim).
+
+        k = 2π (i/L_x, j/L_y[, l/L_z]) with each index in a window of ``cells``
+        consecutive integers centred on 0: one representative per class modulo the
+        reciprocal lattice (for a staggered supercell too), so M = N − 1.
+
+        Examples
+        --------
+        >>> get_lattice("square").commensurate_kvectors(4).shape
+        (15, 2)
+        """
+        box = np.asarray(self.supercell(cells)[1], float)
+        idx = np.arange(cells) - (cells - 1) // 2
+        grid = np.stack(np.meshgrid(*[idx] * self.dim, indexing="ij"), -1).reshape(-1, self.dim)
+        grid = grid[np.any(grid != 0, axis=1)]
+        return 2 * np.pi * grid / box
+
+
 def _wedge_3d_cubic():
     return (np.array([1.0, 0, 0]), np.array([1.0, 1, 0]) / np.sqrt(2),
             np.array([1.0, 1, 1]) / np.sqrt(3))
 
 
 s3 = sp.sqrt(3)
+_half = sp.Rational(1, 2)
 LATTICES = {
-    "chain": Lattice("chain", sp.Matrix([[1]]), ()),
-    "square": Lattice("square", sp.Matrix([[1, 0], [0, 1]]), (0.0, np.pi / 4)),
-    "hexagonal": Lattice("hexagonal", sp.Matrix([[1, 0], [sp.Rational(1, 2), s3 / 2]]),
-                         (0.0, np.pi / 6)),
-    "cubic": Lattice("cubic", sp.eye(3), _wedge_3d_cubic()),
-    # BCC: conventional cube a = 2/√3 so that the nearest neighbour (a√3/2) is 1.
+    "chain": Lattice("chain", sp.Matrix([[1]]), (), cell=(1,)),
+    "square": Lattice("square", sp.Matrix([[1, 0], [0, 1]]), (0.0, np.pi / 4), cell=(1, 1)),
+    # rows along x, √3/2 apart, every odd row shifted by Δp/2
+    "hexagonal": Lattice("hexagonal", sp.Matrix([[1, 0], [_half, s3 / 2]]),
+                         (0.0, np.pi / 6), cell=(1, s3 / 2), stagger=(_half, 0)),
+    "cubic": Lattice("cubic", sp.eye(3), _wedge_3d_cubic(), cell=(1, 1, 1)),
+    # BCC: conventional cube a = 2/√3 so that the nearest neighbour (a√3/2) is 1; layers
+    # along z, a/2 apart, every odd layer shifted by (a/2, a/2).
     "bcc": Lattice("bcc", (1 / s3) * sp.Matrix([[1, 1, -1], [-1, 1, 1], [1, -1, 1]]),
-                   _wedge_3d_cubic()),
+                   _wedge_3d_cubic(), cell=(2 / s3, 2 / s3, 1 / s3),
+                   stagger=(1 / s3, 1 / s3, 0)),
     # FCC: a = √2 so that the nearest neighbour (a/√2) is 1.
     "fcc": Lattice("fcc", (1 / sp.sqrt(2)) * sp.Matrix([[0, 1, 1], [1, 0, 1], [1, 1, 0]]),
                    _wedge_3d_cubic()),
