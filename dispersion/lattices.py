@@ -123,13 +123,18 @@ class Lattice:
         3.141593
         """
         khat = np.atleast_2d(np.asarray(khat, dtype=float))
+        G, G2 = self._zone_planes
+        proj = khat @ G.T
+        dist = np.where(proj > 1e-12, G2 / (2 * np.where(proj > 1e-12, proj, 1)), np.inf)
+        return dist.min(axis=1)
+
+    @functools.cached_property
+    def _zone_planes(self):
+        """Reciprocal vectors G (shortest shells) and |G|²: the zone's bounding planes."""
         ints = np.stack(np.meshgrid(*([np.arange(-2, 3)] * self.dim), indexing="ij"),
                         axis=-1).reshape(-1, self.dim)
         G = ints[np.any(ints != 0, axis=1)] @ self.reciprocal
-        proj = khat @ G.T
-        dist = np.where(proj > 1e-12,
-                        (G**2).sum(axis=1) / (2 * np.where(proj > 1e-12, proj, 1)), np.inf)
-        return dist.min(axis=1)
+        return G, (G**2).sum(axis=1)
 
     def wedge_directions(self, n_directions) -> np.ndarray:
         """Directions scanning the irreducible wedge: angles (2D) or unit vectors (3D).

@@ -43,9 +43,10 @@ Units: Δp = ρ₀ = c₀ = 1, so D is in (c₀/Δp)².
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -53,7 +54,7 @@ from .artificial_pressure import linearised_R
 
 __all__ = ["FluidCoefficients", "fluid_coefficients", "Term", "MatrixTerm", "OuterTerm",
            "FLUID_TERMS", "fluid_terms", "assemble", "projected_omega2", "xsph_factor",
-           "eigvals", "eig", "PROJECTED_MODELS"]
+           "eigvals", "eig", "PROJECTED_MODELS", "Layout", "GRID", "POINTS", "take_points"]
 
 #: The one-branch models: a projection of the same sums on k̂ (R frozen).
 PROJECTED_MODELS = ("paper", "longitudinal")
@@ -119,7 +120,7 @@ def fluid_coefficients(params, eos, mass, *, positive_term, local_R) -> FluidCoe
 
 
 # --------------------------------------------------------------------------------------
-# grid broadcasting: sums (ndir, nk, nh, nn, *trail), coefficients (ne, nr, ng)
+# layouts: how sums and coefficients broadcast
 # --------------------------------------------------------------------------------------
 def _expand(a, ntrail):
     """(ndir, nk, nh, nn, *trail) -> (ndir, nk, nh, nn, 1, 1, 1, *trail)."""
@@ -131,17 +132,60 @@ def _coef(c, ntrail):
     return c.reshape((1, 1, 1, 1) + c.shape + (1,) * ntrail)
 
 
+def _expand_points(a, ntrail):
+    """(M, *trail) -> (M, 1, *trail)."""
+    return a.reshape(a.shape[:1] + (1,) + a.shape[1:1 + ntrail])
+
+
+def _coef_points(c, ntrail):
+    """(ne, M) -> (M, ne, 1 × ntrail)."""
+    return np.swapaxes(c, 0, 1).reshape(c.shape[::-1] + (1,) * ntrail)
+
+
+class Layout(NamedTuple):
+    """How lattice sums (``sums``) and coefficients (``coef``) broadcast into D."""
+
+    sums: Callable
+    coef: Callable
+
+
+#: Sums on the (direction, k, h, n) grid, coefficients on the (ε, ρ̄, γ) grid: D is
+#: (ndir, nk, nh, nn, ne, nr, ng, d, d).
+GRID = Layout(_expand, _coef)
+#: One wavevector and one (h, n, ρ̄, γ) per point: sums (M, …), coefficients (ne, M),
+#: D is (M, ne, d, d) (see :func:`take_points`).
+POINTS = Layout(_expand_points, _coef_points)
+
+
+def take_points(coef, ir, ig):
+    """Coefficients (ne, nr, ng) → (ne, M) at the (ρ̄, γ) indices of M points, for the
+    :data:`POINTS` layout (any dataclass of such arrays).
+
+    Examples
+    --------
+    >>> from dispersion.eos import get_eos
+    >>> c = fluid_coefficients({"eps": np.array([0.0, 1.0]), "rho_ratio": np.array([0.9, 0.95]),
+    ...                         "gamma": np.array([7.0])}, get_eos("tait"), np.array([0.9, 0.95]),
+    ...                        positive_term=True, local_R=True)
+    >>> take_points(c, np.array([1, 0, 1]), np.array([0, 0, 0])).A.shape
+    (2, 3)
+    """
+    return type(coef)(**{f.name: np.asarray(getattr(coef, f.name))[:, ir, ig]
+                         for f in dataclasses.fields(coef)})
+
+
 # --------------------------------------------------------------------------------------
 # terms
 # --------------------------------------------------------------------------------------
 class Term(Protocol):
     """One term of D(k).  ``needs``: the lattice sums it reads; ``contribution`` returns its
-    full-size (ndir, nk, nh, nn, ne, nr, ng, d, d) part of D."""
+    full-size part of D in the given :class:`Layout` (broadcast sums with
+    ``layout.sums(a, ntrail)`` and coefficients with ``layout.coef(c, ntrail)``)."""
 
     name: str
     needs: tuple
 
-    def contribution(self, sums, coef) -> np.ndarray: ...
+    def contribution(self, sums, coef, layout=None) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -163,8 +207,9 @@ class MatrixTerm:
     def needs(self):
         return (self.sum,)
 
-    def contribution(self, sums, coef):
-        return _coef(self.coefficient(coef), 2) * _expand(sums.get(self.sum), 2)
+    def contribution(self, sums, coef, layout=None):
+        lay = layout or GRID
+        return lay.coef(self.coefficient(coef), 2) * lay.sums(sums.get(self.sum), 2)
 
 
 @dataclass(frozen=True)
@@ -188,9 +233,10 @@ class OuterTerm:
     def needs(self):
         return (self.left, self.right)
 
-    def contribution(self, sums, coef):
-        u = _coef(self.coefficient(coef), 1) * _expand(sums.get(self.left), 1)
-        return u[..., :, None] * _expand(sums.get(self.right), 1)[..., None, :]
+    def contribution(self, sums, coef, layout=None):
+        lay = layout or GRID
+        u = lay.coef(self.coefficient(coef), 1) * lay.sums(sums.get(self.left), 1)
+        return u[..., :, None] * lay.sums(sums.get(self.right), 1)[..., None, :]
 
 
 #: The fluid operator, term by term (R local adds the last one).
@@ -217,8 +263,9 @@ def fluid_terms(local_R: bool) -> tuple:
     return FLUID_TERMS if local_R else FLUID_TERMS[:3]
 
 
-def assemble(sums, coef, terms) -> np.ndarray:
-    """D on the full grid, (ndir, nk, nh, nn, ne, nr, ng, d, d), as the sum of ``terms``.
+def assemble(sums, coef, terms, layout=None) -> np.ndarray:
+    """D as the sum of ``terms``: (ndir, nk, nh, nn, ne, nr, ng, d, d) in the :data:`GRID`
+    layout (default), (M, ne, d, d) in the :data:`POINTS` layout.
 
     Matrix terms are added to one accumulator; outer terms with the same ``right`` sum are
     combined into one vector first (u = Σ c_i u_i, then D += u vᵀ); any other term adds
@@ -232,11 +279,12 @@ def assemble(sums, coef, terms) -> np.ndarray:
     >>> assemble(st.sums, c, fluid_terms(False)).shape
     (1, 2, 1, 1, 2, 1, 1, 2, 2)
     """
+    lay = layout or GRID
     D = None
     outer = {}
     for term in terms:
         if isinstance(term, MatrixTerm):
-            part = _coef(term.coefficient(coef), 2) * _expand(sums.get(term.sum), 2)
+            part = lay.coef(term.coefficient(coef), 2) * lay.sums(sums.get(term.sum), 2)
             if D is None:
                 D = part
             else:
@@ -246,27 +294,28 @@ def assemble(sums, coef, terms) -> np.ndarray:
     for right, group in outer.items():
         u = None
         for term in group:
-            part = _coef(term.coefficient(coef), 1) * _expand(sums.get(term.left), 1)
+            part = lay.coef(term.coefficient(coef), 1) * lay.sums(sums.get(term.left), 1)
             if u is None:
                 u = part
             else:
                 u += part
-        part = u[..., :, None] * _expand(sums.get(right), 1)[..., None, :]
+        part = u[..., :, None] * lay.sums(sums.get(right), 1)[..., None, :]
         if D is None:
             D = part
         else:
             D += part
     for term in terms:
         if not isinstance(term, (MatrixTerm, OuterTerm)):
-            part = term.contribution(sums, coef)
+            part = term.contribution(sums, coef, lay)
             D = part if D is None else D + part
     if D is None:
         raise ValueError("the operator has no terms")
     return D
 
 
-def projected_omega2(sums, coef, khat, model) -> np.ndarray:
-    """ω² of a one-branch model on the full grid, (ndir, nk, nh, nn, ne, nr, ng).
+def projected_omega2(sums, coef, khat, model, layout=None) -> np.ndarray:
+    """ω² of a one-branch model: (ndir, nk, nh, nn, ne, nr, ng) in the :data:`GRID` layout
+    (``khat`` (ndir, d)), (M, ne) in the :data:`POINTS` layout (``khat`` (M, d)).
 
     ``paper``: eq. (3.12) as printed — the trace (Laplacian) sums S1, S2 of (3.13)–(3.14)
     and the longitudinal S3 of (3.15); ``longitudinal``: k̂·D·k̂ with R frozen.
@@ -283,18 +332,19 @@ def projected_omega2(sums, coef, khat, model) -> np.ndarray:
     """
     if model not in PROJECTED_MODELS:
         raise ValueError(f"unknown one-branch model {model!r}; choose one of {PROJECTED_MODELS}")
+    lay = layout or GRID
     dim = khat.shape[-1]
-    khat = khat.reshape(-1, 1, 1, 1, dim)
-    tl = _expand(np.einsum("...i,...i->...", sums.t, np.broadcast_to(khat, sums.t.shape)), 0)
+    khat = khat.reshape((-1,) + (1,) * (sums.t.ndim - 2) + (dim,))
+    tl = lay.sums(np.einsum("...i,...i->...", sums.t, np.broadcast_to(khat, sums.t.shape)), 0)
     if model == "paper":
-        gw = _expand(np.trace(sums.GW, axis1=-2, axis2=-1), 0)
-        gr = _expand(np.trace(sums.GR, axis1=-2, axis2=-1), 0)
+        gw = lay.sums(np.trace(sums.GW, axis1=-2, axis2=-1), 0)
+        gr = lay.sums(np.trace(sums.GR, axis1=-2, axis2=-1), 0)
     else:
         kk = khat[..., :, None] * khat[..., None, :]
-        gw = _expand(np.einsum("...ij,...ij->...", sums.GW, kk), 0)
-        gr = _expand(np.einsum("...ij,...ij->...", sums.GR, kk), 0)
-    return (_coef(coef.m, 0) * (2 * _coef(coef.A, 0) * gw + _coef(coef.R, 0) * gr)
-            + _coef(coef.m**2 * coef.B, 0) * tl**2)
+        gw = lay.sums(np.einsum("...ij,...ij->...", sums.GW, kk), 0)
+        gr = lay.sums(np.einsum("...ij,...ij->...", sums.GR, kk), 0)
+    return (lay.coef(coef.m, 0) * (2 * lay.coef(coef.A, 0) * gw + lay.coef(coef.R, 0) * gr)
+            + lay.coef(coef.m**2 * coef.B, 0) * tl**2)
 
 
 def xsph_factor(sums, coef, rho_ratio, xsph):

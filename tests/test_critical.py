@@ -7,6 +7,7 @@ import sympy as sp
 import dispersion
 from dispersion import critical, limits
 from dispersion.critical import brillouin_kmax, critical_eps
+from dispersion.zone import S0
 
 # ----------------------------------------------------------------------------------------
 # independent oracle: ω² from the public dispersion.omega2, bisection in ε
@@ -18,9 +19,11 @@ def _stable_fn(model, branch, *, kgrid, direction, **kw):
     def stable(e):
         w = dispersion.omega2(kgrid, model=model, eps=float(e), direction=direction, **kw)
         w = np.asarray(w.values)
+        # "stable" is relative to the scale of D at each k (the documented tolerance)
+        scale = (np.max(np.abs(w), axis=-1) if model == "full" else np.abs(w)) + 1e-300
         if model == "full":
             w = w[:, branch] if branch is not None else w
-        scale = np.max(np.abs(w)) + 1e-300
+            scale = scale if branch is not None else scale[:, None]
         bad = (np.real(w) < -1e-10 * scale) | (np.abs(np.imag(w)) > 1e-10 * scale)
         return not bool(bad.any())
     return stable
@@ -64,7 +67,8 @@ def test_closed_form_equals_bisection(kernel, lattice, model, h, direction, loca
     K = 40
     lat = dispersion.get_lattice(lattice)
     khat = dispersion.direction_vector(direction, lat.dim)[0]
-    kgrid = brillouin_kmax(lattice, khat)[0] * np.arange(1, K + 1) / K
+    # the search's k grid: j/K of the zone boundary and the k -> 0 level S0
+    kgrid = brillouin_kmax(lattice, khat)[0] * np.r_[S0, np.arange(1, K + 1) / K]
     kw = dict(kernel=kernel, lattice=lattice, h_over_dp=h, n=4, rho_ratio=0.95)
     ds = critical_eps(model=model, direction=direction, local_R=local_R, k_points=K,
                       refine_iters=0, **kw)
@@ -88,7 +92,8 @@ def test_stable_window_upper_end_equals_bisection():
     ds = critical_eps(model="full", direction=0.0, k_points=K, refine_iters=0, **kw)
     lo, up = float(ds.eps_crit), float(ds.eps_max)
     assert np.isfinite(up) and up > lo
-    stable = _stable_fn("full", None, kgrid=np.pi * np.arange(1, K + 1) / K, direction=0.0,
+    stable = _stable_fn("full", None, kgrid=np.pi * np.r_[S0, np.arange(1, K + 1) / K],
+                        direction=0.0,
                         local_R=True, **kw)
     assert abs(up - _bisect_upper(stable, lo + 1e-6, 100 * up)) < 1e-6 * max(1, up)
 
@@ -138,7 +143,7 @@ def test_paper_eps_crit_h15_does_not_reproduce():
     # fine k grid with the public ω².
     ds = _paper_x(1.5, k_points=200, refine_iters=0)
     ours = float(ds.eps_crit)
-    kg = np.pi * np.arange(1, 201) / 200
+    kg = np.pi * np.r_[S0, np.arange(1, 201) / 200]
     ref = _bisect_lower(_stable_fn("paper", None, kgrid=kg, direction=0.0, h_over_dp=1.5,
                                    n=4, rho_ratio=0.95))
     assert abs(ours - ref) < 1e-6

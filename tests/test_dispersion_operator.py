@@ -53,9 +53,9 @@ def test_a_new_term_adds_exactly_its_contribution():
     class Shear:                      # μ-like: coefficient × (G_W with a rotated tensor)
         name, needs = "shear", ("GW",)
 
-        def contribution(self, sums, coef):
+        def contribution(self, sums, coef, layout=op.GRID):
             Q = np.array([[0.0, 1.0], [1.0, 0.0]])
-            return op._coef(coef.m, 2) * op._expand(sums.GW @ Q, 2)
+            return layout.coef(coef.m, 2) * layout.sums(sums.GW @ Q, 2)
 
     D = op.assemble(st.sums, c, op.fluid_terms(True) + (Shear(),))
     np.testing.assert_allclose(D - base, Shear().contribution(st.sums, c), rtol=0,
