@@ -126,12 +126,21 @@ def _search_one(sampler, grid, eps_user, refine_iters):
     # the recommended ε: the smallest that stabilises every branch, else the smallest that
     # stabilises the longitudinal (compressional) branch
     rec = np.where(np.isfinite(e_c[:, nb]), e_c[:, nb], e_c[:, nb - 1])
+    rec_end = np.where(np.isfinite(e_c[:, nb]), e_m[:, nb], e_m[:, nb - 1])
     rec_ok = np.isfinite(rec)
     rec = np.where(rec_ok, rec, 0.0)
+    # growth and cost are evaluated just inside the interval that starts at ε_rec (at ε_c
+    # itself the binding mode is marginal)
+    rec_in = np.where(rec_ok, np.minimum(rec + 2 * EPS_TOL * np.maximum(1.0, rec),
+                                         0.5 * (rec + np.where(np.isfinite(rec_end),
+                                                               rec_end, 2 * rec + 1))), 0.0)
     eps_all = np.concatenate([np.zeros((P, 1)), np.broadcast_to(eps_user, (P, eps_user.size)),
-                              rec[:, None]], axis=1)
+                              rec_in[:, None]], axis=1)
     D0, D1 = res.D
-    g, kv_g = growth(sampler, grid, D0, D1, eps_all, extra=res.samples, iters=refine_iters)
+    ks, ps = res.samples
+    extra = (ks[res.n_grid:], ps[res.n_grid:])            # the refinements, not the grid
+    g, kv_g = growth(sampler, grid, D0, D1, eps_all, extra=extra, iters=refine_iters,
+                     iv=res.iv)
     cs_err, cs_ap = sound_speed_error(sampler, eps_all[:, 1:])
     return {"start": start, "end": end, "count": res.count, "e_c": e_c, "e_m": e_m,
             "kv_start": res.kv_start, "kv_end": res.kv_end,
@@ -281,7 +290,8 @@ def _dataset(sampler, outs, eps_user, dirs, model):
                 "long_name": "recommended ε: eps_crit if finite, else the longitudinal "
                              "branch's eps_crit_branch (NaN: neither exists)"}),
             "growth_recommended": (ld, g_rec, {
-                "units": "c0/Δp", "long_name": "max growth rate over the zone at eps_recommended"}),
+                "units": "c0/Δp", "long_name": "max growth rate over the zone just above "
+                "eps_recommended (ε_rec + 2 eps_tolerance max(1, ε_rec), inside its interval)"}),
             "branch_unstable_recommended": (ld, np.where(g_rec > 0, worst, -1).astype(np.int64), {
                 "long_name": "branch of the fastest-growing mode at eps_recommended (−1: none)"}),
             "kvec_unstable_recommended": (ld + ("xyz",), _pad3(kv_worst), {"units": "1/Δp"}),
@@ -290,6 +300,8 @@ def _dataset(sampler, outs, eps_user, dirs, model):
             "cs2_error_recommended": (ld, cs_err[..., E], {
                 "long_name": "ω²/(k²c_s²) − 1 (longitudinal, k = K_LONG along x) at "
                              "eps_recommended"}),
+            "cs2_error_ap_recommended": (ld, cs_ap[..., E], {
+                "long_name": "its artificial-pressure part (ω²(ε) − ω²(0))/(k²c_s²)"}),
         },
         coords=coords,
     )

@@ -62,13 +62,14 @@ def _growth_of(w, D):
     return np.where(stable, 0.0, g)
 
 
-def _label_growth(D0, D1, khat, eps, symmetric):
-    """Growth rate of each polarisation (..., nb) at ε."""
-    w = labelled_eigvals(D0, D1, khat, eps, symmetric=symmetric)
+def _label_growth(D0, D1, khat, eps, symmetric, iv=None):
+    """Growth rate of each polarisation (..., nb) at ε (``iv``: the classification of
+    D₀, D₁, if already known)."""
+    w = labelled_eigvals(D0, D1, khat, eps, symmetric=symmetric, iv=iv)
     return _growth_of(w, np.asarray(D0) + np.asarray(eps)[..., None, None] * np.asarray(D1))
 
 
-def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20):
+def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
     """Largest growth rate per parameter point, ε and polarisation over the zone.
 
     Parameters
@@ -81,6 +82,8 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20):
         The ε of each parameter point.
     extra : (kvec (S, d), param (S,)), optional
         Other wavevectors to include (the search's refinements, complex-band points).
+    iv : Intervals (P, K, ...), optional
+        The grid's classification (:func:`dispersion.eps_window.classify` of D₀, D₁).
 
     Returns
     -------
@@ -90,8 +93,8 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20):
     E = eps.shape[1]
     kvg = grid.kvec
     kh = kvg / np.maximum(np.linalg.norm(kvg, axis=1), 1e-300)[:, None]
-    gg = _label_growth(D0[:, None], D1[:, None], kh[None, None], eps[:, :, None],
-                       sampler.symmetric)                              # (P, E, K, nb)
+    gg = np.stack([_label_growth(D0, D1, kh[None], eps[:, e, None], sampler.symmetric, iv=iv)
+                   for e in range(E)], axis=1)                          # (P, E, K, nb)
     nb = gg.shape[-1]
     j = np.argmax(gg, axis=2)                                         # (P, E, nb)
     g = np.take_along_axis(gg, j[:, :, None, :], 2)[:, :, 0]

@@ -515,9 +515,10 @@ def stable_set(lo, hi, *, max_intervals=6, min_width=0.0):
     return out
 
 
-def labelled_eigvals(D0, D1, khat, eps, *, symmetric):
+def labelled_eigvals(D0, D1, khat, eps, *, symmetric, iv=None):
     """Eigenvalues of D₀ + εD₁ by polarisation (..., nb) (transverse-like first), with the
-    labels of :func:`classify`; ``eps`` broadcasts against the leading axes.
+    labels of :func:`classify` (``iv``: that classification, if already known); ``eps``
+    broadcasts against the leading axes.
 
     Examples
     --------
@@ -531,7 +532,8 @@ def labelled_eigvals(D0, D1, khat, eps, *, symmetric):
     lead = np.broadcast_shapes(D0.shape[:-2], np.shape(D1)[:-2], eps.shape)
     D0 = np.broadcast_to(D0, lead + D0.shape[-2:])
     D1 = np.broadcast_to(np.asarray(D1, dtype=float), lead + D0.shape[-2:])
-    iv = classify(D0, D1, khat, symmetric=symmetric)
+    if iv is None or iv.start.shape[:-1] != lead:
+        iv = classify(D0, D1, khat, symmetric=symmetric)
     eps = np.broadcast_to(eps, lead)
     i = iv.at(eps)
     pos = np.take_along_axis(iv.pos, i[..., None, None], -2)[..., 0, :]    # (..., nb)

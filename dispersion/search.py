@@ -172,6 +172,8 @@ class SearchResult:
     chains: tuple
     stats: dict
     D: tuple = ()               # (D0, D1) on the grid, (P, K, d, d)
+    iv: object = None           # the grid's Intervals (P, K, ...)
+    n_grid: int = 0             # the first n_grid samples are the grid (P·K)
 
 
 # --------------------------------------------------------------------------------------
@@ -683,4 +685,5 @@ def search(sampler, grid, *, refine_iters=20, max_intervals=6, rounds=2) -> Sear
         return out
     stats["samples"] = int(pool.n_samples)
     return SearchResult(r["start"], r["end"], r["count"], kv_of(r["id_start"]),
-                        kv_of(r["id_end"]), pool.samples(), chains, stats, (D0, D1))
+                        kv_of(r["id_end"]), pool.samples(), chains, stats, (D0, D1), ivg,
+                        P * K)

@@ -1,7 +1,10 @@
-"""Stability-map figures drawn from the saved critical-ε Datasets (figures only read files).
+"""Stability-map figures and the critical-ε answer table, drawn from the saved Datasets.
 
-``stability_map(nc_path, fig_path)`` draws ε_c against h/Δp for each n, one panel per
-model, with the stable region (ε ≥ ε_c, up to the stable-window end ε_max) shaded.
+``stability_map(nc_path, fig_path)`` draws, per lattice (rows) and ρ̄/ρ₀ (columns), the
+ε for which each polarisation is stable at every k of the Brillouin zone against h/Δp;
+``answer_rows(ds)`` formats the practitioner's table and ``answer_table(nc_path,
+fig_path)`` draws it as an image.  (``limits_figure`` and ``optimal_n_figure`` draw the
+other studies' data.)  Figures only read files.
 """
 from __future__ import annotations
 
@@ -14,7 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-__all__ = ["stability_map", "limits_figure", "optimal_n_figure"]
+__all__ = ["stability_map", "answer_rows", "answer_table", "limits_figure",
+           "optimal_n_figure", "fmt_set"]
 
 
 def _open(path):
@@ -23,62 +27,247 @@ def _open(path):
 
 
 def _save(fig, fig_path):
-    from studies._common import atomic_savefig
+    from dispersion.io import atomic_savefig
     atomic_savefig(fig, fig_path)
     plt.close(fig)
     return Path(fig_path)
 
 
-def stability_map(nc_path, fig_path, *, rho_ratio=0.95, ymax=0.5):
-    """ε_c(h/Δp) per n, one panel per model, the stable region shaded.
+def fmt_set(starts, ends, *, digits=4):
+    """A stable ε set in words: "[0.0185, 0.0199] ∪ [0.0393, 2.336]", "[0.2, ∞)", or
+    "never stable" when it is empty.
 
-    For the ``full`` model the all-branch ε_c is inf whenever P̄ < 0 (the transverse
-    branch buckles), so the panel shows the stiffest branch (the last ``branch``).
+    Examples
+    --------
+    >>> fmt_set([0.1, 0.5, np.nan], [0.3, np.inf, np.nan])
+    '[0.1, 0.3] ∪ [0.5, ∞)'
+    >>> fmt_set([np.nan], [np.nan])
+    'never stable'
+    """
+    parts = []
+    for a, b in zip(np.atleast_1d(starts), np.atleast_1d(ends)):
+        if not np.isfinite(a):
+            continue
+        hi = "∞)" if not np.isfinite(b) else f"{b:.{digits}g}]"
+        parts.append(f"[{a:.{digits}g}, {hi}")
+    return " ∪ ".join(parts) if parts else "never stable"
+
+
+def _sel(ds, **kw):
+    out = ds
+    for dim, val in kw.items():
+        if dim in out.dims:
+            out = out.sel({dim: val}, method="nearest") if not isinstance(val, str) else \
+                out.sel({dim: val})
+    return out
+
+
+def _values(ds, dim):
+    if dim in ds.dims:
+        return list(ds[dim].values)
+    return [ds.attrs.get(dim)] if dim in ("lattice", "kernel", "model") else \
+        [float(ds[dim].values)] if dim in ds.coords else []
+
+
+def _table_n(ds, n=None):
+    ns = np.atleast_1d(ds["n"].values)
+    target = 4.0 if n is None else float(n)
+    return float(ns[np.argmin(np.abs(ns - target))])
+
+
+def answer_rows(ds, *, n=None):
+    """The practitioner's table from a critical-ε Dataset (``full`` model; the ``paper``
+    model's ε_c beside it when computed).
+
+    Returns ``(title_lines, headers, blocks)`` with ``blocks`` a list of ``(subtitle,
+    rows)``, one per (lattice, ρ̄/ρ₀); the table shows n nearest to ``n`` (default 4).
+
+    Examples
+    --------
+    >>> import dispersion
+    >>> ds = dispersion.critical_eps(model=["full", "paper"], h_over_dp=[1.3], k_points=12,
+    ...                              n_directions=4, refine_iters=4)
+    >>> title, heads, blocks = answer_rows(ds)
+    >>> heads[0], blocks[0][1][0][-1]
+    ('h/dp', '0.1907')
+    """
+    nv = _table_n(ds, n)
+    sub = _sel(ds, n=nv)
+    full = _sel(sub, model="full") if "model" in sub.dims else sub
+    paper = _sel(sub, model="paper") if "model" in sub.dims and "paper" in sub.model.values \
+        else None
+    kern = ds.attrs.get("kernel")
+    ns = " ".join(f"{v:g}" for v in np.atleast_1d(ds["n"].values))
+    rhos = " ".join(f"{v:g}" for v in np.atleast_1d(ds["rho_ratio"].values))
+    title = [f"Critical artificial-pressure coefficient ε (critical eps): {kern} kernel, n = {nv:g}, "
+             f"full model with R from the local pressure (the SPH equations as integrated), "
+             f"every wavevector of the Brillouin zone",
+             f"(computed for n = {ns} and rho/rho0 = {rhos}; every value is in the netCDF "
+             f"file; --table-n chooses the n shown)",
+             "recommended ε: the smallest that stabilises every branch, else the smallest "
+             "that stabilises the compressional branch; growth and sound-speed change "
+             "(c(ε)/c(0) − 1 at long wavelength) just above it; 'never stable': no ε ≥ 0"]
+    heads = ["h/dp", "compressional branch stable for ε", "every branch stable for ε",
+             "recommended ε", "fastest growth there [c0/dp]", "its e-folding time [h/c0]",
+             "sound-speed change", "paper model (3.12) ε_c"]
+    blocks = []
+    for lat in _values(full, "lattice"):
+        fl = _sel(full, lattice=lat) if "lattice" in full.dims else full
+        pl = (_sel(paper, lattice=lat) if paper is not None and "lattice" in paper.dims
+              else paper)
+        for rho in np.atleast_1d(fl["rho_ratio"].values):
+            f = _sel(fl, rho_ratio=rho)
+            p = _sel(pl, rho_ratio=rho) if pl is not None else None
+            rows = []
+            for hv in np.atleast_1d(f["h_over_dp"].values):
+                r = _sel(f, h_over_dp=hv)
+                L = r.sel(branch="longitudinal")
+                comp = fmt_set(L.stable_start_branch.values, L.stable_end_branch.values)
+                every = fmt_set(r.stable_start.values, r.stable_end.values)
+                rec = float(r.eps_recommended)
+                g = float(r.growth_recommended)
+                te = float(r.efold_time_recommended)
+                cs2, ap = float(r.cs2_error_recommended), float(r.cs2_error_ap_recommended)
+                dc = np.sqrt(1 + cs2) / np.sqrt(1 + cs2 - ap) - 1
+                pe = float(_sel(p, h_over_dp=hv).eps_crit) if p is not None else np.nan
+                rows.append([f"{hv:.3g}", comp, every,
+                             "—" if not np.isfinite(rec) else f"{rec:.4g}",
+                             "—" if not np.isfinite(rec) else
+                             ("0 (stable)" if g == 0 else f"{g:.3g}"),
+                             "—" if not np.isfinite(rec) or g == 0 else f"{te:.3g}",
+                             "—" if not np.isfinite(rec) else f"{100 * dc:+.2g} %",
+                             "never stable" if not np.isfinite(pe) else f"{pe:.4g}"])
+            blocks.append((f"{lat} lattice, rho/rho0 = {rho:g}", rows))
+    return title, heads, blocks
+
+
+def answer_table(nc_path, fig_path, *, n=None):
+    """The table of :func:`answer_rows` as an image (monospaced text).
 
     Examples
     --------
     >>> import tempfile, dispersion
-    >>> from studies._common import atomic_to_netcdf
+    >>> from dispersion.io import atomic_to_netcdf
     >>> d = Path(tempfile.mkdtemp())
-    >>> ds = dispersion.critical_eps(model=["paper"], h_over_dp=[1.2, 1.4], n=[4.0],
-    ...                             k_points=8, n_directions=2, refine_iters=5)
+    >>> ds = dispersion.critical_eps(model=["full"], h_over_dp=[1.2, 1.4], k_points=8,
+    ...                              n_directions=3, refine_iters=2)
+    >>> _ = atomic_to_netcdf(ds, d / "m.nc")
+    >>> answer_table(d / "m.nc", d / "t.png").exists()
+    True
+    """
+    title, heads, blocks = answer_rows(_open(nc_path), n=n)
+    lines = list(title) + [""] + _text_lines(heads, blocks)
+    fig = plt.figure(figsize=(min(24, 0.085 * max(len(x) for x in lines) + 1),
+                              0.19 * len(lines) + 0.4))
+    fig.text(0.01, 0.99, "\n".join(lines), family="monospace", fontsize=8, va="top")
+    return _save(fig, fig_path)
+
+
+def _text_lines(heads, blocks):
+    out = []
+    widths = [len(h) for h in heads]
+    for _, rows in blocks:
+        for r in rows:
+            widths = [max(w, len(c)) for w, c in zip(widths, r)]
+    for sub, rows in blocks:
+        out.append(sub)
+        out.append("  ".join(h.ljust(w) for h, w in zip(heads, widths)).rstrip())
+        for r in rows:
+            out.append("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
+        out.append("")
+    return out
+
+
+def stability_map(nc_path, fig_path, *, n=None, ymax=0.5):
+    """Where each polarisation is stable, per lattice (rows) and ρ̄/ρ₀ (columns).
+
+    x: h/Δp; y: ε.  Shaded at n (default 4): the ε for which the compressional
+    (longitudinal-like) branch, the shear (transverse-like) branch, and every branch are
+    stable at every k of the zone (``full`` model); red ×: no ε ≥ 0 stabilises every
+    branch; lines: the smallest ε that stabilises the compressional branch for each n.
+
+    Examples
+    --------
+    >>> import tempfile, dispersion
+    >>> from dispersion.io import atomic_to_netcdf
+    >>> d = Path(tempfile.mkdtemp())
+    >>> ds = dispersion.critical_eps(model=["full"], h_over_dp=[1.2, 1.4], n=[4.0],
+    ...                              k_points=8, n_directions=3, refine_iters=2)
     >>> _ = atomic_to_netcdf(ds, d / "m.nc")
     >>> stability_map(d / "m.nc", d / "m.png").exists()
     True
     """
+    from matplotlib.patches import Patch
+
     ds = _open(nc_path)
-    if "rho_ratio" in ds.dims:
-        ds = ds.sel(rho_ratio=rho_ratio, method="nearest")
-    models = (list(np.atleast_1d(ds["model"].values)) if "model" in ds.coords
-              else [ds.attrs.get("model")])
-    fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 3.6), squeeze=False,
-                             sharey=True)
-    for ax, model in zip(axes[0], models):
-        sub = ds.sel(model=model) if "model" in ds.dims else ds
-        if model == "full" and "branch" in sub.dims:
-            bmax = int(sub["eps_crit_branch"].notnull().sum("branch").max()) - 1
-            ec = sub["eps_crit_branch"].isel(branch=bmax)
-            em = sub["eps_max_branch"].isel(branch=bmax)
-            title = f"full (stiffest branch {bmax}; all branches: inf)"
-        else:
-            ec, em = sub["eps_crit"], sub["eps_max"]
-            title = str(model)
-        h = sub["h_over_dp"].values
-        for nv in np.atleast_1d(sub["n"].values):
-            e = (ec.sel(n=nv) if "n" in ec.dims else ec).squeeze().values
-            top = (em.sel(n=nv) if "n" in em.dims else em).squeeze().values
-            e = np.where(np.isfinite(e), e, np.nan)
-            top = np.where(np.isfinite(top), np.minimum(top, ymax), ymax)
-            line, = ax.plot(h, e, marker="o", ms=3, label=f"n = {nv:g}")
-            ax.fill_between(h, e, top, where=np.isfinite(e), color=line.get_color(), alpha=0.06)
-        ax.set_xlabel("h/Δp")
-        ax.set_title(title, fontsize=9)
-        ax.set_ylim(0, ymax)
-    axes[0][0].set_ylabel("critical ε (stable above, shaded)")
-    axes[0][-1].legend(fontsize=8)
-    fig.suptitle(f"{ds.attrs.get('kernel')} / {ds.attrs.get('lattice')}, ρ̄/ρ₀ = {rho_ratio}",
-                 fontsize=10)
-    fig.tight_layout()
+    full = _sel(ds, model="full") if "model" in ds.dims else ds
+    nv = _table_n(full, n)
+    lats = _values(full, "lattice")
+    rhos = list(np.atleast_1d(full["rho_ratio"].values))
+    fig, axes = plt.subplots(len(lats), len(rhos), figsize=(max(3.6 * len(rhos) + 0.6, 9.0),
+                                                           3.1 * len(lats) + 1.5),
+                             squeeze=False, sharex=True, sharey=True)
+    colors = {"longitudinal": ("tab:blue", 0.35, None), "transverse": ("tab:orange", 0.35, None),
+              "every": ("tab:green", 0.55, "//")}
+    ns = np.atleast_1d(full["n"].values)
+    greys = plt.cm.Greys(np.linspace(0.45, 0.95, ns.size))
+    for i, lat in enumerate(lats):
+        fl = _sel(full, lattice=lat) if "lattice" in full.dims else full
+        for j, rho in enumerate(rhos):
+            ax = axes[i][j]
+            f = _sel(fl, rho_ratio=rho)
+            h = np.atleast_1d(f["h_over_dp"].values)
+            w = (h[1] - h[0]) if h.size > 1 else 0.05
+            fn = _sel(f, n=nv)
+            for b, key in ((None, "every"), ("transverse", "transverse"),
+                           ("longitudinal", "longitudinal")):
+                col, alpha, hatch = colors[key]
+                if b is None:
+                    st, en = fn.stable_start.values, fn.stable_end.values
+                else:
+                    if b not in fn.branch.values:
+                        continue
+                    st = fn.stable_start_branch.sel(branch=b).values
+                    en = fn.stable_end_branch.sel(branch=b).values
+                for ih, hv in enumerate(h):
+                    for a_, e_ in zip(np.atleast_1d(st[ih]), np.atleast_1d(en[ih])):
+                        if not np.isfinite(a_) or a_ >= ymax:
+                            continue
+                        top = min(e_ if np.isfinite(e_) else ymax, ymax)
+                        ax.bar(hv, top - a_, bottom=a_, width=0.92 * w, color=col,
+                               alpha=alpha, hatch=hatch, edgecolor=col if hatch else "none",
+                               linewidth=0)
+            never = ~np.isfinite(fn.eps_crit.values)
+            ax.plot(h[never], np.full(never.sum(), 0.97 * ymax), "x", color="red", ms=6,
+                    mew=1.6, clip_on=False)
+            for k, nn in enumerate(ns):
+                ec = _sel(f, n=nn).eps_crit_branch.sel(branch="longitudinal").values
+                ax.plot(h, np.where(np.isfinite(ec), ec, np.nan), "-o", ms=2.5, lw=1,
+                        color=greys[k], label=f"n = {nn:g}")
+            ax.set_ylim(0, ymax)
+            ax.set_title(f"{lat}, ρ̄/ρ₀ = {rho:g}", fontsize=9)
+            if i == len(lats) - 1:
+                ax.set_xlabel("h/Δp")
+            if j == 0:
+                ax.set_ylabel("artificial-pressure ε")
+    handles = [Patch(color="tab:blue", alpha=0.35, label=f"compressional branch stable (n = {nv:g})"),
+               Patch(color="tab:orange", alpha=0.35, label=f"shear branch stable (n = {nv:g})"),
+               Patch(facecolor="tab:green", alpha=0.55, hatch="//", edgecolor="tab:green",
+                     label=f"every branch stable (n = {nv:g})"),
+               plt.Line2D([], [], ls="none", marker="x", color="red", mew=1.6,
+                          label="no ε ≥ 0 stabilises every branch")]
+    lines_h, lines_l = axes[0][-1].get_legend_handles_labels()
+    fig.legend(handles + lines_h, [hh.get_label() for hh in handles] + lines_l,
+               loc="upper center", ncol=4, fontsize=8, frameon=False)
+    kern = ds.attrs.get("kernel")
+    caption = (f"{kern} kernel, full model, R from the local pressure; stable = stable at "
+               f"every wavevector of the Brillouin zone (exact to {ds.attrs.get('eps_tolerance')}"
+               f" in ε).  Shading: the ε (y) at which a branch is stable for each h/Δp (x), "
+               f"at n = {nv:g}; grey lines: the smallest ε that stabilises the compressional "
+               f"branch, for each n (missing: never).  Stable ε above {ymax:g} are cut off "
+               "(see the table).")
+    fig.text(0.5, 0.005, caption, ha="center", va="bottom", fontsize=7.5, wrap=True)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.9))
     return _save(fig, fig_path)
 
 

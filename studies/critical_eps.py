@@ -1,12 +1,16 @@
-"""Study: exact critical-ε stability maps over h/Δp, n, ρ̄/ρ₀, models (default run ≈ 20 s).
+"""Study: which ε cures the tensile instability — every branch, the whole zone, square and hexagonal (default run < 1 min).
 
-The default run takes ≈ 15–30 s on 2 cores, depending on the machine's load.
-
-``python -m studies.critical_eps`` computes :func:`dispersion.critical_eps` chunk by chunk
-(chunks of h/Δp) through dask — locally with threads by default, or on an existing
-dask.distributed cluster with ``--scheduler tcp://host:port`` — writes
-``critical_eps.nc`` and the stability-map figure ``critical_eps.png`` to ``--out``
-(default ``out/critical_eps/``) and prints ε_c for n = 4, ρ̄/ρ₀ = 0.95.
+``python -m studies.critical_eps`` answers, for the cubic spline on the square and the
+hexagonal lattice and each h/Δp, n and ρ̄/ρ₀: the smallest ε that stabilises the
+compressional (longitudinal-like) branch, its stable ε set, whether any ε stabilises every
+branch, and if not how fast the worst mode grows at the recommended ε (and its e-folding
+time in h/c₀), and what that ε costs at long wavelength (the sound-speed change) — with
+the ``full`` model (R from the local pressure, as the SPH equations are integrated) over
+the whole Brillouin zone (:func:`dispersion.critical_eps`).  It runs chunk by chunk
+(chunks of h/Δp) through dask — local processes by default, or an existing
+dask.distributed cluster with ``--scheduler tcp://host:port`` — writes ``critical_eps.nc``,
+the map ``critical_eps.png``, the table ``critical_eps_table.png`` and
+``critical_eps_table.txt`` to ``--out`` (default ``out/critical_eps/``) and prints the table.
 """
 from __future__ import annotations
 
@@ -33,19 +37,20 @@ from ._common import (
 
 __all__ = ["compute", "main", "paper_table", "DEFAULTS"]
 
-#: Default map (the issue's): cubic spline, square lattice, all three models.
+#: Default map: cubic spline, square and hexagonal lattices, all three models.
 DEFAULTS = {
     "kernel": "cubic_spline",                 # kernel name
-    "lattice": "square",                      # lattice name
+    "lattice": ["square", "hexagonal"],       # lattice names
     "n": [2.0, 3.0, 4.0, 5.0, 6.0],           # artificial-pressure exponent
     "h_over_dp": np.linspace(1.0, 1.6, 13),   # smoothing length / particle spacing
     "rho_ratio": [0.9, 0.95, 0.98],           # ρ̄/ρ₀ (P̄ < 0: tension)
-    "model": ["paper", "longitudinal", "full"],
+    "model": ["full", "paper", "longitudinal"],
     "eps": 0.2,                               # ε at which growth rates are reported
-    "k_points": 64,                           # wavenumbers per direction
-    "n_directions": 7,                        # wedge directions (0°–45° on the square lattice)
-    "refine_iters": 20,                       # golden-section iterations of the k refinement
+    "k_points": 64,                           # radial levels of the zone grid
+    "n_directions": None,                     # zone grid directions (None: automatic)
+    "refine_iters": 20,                       # golden-section iterations of the refinements
     "chunk": 2,                               # h/Δp values per dask task
+    "table_n": 4.0,                           # n of the printed table (nearest computed)
 }
 
 
@@ -67,11 +72,13 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
     Examples
     --------
     >>> ds = compute(n=[4.0], h_over_dp=[1.3, 1.5], rho_ratio=[0.95], model=["paper"],
-    ...              k_points=8, n_directions=2, refine_iters=10, progress=False)
+    ...              k_points=8, n_directions=2, refine_iters=10, progress=False,
+    ...              scheduler="sync")
     >>> ds.eps_crit.dims
-    ('model', 'h_over_dp', 'n', 'rho_ratio')
+    ('lattice', 'model', 'h_over_dp', 'n', 'rho_ratio')
     """
-    kw = dict(kernel=kernel, lattice=lattice, n=np.atleast_1d(np.asarray(n, float)),
+    kw = dict(kernel=kernel, lattice=list(np.atleast_1d(lattice)) if not isinstance(
+        lattice, str) else lattice, n=np.atleast_1d(np.asarray(n, float)),
               rho_ratio=np.atleast_1d(np.asarray(rho_ratio, float)),
               model=list(np.atleast_1d(model)), eps=eps, direction=direction,
               local_R=local_R, k_points=k_points, n_directions=n_directions,
@@ -95,38 +102,21 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
     return ds.transpose(*order, ...)
 
 
-def _table(ds):
-    sub = ds
-    for dim, val in (("n", 4.0), ("rho_ratio", 0.95)):
-        if dim in sub.dims:
-            sub = sub.sel({dim: val}, method="nearest")
-    models = list(np.atleast_1d(sub["model"].values)) if "model" in sub.dims else [
-        ds.attrs["model"]]
-    rows = []
-    for hv in sub["h_over_dp"].values:
-        row = [float(hv)]
-        for m in models:
-            s = sub.sel(h_over_dp=hv, model=m) if "model" in sub.dims else sub.sel(h_over_dp=hv)
-            row.append(float(s["eps_crit"]))
-            if m == "full" and "branch" in s.dims:
-                row.append(float(s["eps_crit_branch"].isel(branch=-1)))
-                row.append(float(s["eps_max_branch"].isel(branch=-1)))
-        rows.append(row)
-    heads = ["h/dp"]
-    for m in models:
-        heads.append(f"{m}")
-        if m == "full":
-            heads += ["full:top", "full:top_max"]
-    print("critical eps (wedge scan), n = 4, rho/rho0 = 0.95; "
-          "full:top = stiffest branch, _max = end of its stable window")
-    print_table(rows, heads)
+def _table(ds, *, n=None):
+    """Print the practitioner's table (:func:`figures.maps.answer_rows`)."""
+    from figures.maps import _text_lines, answer_rows
+    title, heads, blocks = answer_rows(ds, n=n)
+    text = "\n".join(list(title) + [""] + _text_lines(heads, blocks))
+    print(text)
+    return text
 
 
 def paper_table():
     """The paper's section-3 statements against our ε_c per model (x axis unless noted).
 
-    Returns rows ``[statement, paper value, paper model, longitudinal, full stiffest
-    branch (local R), full all branches]``; printed by ``--paper-table``.
+    Returns rows ``[statement, paper value (published), paper model (3.12), longitudinal
+    model, full model: compressional branch (R local), full model: every branch]``;
+    printed by ``--paper-table``.
 
     Examples
     --------
@@ -150,7 +140,7 @@ def paper_table():
         for m in models:
             s = ds.sel(model=m)
             if m == "full":
-                top = s.isel(branch=-1)
+                top = s.sel(branch="longitudinal")
                 out.append(fmt(float(top.eps_crit_branch), float(top.eps_max_branch),
                                float(top.growth_max_branch)))
             out.append(fmt(float(s.eps_crit), float(s.eps_max), float(s.growth_max)))
@@ -177,34 +167,40 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m studies.critical_eps",
                                 description=__doc__.splitlines()[0])
     p.add_argument("--kernel", default=DEFAULTS["kernel"])
-    p.add_argument("--lattice", default=DEFAULTS["lattice"])
+    p.add_argument("--lattice", nargs="+", default=DEFAULTS["lattice"])
     add_grid_args(p, h="1.0:1.6:13", n=DEFAULTS["n"])
     p.add_argument("--rho", nargs="+", default=[str(v) for v in DEFAULTS["rho_ratio"]],
                    help="ρ̄/ρ₀ values or start:stop:num")
-    p.add_argument("--model", nargs="+", default=DEFAULTS["model"])
+    p.add_argument("--model", nargs="+", default=DEFAULTS["model"],
+                   help="full (every eigenvalue of D(k)), paper (eq. 3.12 as printed), "
+                        "longitudinal (k̂·D·k̂, R frozen); the table uses full and paper")
     p.add_argument("--eps", type=float, default=DEFAULTS["eps"],
-                   help="ε at which growth rates are reported (default 0.2)")
-    p.add_argument("--direction", default="wedge",
-                   help="'wedge' (scan the irreducible wedge) or an angle in degrees (2D)")
+                   help="ε at which growth rates are also reported (default 0.2)")
+    p.add_argument("--direction", default="zone",
+                   help="'zone' (the whole Brillouin zone) or an angle in degrees (2D)")
     p.add_argument("--frozen-R", action="store_true", help="full model with R frozen")
     p.add_argument("--k-points", type=int, default=DEFAULTS["k_points"])
     p.add_argument("--n-directions", type=int, default=DEFAULTS["n_directions"])
     p.add_argument("--refine-iters", type=int, default=DEFAULTS["refine_iters"])
     p.add_argument("--chunk", type=int, default=DEFAULTS["chunk"], help="h values per task")
+    p.add_argument("--table-n", type=float, default=DEFAULTS["table_n"],
+                   help="n shown in the table and shaded in the map (nearest computed)")
     p.add_argument("--paper-table", action="store_true",
                    help="print the paper's section-3 statements vs our ε_c per model and exit")
     add_common_args(p, name="critical_eps")
     a = p.parse_args(argv)
     if a.paper_table:
         print("Monaghan 2000 sec. 3 (cubic spline, square lattice unless 1D, rho/rho0 = 0.95, "
-              "x axis): paper vs our eps_c (lo-hi: bounded stable window)")
-        print_table(paper_table(), ["statement", "paper", "paper-model", "longitudinal",
-                                    "full:stiffest(local R)", "full:all"])
+              "x axis): paper values (published) vs our eps_c per model (lo-hi: bounded "
+              "stable window; 'inf': no eps stabilises)")
+        print_table(paper_table(), ["statement", "paper value (published)",
+                                    "paper model (3.12)", "longitudinal model",
+                                    "full: compressional (R local)", "full: every branch"])
         return None
     try:
-        direction = None if a.direction == "wedge" else np.radians(float(a.direction))
+        direction = None if a.direction in ("zone", "wedge") else np.radians(float(a.direction))
     except ValueError:
-        p.error(f"--direction must be 'wedge' or an angle in degrees, got {a.direction!r}")
+        p.error(f"--direction must be 'zone' or an angle in degrees, got {a.direction!r}")
     try:
         h, n = grid_values(a)
         rho = float_range(a.rho, "rho_ratio")
@@ -212,19 +208,26 @@ def main(argv=None):
                             rho_ratio=rho, model=a.model, direction=direction, gamma=7.0,
                             eps=a.eps, eos="tait", positive_term=True, k_points=a.k_points,
                             n_directions=a.n_directions, refine_iters=a.refine_iters)
+        if "full" not in a.model:
+            raise ValueError(f"--model must include 'full' (the table's answer), got {a.model}")
         out = output_dir(a.out)
     except ValueError as exc:
         p.error(str(exc))
     ds = compute(kernel=a.kernel, lattice=a.lattice, n=n, h_over_dp=h, rho_ratio=rho,
                  model=a.model, eps=a.eps, direction=direction, local_R=not a.frozen_R,
                  k_points=a.k_points, n_directions=a.n_directions,
-                 refine_iters=a.refine_iters, chunk=a.chunk, scheduler=a.scheduler,
-                 progress=not a.quiet)
+                 refine_iters=a.refine_iters, chunk=a.chunk,
+                 scheduler=a.scheduler or "processes", progress=not a.quiet)
     nc = atomic_to_netcdf(ds, out / "critical_eps.nc")
-    from figures.maps import stability_map
-    png = stability_map(nc, out / "critical_eps.png")
-    _table(ds)
-    print(f"wrote {nc} and {png}")
+    from figures.maps import answer_table, stability_map
+    png = stability_map(nc, out / "critical_eps.png", n=a.table_n)
+    tab = answer_table(nc, out / "critical_eps_table.png", n=a.table_n)
+    text = _table(ds, n=a.table_n)
+    txt = out / "critical_eps_table.txt"
+    tmp = txt.with_suffix(".txt.tmp")
+    tmp.write_text(text + "\n", encoding="utf-8")
+    tmp.replace(txt)
+    print(f"wrote {nc}, {png}, {tab} and {txt}")
     return ds
 
 

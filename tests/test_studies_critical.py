@@ -101,8 +101,9 @@ def test_interrupted_study_leaves_no_file(monkeypatch, tmp_path):
             raise RuntimeError("interrupted")
         return real(**kw)
     monkeypatch.setattr(study, "_job", flaky)
-    with pytest.raises(RuntimeError, match="interrupted"):
-        study.main(TINY_ARGV + ["--chunk", "1", "--out", str(tmp_path)])
+    with pytest.raises(RuntimeError, match="interrupted"):     # in-process: the patch applies
+        study.main(TINY_ARGV + ["--chunk", "1", "--scheduler", "threads", "--out",
+                                str(tmp_path)])
     assert os.listdir(tmp_path) == []
 
 
