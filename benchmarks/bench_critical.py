@@ -1,12 +1,12 @@
-"""Benchmark: a 10⁴-point critical-ε map for each of the 3 models, through dask (≈ 15–40 s).
+"""Benchmark: a 10⁴-point critical-ε map for each of the 3 models, through dask (≈ 1 min).
 
-The map is 5 n × 40 h/Δp × 10 ρ̄ × 5 directions.
+The map is 5 n × 40 h/Δp × 10 ρ̄ × 5 given directions (each searched along its own
+|k| line: grid, complex bands, edge refinements; no zone scan).
 
     python -m benchmarks.bench_critical [--scheduler tcp://host:port] [--chunk 4]
 
-Prints the wall time, map points per second and the eigenvalue evaluations per
-wavevector that the closed form costs (2 to build D₀ and D₁, plus one per ε interval
-between the roots of det and of the discriminant), compared with a bisection in ε.
+Prints the wall and CPU time, map points per second and what the search did (grid
+points, refinements, samples per model).
 """
 from __future__ import annotations
 
@@ -53,8 +53,10 @@ def main(argv=None):
           f"refine_iters={a.refine_iters}")
     print(f"wall time {dt:.2f} s, {total / dt:.0f} (model x point)/s, {npts / dt:.0f} points/s; "
           f"CPU time of this process {cpu:.1f} s (load: {_load()})")
-    print("eigenvalue evaluations per wavevector (closed form):", ds.attrs["evals_per_k"])
-    print("a bisection in eps to 1e-6 on [0, 1] would need ~20 per wavevector")
+    if "search_stats" in ds.attrs:
+        print("search:", ds.attrs["search_stats"])
+    else:
+        print("eigenvalue evaluations per wavevector (closed form):", ds.attrs["evals_per_k"])
     finite = np.isfinite(ds.eps_crit.values).mean()
     print(f"finite eps_crit (all branches): {100 * finite:.1f} % of points")
     return dt

@@ -24,7 +24,7 @@ __all__ = ["labelled_eig", "growth", "sound_speed_error", "critical_polarisation
 #: Wavenumber of the long-wavelength sound-speed check (1/Δp).
 K_LONG = 0.01
 #: Grid-local maxima of the growth rate refined per (parameter point, ε, polarisation).
-N_GROWTH = 3
+N_GROWTH = 2
 
 
 def labelled_eig(D0, D1, khat, eps, symmetric):
@@ -62,10 +62,10 @@ def _growth_of(w, D):
     return np.where(stable, 0.0, g)
 
 
-def _label_growth(D0, D1, khat, eps, symmetric, iv=None):
+def _label_growth(D0, D1, khat, eps, symmetric, iv=None, exact=True):
     """Growth rate of each polarisation (..., nb) at ε (``iv``: the classification of
     D₀, D₁, if already known)."""
-    w = labelled_eigvals(D0, D1, khat, eps, symmetric=symmetric, iv=iv)
+    w = labelled_eigvals(D0, D1, khat, eps, symmetric=symmetric, iv=iv, exact_labels=exact)
     return _growth_of(w, np.asarray(D0) + np.asarray(eps)[..., None, None] * np.asarray(D1))
 
 
@@ -107,12 +107,14 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
     if rows.size and iters:
         pp, ee, bb = np.unravel_index(rows, (P, E, nb))
 
-        def f(k, pp=pp, ee=ee, bb=bb):
+        def f(k, pp=pp, ee=ee, bb=bb, exact=False):
             a, b = sampler.points(k, pp)
             khk = k / np.maximum(np.linalg.norm(k, axis=1), 1e-300)[:, None]
-            return _label_growth(a, b, khk, eps[pp, ee], sampler.symmetric)[
+            return _label_growth(a, b, khk, eps[pp, ee], sampler.symmetric, exact=exact)[
                 np.arange(pp.size), bb]
-        kr, vr = refine(grid, f, kvg[cols], iters=iters, value=gk[rows, cols])
+        kr, _ = refine(grid, f, kvg[cols], iters=iters, value=gk[rows, cols],
+                       sweeps=(1.0, 0.5, 0.25) if grid.scan else (1.0,))
+        vr = f(kr, exact=True)                          # the labels exactly, at the end
         best = np.full(P * E * nb, -np.inf)
         np.maximum.at(best, rows, vr)
         win = vr == best[rows]

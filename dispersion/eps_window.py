@@ -384,7 +384,7 @@ def _swap_poly(D0, D1, khat):
     return np.stack(out, axis=-1)
 
 
-def classify(D0, D1, khat, *, symmetric) -> Intervals:
+def classify(D0, D1, khat, *, symmetric, exact_labels=True) -> Intervals:
     """Exact classification of the ε ≥ 0 axis per polarisation of D₀ + εD₁.
 
     The breakpoints are the roots of det(D₀ + εD₁) (an eigenvalue crosses zero), of the
@@ -403,6 +403,9 @@ def classify(D0, D1, khat, *, symmetric) -> Intervals:
     khat : array (..., d)
         Unit propagation vectors (broadcast against D0's leading axes).
     symmetric : bool
+    exact_labels : bool
+        False: skip the roots of the margin quartic (the mixed rule is then read at each
+        interval's midpoint) — cheaper, for the refinements' objective functions.
 
     Examples
     --------
@@ -423,7 +426,10 @@ def classify(D0, D1, khat, *, symmetric) -> Intervals:
     roots = [_nonneg_real_roots(p) for p in polys]
     kinds = [np.full(r.shape, i + 1) for i, r in enumerate(roots)]
     if d == 2:
-        for kind_i, poly in ((3, _swap_poly(D0, D1, khat)), (4, _mixed_poly(D0, D1, khat))):
+        extra = [(3, _swap_poly(D0, D1, khat))]
+        if exact_labels:
+            extra.append((4, _mixed_poly(D0, D1, khat)))
+        for kind_i, poly in extra:
             r = _nonneg_real_roots(poly)
             roots.append(r)
             kinds.append(np.full(r.shape, kind_i))
@@ -515,7 +521,7 @@ def stable_set(lo, hi, *, max_intervals=6, min_width=0.0):
     return out
 
 
-def labelled_eigvals(D0, D1, khat, eps, *, symmetric, iv=None):
+def labelled_eigvals(D0, D1, khat, eps, *, symmetric, iv=None, exact_labels=True):
     """Eigenvalues of D₀ + εD₁ by polarisation (..., nb) (transverse-like first), with the
     labels of :func:`classify` (``iv``: that classification, if already known); ``eps``
     broadcasts against the leading axes.
@@ -533,7 +539,7 @@ def labelled_eigvals(D0, D1, khat, eps, *, symmetric, iv=None):
     D0 = np.broadcast_to(D0, lead + D0.shape[-2:])
     D1 = np.broadcast_to(np.asarray(D1, dtype=float), lead + D0.shape[-2:])
     if iv is None or iv.start.shape[:-1] != lead:
-        iv = classify(D0, D1, khat, symmetric=symmetric)
+        iv = classify(D0, D1, khat, symmetric=symmetric, exact_labels=exact_labels)
     eps = np.broadcast_to(eps, lead)
     i = iv.at(eps)
     pos = np.take_along_axis(iv.pos, i[..., None, None], -2)[..., 0, :]    # (..., nb)

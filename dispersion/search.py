@@ -177,10 +177,10 @@ class SearchResult:
 
 
 # --------------------------------------------------------------------------------------
-def _classify_points(sampler, kvec, p):
+def _classify_points(sampler, kvec, p, exact=True):
     D0, D1 = sampler.points(kvec, p)
     kh = kvec / np.maximum(np.linalg.norm(kvec, axis=1), 1e-300)[:, None]
-    return classify(D0, D1, kh, symmetric=sampler.symmetric)
+    return classify(D0, D1, kh, symmetric=sampler.symmetric, exact_labels=exact)
 
 
 def _bubble_indicator(D0, D1, symmetric):
@@ -660,6 +660,10 @@ def search(sampler, grid, *, refine_iters=20, max_intervals=6, rounds=2) -> Sear
         if not cands:
             break
         cp, cb, cj, cref, cup = (np.concatenate(x) for x in zip(*cands))
+        # one refinement per (parameter point, grid point, direction of the move): the
+        # refined wavevector is then classified exactly for every column
+        _, first = np.unique(np.stack([cp, cj, cup]), axis=1, return_index=True)
+        cp, cb, cj, cref, cup = cp[first], cb[first], cj[first], cref[first], cup[first]
         n_edge += cp.size
 
         def f_e(kv, cp=cp, cb=cb, cref=cref, cup=cup):
@@ -671,7 +675,8 @@ def search(sampler, grid, *, refine_iters=20, max_intervals=6, rounds=2) -> Sear
             dn = np.where(bad & (iv.end > cref[:, None]), iv.start, np.inf).min(-1)
             up, dn = np.minimum(up, 2 * cref + 1), np.maximum(dn, 0.0)
             return np.where(cup, up, -dn)
-        kv_e, _ = refine(grid, f_e, grid.kvec[cj], iters=refine_iters)
+        kv_e, _ = refine(grid, f_e, grid.kvec[cj], iters=refine_iters,
+                         sweeps=(1.0, 0.5, 0.25) if grid.scan else (1.0,))
         iv = _classify_points(sampler, kv_e, cp)
         pool.add_intervals(iv, pool.add_samples(kv_e, cp), cp)
     stats["edge_refinements"] = int(n_edge)
