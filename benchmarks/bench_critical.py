@@ -1,6 +1,6 @@
 """Benchmark: a 10⁴-point critical-ε map for each of the 3 models, through dask (≈ 1 min).
 
-The map is 5 n × 40 h/Δp × 10 ρ̄ × 5 given directions (each searched along its own
+The map is 5 n × 40 h/Δp × 10 ρ̄ × 5 given directions on the square lattice (each searched along its own
 |k| line: grid, complex bands, edge refinements; no zone scan).
 
     python -m benchmarks.bench_critical [--scheduler tcp://host:port] [--chunk 4]
@@ -43,7 +43,8 @@ def main(argv=None):
     a = p.parse_args(argv)
     npts = N.size * H.size * RHO.size * DIRECTIONS.size
     t0, c0 = time.perf_counter(), time.process_time()
-    ds = compute(n=N, h_over_dp=H, rho_ratio=RHO, model=MODELS, direction=DIRECTIONS,
+    ds = compute(lattice="square", n=N, h_over_dp=H, rho_ratio=RHO, model=MODELS,
+                 direction=DIRECTIONS,
                  k_points=a.k_points, refine_iters=a.refine_iters, chunk=a.chunk,
                  scheduler=a.scheduler, progress=False)
     dt, cpu = time.perf_counter() - t0, time.process_time() - c0

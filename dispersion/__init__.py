@@ -3,7 +3,16 @@
 Lengths in Δp, k in 1/Δp, ω² in (c₀/Δp)², ρ₀ = c₀ = Δp = 1.  See :func:`omega2`.
 """
 from . import limits, symbolic
-from .api import MODELS, dynamical_matrix, growth_rate, modes, omega2, prepare, summation_mass
+from .api import (
+    MODELS,
+    dynamical_matrix,
+    growth_rate,
+    modes,
+    omega2,
+    polarised_omega2,
+    prepare,
+    summation_mass,
+)
 from .artificial_pressure import linearised_R, pair_R, particle_R
 from .critical import critical_eps
 from .eos import EOSES, get_eos
@@ -12,7 +21,7 @@ from .lattices import LATTICES, direction_vector, get_lattice
 
 __version__ = "0.1.0"
 
-__all__ = ["limits", "symbolic", "omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass", "prepare",
+__all__ = ["limits", "symbolic", "omega2", "polarised_omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass", "prepare",
            "MODELS", "KERNELS", "LATTICES", "EOSES", "Kernel", "get_kernel", "make_kernel",
            "gaussian", "q", "get_lattice", "direction_vector", "get_eos", "particle_R",
            "pair_R", "linearised_R", "critical_eps", "__version__"]

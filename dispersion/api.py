@@ -19,7 +19,7 @@ from .lattice_sums import lattice_sums, radial_tables
 from .lattices import direction_vector, get_lattice
 
 __all__ = ["omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass",
-           "MODELS", "Setup", "prepare"]
+           "polarised_omega2", "MODELS", "Setup", "prepare"]
 
 #: Dispersion models: ``paper`` (eqs. 3.12–3.15 as printed), ``longitudinal``
 #: (k̂·D·k̂, R frozen) and ``full`` (every eigenvalue of D).
@@ -291,6 +291,51 @@ def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
     da_w = _finish(st, w, _DIMS7 + ("branch",), attrs, "omega2")
     da_v = _finish(st, v, _DIMS7 + ("branch", "dim"), attrs, "polarisation")
     return xr.Dataset({"omega2": da_w, "polarisation": da_v}, attrs=attrs)
+
+
+def polarised_omega2(k, *, local_R=True, **kwargs) -> xr.DataArray:
+    """ω² of the ``full`` D(k) by polarisation: dim ``branch`` = ("transverse",
+    "longitudinal") in 2D, ("transverse_1", "transverse_2", "longitudinal") in 3D, the
+    longitudinal-like branch being the eigenvector with the largest overlap |X·k̂|²/|X|²
+    (the labels of :func:`dispersion.critical_eps`); same options as :func:`omega2`.
+
+    Unlike the order of Re ω² this does not swap where the branches cross.
+
+    Examples
+    --------
+    >>> w = polarised_omega2([1.0, 3.0], direction=0.0, eps=0.2)   # square lattice, along x
+    >>> w.branch.values.tolist()
+    ['transverse', 'longitudinal']
+    >>> bool((w.sel(branch="longitudinal").real > 0).all())
+    True
+    """
+    from .eps_window import polarisation_labels
+    _flag("local_R", local_R)
+    st = prepare(k, **kwargs)
+    D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
+    w, v = op.eig(D, symmetric=not local_R)
+    w, v = np.asarray(w, complex), np.asarray(v, complex)         # columns: eigenvectors
+    d = st.dim
+    kh = _expand_khat(st)                                        # (ndir, 1, ..., d)
+    ov = np.abs(np.einsum("...ib,...i->...b", v, kh)) ** 2
+    ov = ov / np.maximum(np.sum(np.abs(v) ** 2, axis=-2), 1e-300)
+    iL = np.argmax(ov, axis=-1)
+    if d == 1:
+        order = iL[..., None]
+    else:
+        rest = np.sort(np.where(np.arange(d) == iL[..., None], d, np.arange(d)),
+                       axis=-1)[..., :d - 1]
+        order = np.concatenate([rest, iL[..., None]], axis=-1)
+    w = np.take_along_axis(w, order, -1)
+    attrs = _attrs(st, "full", local_R)
+    attrs["branches"] = "by polarisation: longitudinal = largest |X.khat|^2"
+    da = _finish(st, w, _DIMS7 + ("branch",), attrs, "omega2")
+    return da.assign_coords(branch=list(polarisation_labels(d)))
+
+
+def _expand_khat(st):
+    """k̂ (ndir, d) broadcast to D's leading axes (ndir, nk, nh, nn, ne, nr, ng, d)."""
+    return st.khat.reshape(st.khat.shape[0], *(1,) * 6, st.dim)
 
 
 def growth_rate(w2) -> xr.DataArray:

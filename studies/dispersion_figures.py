@@ -73,7 +73,8 @@ def compute_figure(number, *, nk=200) -> xr.Dataset:
     -------
     xarray.Dataset
         Variables: ``omega2_paper`` (case, k); ``omega2_full_real``/``_imag`` (case, k,
-        branch; branch 0 transverse-like, 1 longitudinal-like, ordered by Re ω²);
+        branch; branch 0 transverse-like, 1 longitudinal-like, by polarisation — the
+        largest |X·k̂|², as :func:`dispersion.polarised_omega2`);
         ``c_s`` (case); ``unstable_paper``, ``unstable_full`` (int, 1 where ω² < 0 or
         complex).  The varied parameter is the coordinate of ``case``; every parameter
         is in ``attrs``.
@@ -96,7 +97,7 @@ def compute_figure(number, *, nk=200) -> xr.Dataset:
                       n=p["n"], eps=p["eps"], rho_ratio=p["rho_ratio"], gamma=p["gamma"],
                       direction=p["direction"])
         wp = dispersion.omega2(k, model="paper", **common)
-        wf = dispersion.omega2(k, model="full", local_R=True, **common)
+        wf = dispersion.polarised_omega2(k, local_R=True, **common)      # by polarisation
         paper.append(wp.values)
         full.append(wf.values)
         cs.append(float(wp.c_s))
@@ -126,7 +127,8 @@ def compute_figure(number, *, nk=200) -> xr.Dataset:
         coords={"case": ("case", np.asarray(values, float), case_attrs),
                 "k": ("k", k, {"units": "1/dp"}),
                 "branch": ("branch", np.array([0, 1]),
-                           {"meaning": "0 transverse-like, 1 longitudinal-like"})},
+                           {"meaning": "0 transverse-like, 1 longitudinal-like (largest "
+                                       "overlap |X.khat|^2 of the eigenvector)"})},
         attrs=attrs,
     )
 

@@ -173,3 +173,89 @@ def test_zone_search_agrees_with_brute_force(case):
     grids = _zone_points(case["lattice"], 120, 61, window=window)
     report = _check(ds, grids, local_R=local_R, **kw)
     print(case, report)
+
+
+def test_issue_h11_cases_now_correct():
+    """The issue's h = 1.1Δp square-lattice cases (full model, R local, n = 4): the old
+    7-direction scan reported the all-branch ε_c = 0.1787 at every ρ̄ (windows of zero
+    width at 0.9 and 0.98).  The zone search: ρ̄ = 0.9 stable on [0.18026, 0.19872],
+    0.95 on [0.17865, 0.19872], 0.98 never — a complex sheet at the X point closes the
+    bottom of the window at 0.9 and all of it at 0.98.  Spot checks by the brute force."""
+    kw = dict(lattice="square", h_over_dp=1.1, n=4.0)
+    ds = dispersion.critical_eps(rho_ratio=[0.9, 0.95, 0.98], **kw)
+    assert ds.n_stable_intervals.values.tolist() == [1, 1, 0]
+    np.testing.assert_allclose(ds.stable_start.values[:2, 0], [0.18026, 0.17865], atol=2e-4)
+    np.testing.assert_allclose(ds.stable_end.values[:2, 0], [0.19872, 0.19872], atol=2e-4)
+    assert np.isinf(float(ds.eps_crit.isel(rho_ratio=2)))
+    grids = _zone_points("square", 40, 21, window=((3.0, np.pi, 121), (0.0, 6.0, 61)))
+    for rho, e, unstable in ((0.9, 0.1790, True), (0.9, 0.19, False), (0.98, 0.19, True)):
+        assert _unstable(e, grids, "all", rho_ratio=rho, **kw) == unstable, (rho, e)
+
+
+def test_stable_tolerance_is_relative_to_D():
+    """τ = STABLE_TOL: an eigenvalue −0.5τ·max|D| is stable, −2τ·max|D| is not; an
+    imaginary part 0.5τ·max|D| is stable, 2τ·max|D| is not."""
+    from dispersion.eps_window import STABLE_TOL, classify
+    tau = STABLE_TOL
+    kh = np.array([1.0, 0.0])
+    zero = np.zeros((2, 2))
+    for lam2, ok in ((-0.5 * tau, True), (-2 * tau, False)):
+        iv = classify(np.diag([1.0, lam2]), zero, kh, symmetric=True)
+        assert bool(iv.stable[0, -1]) == ok
+    for im, ok in ((0.5 * tau, True), (2 * tau, False)):
+        D0 = np.array([[1.0, im], [-im, 1.0]])                   # eigenvalues 1 ± i·im
+        iv = classify(D0, zero, kh, symmetric=False)
+        assert bool(iv.stable[0, -1]) == ok
+
+
+def test_labels_follow_polarisation_through_a_crossing():
+    """Square lattice, 45°, ε = 0.2: the two branches cross; by the order of Re ω² the
+    'stiffest branch' changes from longitudinal to transverse there, by polarisation the
+    longitudinal branch stays x̂+ŷ-polarised (overlap 1 to 1e-9) on both sides."""
+    k = np.linspace(0.2, np.pi * np.sqrt(2), 60)
+    w = dispersion.polarised_omega2(k, direction=np.pi / 4, eps=0.2).values.real
+    srt = dispersion.omega2(k, direction=np.pi / 4, eps=0.2).values.real
+    cross = np.flatnonzero(np.diff(np.sign(w[:, 1] - w[:, 0])))
+    assert cross.size >= 1                                       # they do cross
+    m = dispersion.modes(k, direction=np.pi / 4, eps=0.2)
+    pol = np.abs(m.polarisation.values.real)                     # (k, branch, dim)
+    kh = np.array([1.0, 1.0]) / np.sqrt(2)
+    ov = (pol @ kh) ** 2                                         # sorted-order branches
+    iL = np.argmax(ov, -1)
+    assert np.all(np.abs(np.take_along_axis(srt, iL[:, None], -1)[:, 0] - w[:, 1]) < 1e-12)
+    assert np.all(np.abs(np.max(ov, -1) - 1) < 1e-9)
+    assert len(set(iL.tolist())) == 2                            # the sort order swaps
+
+
+def test_kernel_objects_are_accepted():
+    """critical_eps takes Kernel objects as omega2 does (make_kernel, gaussian(5)); the
+    name becomes the coordinate and the values equal those of the registry kernel."""
+    from dispersion.kernels import get_kernel
+    a = dispersion.critical_eps(kernel=get_kernel("quintic"), model="paper", direction=0.0,
+                                h_over_dp=1.3, k_points=16)
+    b = dispersion.critical_eps(kernel="quintic", model="paper", direction=0.0,
+                                h_over_dp=1.3, k_points=16)
+    assert float(a.eps_crit) == float(b.eps_crit) and a.attrs["kernel"] == "quintic"
+    ds = dispersion.critical_eps(kernel=[dispersion.gaussian(5), "cubic_spline"],
+                                 model="paper", direction=0.0, h_over_dp=1.3, k_points=16)
+    assert ds.kernel.values.tolist() == ["gaussian_5", "cubic_spline"]
+    with pytest.raises(ValueError, match="distinct names"):
+        dispersion.critical_eps(kernel=["quintic", get_kernel("quintic")], model="paper")
+
+
+def test_stable_set_is_the_complement_of_the_union():
+    """stable_set against a direct count on a fine ε grid for random interval sets."""
+    from dispersion.eps_window import stable_set
+    rng = np.random.default_rng(3)
+    lo = rng.uniform(0, 1, (20, 6))
+    hi = lo + rng.uniform(0, 0.3, (20, 6))
+    hi[:, 0] = np.where(rng.uniform(size=20) < 0.3, np.inf, hi[:, 0])
+    r = stable_set(lo, hi, max_intervals=8)
+    e = np.linspace(0, 2, 4001)
+    for i in range(20):
+        unstable = ((lo[i][:, None] < e) & (e < hi[i][:, None])).any(0)
+        ours = np.zeros(e.size, bool)
+        for a, b in zip(r["start"][i], r["end"][i]):
+            if np.isfinite(a):
+                ours |= (e >= a) & (e <= b)
+        assert np.array_equal(ours, ~unstable), i
