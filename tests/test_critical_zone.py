@@ -218,7 +218,7 @@ def test_labels_follow_polarisation_through_a_crossing():
     cross = np.flatnonzero(np.diff(np.sign(w[:, 1] - w[:, 0])))
     assert cross.size >= 1                                       # they do cross
     m = dispersion.modes(k, direction=np.pi / 4, eps=0.2)
-    pol = np.abs(m.polarisation.values.real)                     # (k, branch, dim)
+    pol = m.polarisation.values.real                             # (k, branch, dim)
     kh = np.array([1.0, 1.0]) / np.sqrt(2)
     ov = (pol @ kh) ** 2                                         # sorted-order branches
     iL = np.argmax(ov, -1)
