@@ -212,7 +212,7 @@ def test_labels_follow_polarisation_through_a_crossing():
     """Square lattice, 45°, ε = 0.2: the two branches cross; by the order of Re ω² the
     'stiffest branch' changes from longitudinal to transverse there, by polarisation the
     longitudinal branch stays x̂+ŷ-polarised (overlap 1 to 1e-9) on both sides."""
-    k = np.linspace(0.2, np.pi * np.sqrt(2), 60)
+    k = np.linspace(0.2, 0.99 * np.pi * np.sqrt(2), 60)     # the M corner is degenerate
     w = dispersion.polarised_omega2(k, direction=np.pi / 4, eps=0.2).values.real
     srt = dispersion.omega2(k, direction=np.pi / 4, eps=0.2).values.real
     cross = np.flatnonzero(np.diff(np.sign(w[:, 1] - w[:, 0])))
