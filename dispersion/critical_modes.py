@@ -100,7 +100,7 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
     g = np.take_along_axis(gg, j[:, :, None, :], 2)[:, :, 0]
     kv = kvg[j]                                                       # (P, E, nb, d)
     # refine the largest few positive grid-local maxima in |k| and direction
-    from .search import _local_extrema, _top
+    from .bands import _local_extrema, _top
     gk = np.moveaxis(gg, 2, -1).reshape(-1, K)                        # (P·E·nb, K)
     ext = _local_extrema(gk, grid.neighbours, maximum=True) & (gk > 0)
     rows, cols = _top(ext, gk, N_GROWTH)
