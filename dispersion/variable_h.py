@@ -47,6 +47,7 @@ import numpy as np
 import xarray as xr
 
 from . import api
+from . import operator as op
 from .critical import brillouin_kmax, stable_window, wedge_directions
 from .kernels import get_kernel
 from .lattices import get_lattice
@@ -380,11 +381,12 @@ def _hmatrix(hst: HSetup, local_R):
     st, hs = hst.st, hst.hs
     if hst.h_mode == "fixed" and hst.dp_f == 1.0:
         return api._matrix(st, local_R)              # today's engine, bit for bit
-    A, Rb, B, kap, _, _ = api._coefficients(st, local_R)
-    E = api._expand
+    _c = api.coefficients(st, local_R)
+    A, Rb, B, kap = _c.A, _c.R, _c.B, _c.kappa
+    E = op._expand
 
     def C(c):
-        return api._coef(c, 0)
+        return op._coef(c, 0)
 
     sh = (1, 1, hst.mass.shape[0], 1, 1, hst.mass.shape[1], 1)
     coef = dict(A=C(A), Rb=C(Rb), B=C(B), kappa=C(kap), m=hst.mass.reshape(sh),
@@ -402,7 +404,7 @@ def _chi(hst: HSetup):
         return np.ones(1)
     m = hst.mass.reshape(1, 1, hst.mass.shape[0], 1, 1, hst.mass.shape[1], 1)
     rho = st.params["rho_ratio"].reshape(1, 1, 1, 1, 1, -1, 1)
-    return 1.0 - st.xsph * (m / rho) * api._expand(st.sums.SW, 0)
+    return 1.0 - st.xsph * (m / rho) * op._expand(st.sums.SW, 0)
 
 
 def _attrs(hst: HSetup, local_R):
@@ -475,7 +477,7 @@ def omega2_hmode(k, *, h_mode="variable", dp_follows_h=True, local_R=True,
     api._flag("local_R", local_R)
     hst = prepare_hmode(k, h_mode=h_mode, dp_follows_h=dp_follows_h, **kwargs)
     D = _hmatrix(hst, local_R)
-    w2 = api._eigvals(D, symmetric=False) * _chi(hst)[..., None]
+    w2 = op.eigvals(D, symmetric=False) * _chi(hst)[..., None]
     return api._finish(hst.st, w2, api._DIMS7 + ("branch",), _attrs(hst, local_R), "omega2")
 
 

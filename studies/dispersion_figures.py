@@ -80,7 +80,8 @@ def compute_figure(number, *, nk=200) -> xr.Dataset:
     -------
     xarray.Dataset
         Variables: ``omega2_paper`` (case, k); ``omega2_full_real``/``_imag`` (case, k,
-        branch; branch 0 transverse-like, 1 longitudinal-like, ordered by Re ω²);
+        branch; branch 0 transverse-like, 1 longitudinal-like, by polarisation — the
+        largest |X·k̂|², as :func:`dispersion.polarised_omega2`);
         ``c_s`` (case); ``unstable_paper``, ``unstable_full`` (int, 1 where ω² < 0 or
         complex).  The varied parameter is the coordinate of ``case``; every parameter
         is in ``attrs``.
@@ -103,7 +104,7 @@ def compute_figure(number, *, nk=200) -> xr.Dataset:
                       n=p["n"], eps=p["eps"], rho_ratio=p["rho_ratio"], gamma=p["gamma"],
                       direction=p["direction"])
         wp = dispersion.omega2(k, model="paper", **common)
-        wf = dispersion.omega2(k, model="full", local_R=True, **common)
+        wf = dispersion.polarised_omega2(k, local_R=True, **common)      # by polarisation
         paper.append(wp.values)
         full.append(wf.values)
         cs.append(float(wp.c_s))
@@ -141,7 +142,8 @@ def compute_figure(number, *, nk=200) -> xr.Dataset:
                 "k": ("k", k, {"units": "1/dp", "long_name": "wavenumber"}),
                 "branch": ("branch", np.array([0, 1]),
                            {"long_name": "branch of D(k): 0 transverse-like, 1 "
-                                         "longitudinal-like (ordered by Re omega^2)",
+                                         "longitudinal-like (largest overlap |X.khat|^2 "
+                                         "of the eigenvector)",
                             "units": "1"})},
         attrs=attrs,
     )

@@ -14,6 +14,7 @@ import pytest
 
 import dispersion
 from dispersion import api
+from dispersion import operator as op
 from dispersion.variable_h import (
     critical_eps_hmode,
     dynamical_matrix_hmode,
@@ -38,8 +39,9 @@ def test_fixed_mode_is_todays_engine():
         assert np.array_equal(a.values, b.values)
         # the pure function (forced: dp_f given as a different float path) agrees too
         hst = prepare_hmode(k, h_mode="fixed", **kw)
-        A, Rb, B, kap, m, _ = api._coefficients(hst.st, local_R)
-        E, C = api._expand, (lambda c: api._coef(c, 0))
+        _c = api.coefficients(hst.st, local_R)
+        A, Rb, B, kap, m = _c.A, _c.R, _c.B, _c.kappa, _c.m
+        E, C = op._expand, (lambda c: op._coef(c, 0))
         D = hmode_matrix(E(hst.st.sums.GW, 2), E(hst.hs.GR, 2), E(hst.st.sums.t, 1),
                          E(hst.hs.tf, 1), None, A=C(A), Rb=C(Rb), B=C(B), kappa=C(kap), m=C(m),
                          rho=1.0, h=1.0, dim=2, h_mode="fixed")

@@ -1,0 +1,281 @@
+"""The whole-zone critical-ε search: every stable ε of every polarisation, over the whole zone.
+
+For a set of wavevectors the stable ε are the complement of the union of the unstable
+ε-intervals of :func:`dispersion.eps_window.classify` (exact at each wavevector).  Over
+the continuum of the irreducible zone the search makes that union complete in four steps
+(:func:`search`):
+
+1. **grid** — every wavevector of a :class:`~dispersion.zone.ZoneGrid` (|k| and
+   direction over the irreducible wedge, the k → 0 limit included);
+2. **degeneracy curves** (2D, R from the local pressure) — a complex-ω² band is thin in k
+   where the symmetric part of D is degenerate and the small non-symmetric part splits
+   the pair: for each ε the unstable patch is a sliver that moves with ε, so grid points
+   fall between the slivers.  Where the symmetric part (D + Dᵀ)/2 is degenerate,
+   v(ε) = (S_xx − S_yy, 2S_xy)(ε) = v₀ + εv₁ vanishes, so the sign of v₀ × v₁ changes
+   across the curve: every grid edge with a sign change is bisected to a curve point,
+   points of one cell are chained, chains are continued to the mirror lines where they
+   pinch, and each chain's complex band is the hull [min lower root, max upper root]
+   of its points' bands (the band varies continuously along the curve);
+3. **bubbles** — grid-local minima of min_ε det(D₀ + εD₁)/‖coefficients‖ that stay
+   positive on the grid are minimised in k: an unstable patch between grid points;
+4. **edges** — every end of every stable interval is moved to the extremum of the
+   unstable-interval end that binds it: the grid's discrete local extrema near the edge
+   are refined in |k| and direction (golden section, :func:`dispersion.zone.refine`), the
+   refined wavevectors are added to the samples and the union recomputed (twice).
+
+The result is exact at every sampled wavevector (so it is never more unstable than the
+truth) and converges to the truth as the samples reach the extremisers.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bands import (
+    N_EDGE,
+    _bubble_indicator,
+    _classify_points,
+    _curves,
+    _local_extrema,
+    _sheets,
+    _top,
+)
+from .eps_window import EPS_TOL, classify, stable_set
+from .zone import refine
+
+__all__ = ["search", "SearchResult"]
+
+#: Candidates refined per parameter point for bubbles (per edge: ``bands.N_EDGE``).
+N_BUBBLE = 2
+
+
+@dataclass
+class _Pool:
+    """Unstable ε-intervals found so far: (param, column, lo, hi) with the sample that
+    binds each end (ids into ``kv``/``kp``)."""
+
+    P: int
+    ncol: int
+    p: list = field(default_factory=list)
+    col: list = field(default_factory=list)
+    lo: list = field(default_factory=list)
+    hi: list = field(default_factory=list)
+    id_lo: list = field(default_factory=list)
+    id_hi: list = field(default_factory=list)
+    kv: list = field(default_factory=list)        # sample wavevectors
+    kp: list = field(default_factory=list)        # their parameter points
+    n_samples: int = 0
+
+    def add_samples(self, kvec, p):
+        ids = self.n_samples + np.arange(len(p))
+        self.kv.append(np.asarray(kvec, float))
+        self.kp.append(np.asarray(p, int))
+        self.n_samples += len(p)
+        return ids
+
+    def add_intervals(self, iv, ids, p):
+        """Every unstable interval (per column) of classified samples ``iv`` (M, nc)."""
+        bad = ~iv.stable & np.isfinite(iv.start)[..., None]             # (M, nc, ncol)
+        m, i, b = np.nonzero(bad)
+        self._add(p[m], b, iv.start[m, i], iv.end[m, i], ids[m], ids[m])
+
+    def _add(self, p, col, lo, hi, id_lo, id_hi):
+        for name, v in (("p", p), ("col", col), ("lo", lo), ("hi", hi), ("id_lo", id_lo),
+                        ("id_hi", id_hi)):
+            getattr(self, name).append(np.asarray(v).ravel())
+
+    def add_bands(self, p, lo, hi, id_lo, id_hi):
+        """Intervals unstable for every column (complex bands)."""
+        n = len(p)
+        for b in range(self.ncol):
+            self._add(p, np.full(n, b), lo, hi, id_lo, id_hi)
+
+    def samples(self):
+        return np.concatenate(self.kv), np.concatenate(self.kp)
+
+    def compact(self):
+        """Replace the intervals by their union per (param, column) (with the samples
+        that bind each end), so that later merges are cheap."""
+        p, col = np.concatenate(self.p), np.concatenate(self.col)
+        lo, hi = np.concatenate(self.lo), np.concatenate(self.hi)
+        idl, idh = np.concatenate(self.id_lo), np.concatenate(self.id_hi)
+        key = p * self.ncol + col
+        order = np.lexsort((lo, key))
+        key, lo, hi, idl, idh = key[order], lo[order], hi[order], idl[order], idh[order]
+        new_key = np.r_[True, key[1:] != key[:-1]]
+        bounds = np.r_[np.flatnonzero(new_key), key.size]
+        cm = np.empty_like(hi)
+        for a, b in zip(bounds[:-1], bounds[1:]):       # a running max per (param, column)
+            cm[a:b] = np.maximum.accumulate(hi[a:b])
+        prev = np.r_[-np.inf, cm[:-1]]
+        start = new_key | (lo > prev)
+        run = np.cumsum(start) - 1
+        nrun = run[-1] + 1 if run.size else 0
+        r_lo = lo[start]
+        r_idl = idl[start]
+        r_hi = np.full(nrun, -np.inf)
+        np.maximum.at(r_hi, run, hi)
+        at = hi == r_hi[run]
+        r_idh = np.full(nrun, -1)
+        r_idh[run[at]] = idh[at]
+        r_key = key[start]
+        self.p, self.col = [r_key // self.ncol], [r_key % self.ncol]
+        self.lo, self.hi, self.id_lo, self.id_hi = [r_lo], [r_hi], [r_idl], [r_idh]
+
+    def stable(self, max_intervals):
+        """The stable set per (param, column) and the wavevectors that bind its ends."""
+        p, col = np.concatenate(self.p), np.concatenate(self.col)
+        lo, hi = np.concatenate(self.lo), np.concatenate(self.hi)
+        idl, idh = np.concatenate(self.id_lo), np.concatenate(self.id_hi)
+        key = p * self.ncol + col
+        nkey = self.P * self.ncol
+        order = np.argsort(key, kind="stable")
+        counts = np.bincount(key, minlength=nkey)
+        width = max(int(counts.max()) if counts.size else 0, 1)
+        rank = np.arange(key.size) - np.repeat(np.cumsum(counts) - counts, counts)
+        LO = np.full((nkey, width), np.nan)
+        HI = np.full((nkey, width), np.nan)
+        IDL = np.full((nkey, width), -1)
+        IDH = np.full((nkey, width), -1)
+        ks = key[order]
+        LO[ks, rank] = lo[order]
+        HI[ks, rank] = hi[order]
+        IDL[ks, rank] = idl[order]
+        IDH[ks, rank] = idh[order]
+        r = stable_set(LO, HI, max_intervals=max_intervals, min_width=EPS_TOL)
+        rows = np.arange(nkey)[:, None]
+        r["id_start"] = np.where(r["i_start"] >= 0, IDH[rows, np.maximum(r["i_start"], 0)], -1)
+        r["id_end"] = np.where(r["i_end"] >= 0, IDL[rows, np.maximum(r["i_end"], 0)], -1)
+        return {k: v.reshape((self.P, self.ncol) + v.shape[1:]) for k, v in r.items()}
+
+
+@dataclass
+class SearchResult:
+    """Stable sets per parameter point and column (polarisations, then all branches).
+
+    ``start``, ``end`` (P, ncol, I); ``count`` (P, ncol); ``kv_start``, ``kv_end``
+    (P, ncol, I, d): the wavevector binding each end (NaN for ε = 0 and inf); ``samples``
+    (kvec (S, d), param (S,)) every wavevector sampled; ``chains``: the degeneracy-curve
+    points (kvec, param, lo, hi) of complex bands; ``stats``: counts of the search.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    count: np.ndarray
+    kv_start: np.ndarray
+    kv_end: np.ndarray
+    samples: tuple
+    chains: tuple
+    stats: dict
+    D: tuple = ()               # (D0, D1) on the grid, (P, K, d, d)
+    iv: object = None           # the grid's Intervals (P, K, ...)
+    n_grid: int = 0             # the first n_grid samples are the grid (P·K)
+
+
+# --------------------------------------------------------------------------------------
+# --------------------------------------------------------------------------------------
+# the search
+# --------------------------------------------------------------------------------------
+def search(sampler, grid, *, refine_iters=20, max_intervals=6, rounds=2) -> SearchResult:
+    """Stable ε sets of every polarisation at every parameter point of ``sampler`` over
+    the wavevectors of ``grid`` and everything the four steps add (module docstring)."""
+    P, K = sampler.P, grid.K
+    kvg = grid.kvec
+    D0, D1 = sampler.grid(kvg)                                      # (P, K, d, d)
+    kh = kvg / np.maximum(np.linalg.norm(kvg, axis=1), 1e-300)[:, None]
+    ivg = classify(D0, D1, kh, symmetric=sampler.symmetric)          # (P, K, nc[, ncol])
+    ncol = ivg.stable.shape[-1]
+    pool = _Pool(P, ncol)
+    pp = np.repeat(np.arange(P), K)
+    ids = pool.add_samples(np.tile(kvg, (P, 1)), pp)
+    flat = type(ivg)(*(a.reshape((P * K,) + a.shape[2:]) for a in ivg))
+    pool.add_intervals(flat, ids, pp)
+    pool.compact()
+    stats = {"grid_points": int(K), "parameter_points": int(P)}
+    chains = (np.zeros((0, grid.u.shape[1])), np.zeros(0, int), np.zeros(0), np.zeros(0))
+    if not sampler.symmetric and sampler.model == "full":
+        stats.update(_sheets(sampler, grid, ivg, pool, refine_iters))
+        if sampler.dim == 2:
+            chains, st = _curves(sampler, grid, D0, D1, pool, refine_iters)
+            stats.update(st)
+    # bubbles
+    w = _bubble_indicator(D0, D1, sampler.symmetric)                 # (P, K)
+    cand = _local_extrema(w, grid.neighbours, maximum=False) & (w > 0)
+    rows, cols = _top(cand, -w, N_BUBBLE)
+    if rows.size:
+        def f_b(kv, rows=rows):
+            return -_bubble_indicator(*sampler.points(kv, rows), sampler.symmetric)
+        kv_b, _ = refine(grid, f_b, grid.kvec[cols], iters=refine_iters)
+        iv = _classify_points(sampler, kv_b, rows)
+        pool.add_intervals(iv, pool.add_samples(kv_b, rows), rows)
+    stats["bubbles"] = int(rows.size)
+    # edges
+    lo_g = ivg.start                                                  # (P, K, nc)
+    hi_g = ivg.end
+    n_edge = 0
+    for _ in range(rounds):
+        r = pool.stable(max_intervals)
+        cands = []
+        for b in range(ncol):
+            u = ~ivg.stable[..., b] & np.isfinite(lo_g)              # (P, K, nc)
+            st, en = r["start"][:, b], r["end"][:, b]                 # (P, I)
+            mid = np.where(np.isfinite(en), 0.5 * (st + en), 2 * st + 1)
+            for which in ("start", "end"):
+                edge = st if which == "start" else en
+                valid = np.isfinite(edge) & ((edge > 0) if which == "start" else True)
+                pe, ie = np.nonzero(valid)
+                if pe.size == 0:
+                    continue
+                E = edge[pe, ie]
+                ref = mid[pe, ie]
+                if which == "start":        # the largest unstable upper end below the edge
+                    g = np.where(u[pe] & (hi_g[pe] <= E[:, None, None] * (1 + 1e-9) + 1e-15),
+                                 hi_g[pe], -np.inf).max(-1)
+                    near = g >= E[:, None] - (0.3 * E[:, None] + 1e-3)
+                    score = g
+                else:                       # the smallest unstable lower end above it
+                    g = np.where(u[pe] & (lo_g[pe] >= E[:, None, None] * (1 - 1e-9) - 1e-15),
+                                 lo_g[pe], np.inf).min(-1)
+                    near = g <= E[:, None] + (0.3 * E[:, None] + 1e-3)
+                    score = -g
+                ext = _local_extrema(g, grid.neighbours, maximum=which == "start")
+                rr, cc = _top(ext & near, score, N_EDGE)
+                if rr.size:
+                    cands.append((pe[rr], np.full(rr.size, b), cc, ref[rr],
+                                  np.full(rr.size, which == "start")))
+        if not cands:
+            break
+        cp, cb, cj, cref, cup = (np.concatenate(x) for x in zip(*cands))
+        # one refinement per (parameter point, grid point, direction of the move): the
+        # refined wavevector is then classified exactly for every column
+        _, first = np.unique(np.stack([cp, cj, cup]), axis=1, return_index=True)
+        cp, cb, cj, cref, cup = cp[first], cb[first], cj[first], cref[first], cup[first]
+        n_edge += cp.size
+
+        def f_e(kv, cp=cp, cb=cb, cref=cref, cup=cup):
+            iv = _classify_points(sampler, kv, cp)
+            bad = ~iv.stable[np.arange(cp.size), :, cb] & np.isfinite(iv.start)
+            # how far instability reaches up from below the middle of the stable interval
+            # (or down from above it): an interval across the middle counts too
+            up = np.where(bad & (iv.start < cref[:, None]), iv.end, -np.inf).max(-1)
+            dn = np.where(bad & (iv.end > cref[:, None]), iv.start, np.inf).min(-1)
+            up, dn = np.minimum(up, 2 * cref + 1), np.maximum(dn, 0.0)
+            return np.where(cup, up, -dn)
+        kv_e, _ = refine(grid, f_e, grid.kvec[cj], iters=refine_iters,
+                         sweeps=(1.0, 0.5, 0.25) if grid.scan else (1.0,))
+        iv = _classify_points(sampler, kv_e, cp)
+        pool.add_intervals(iv, pool.add_samples(kv_e, cp), cp)
+    stats["edge_refinements"] = int(n_edge)
+    r = pool.stable(max_intervals)
+    kv_all, _ = pool.samples()
+
+    def kv_of(ids):
+        out = np.full(ids.shape + (kv_all.shape[1],), np.nan)
+        ok = ids >= 0
+        out[ok] = kv_all[ids[ok]]
+        return out
+    stats["samples"] = int(pool.n_samples)
+    return SearchResult(r["start"], r["end"], r["count"], kv_of(r["id_start"]),
+                        kv_of(r["id_end"]), pool.samples(), chains, stats, (D0, D1), ivg,
+                        P * K)
