@@ -1,23 +1,30 @@
 """Time integrators of Monaghan (2000), appendix: predictor–corrector leapfrog and midpoint.
 
 All advance every state field that has a rate (``v``, ``rho`` under the
-continuity equation, and whatever later terms add, e.g. a stress tensor);
-``x`` advances with the rate ``x`` (v, or the XSPH velocity 4.14).  Each step
-takes the rates at its start (``ctx0``) and makes one more evaluation; a step
-returns ``(new_state, ctx)`` where ``ctx`` is None (the solver evaluates the
-rates of the new state: two evaluations per step) or, for ``leapfrog1``, the
-corrector-stage rates reused as the next step's F⁰, D⁰ (one evaluation per
-step).  ``leapfrog1`` is exact leapfrog where the rates depend on positions
-only (summation density, no viscosity: the lattice mode); otherwise F⁰ lags
-the velocity/density correction by O(Δt) in those terms.
+continuity equation, and whatever later terms add, e.g. a stress tensor or a rigid
+body's ``body_v``); the position fields of ``model.second_order`` (``x`` with rate
+``x`` = v or the XSPH velocity (4.14), and e.g. ``body_x``/``body_theta`` of a rigid
+body) are advanced like r in (A4)–(A8).  After the predictor and after the corrector the
+model's constraints are applied (:meth:`~simulate.model.Model.constrain`: fixed walls,
+rigid-body particles placed from the body state), so every rate is evaluated on a
+constrained state.  Each step takes the rates at its start (``ctx0``) and makes one more
+evaluation; a step returns ``(new_state, ctx)`` where ``ctx`` is None (the solver
+evaluates the rates of the new state: two evaluations per step) or, for ``leapfrog1``,
+the corrector-stage rates reused as the next step's F⁰, D⁰ (one evaluation per step).
+``leapfrog1`` is exact leapfrog where the rates depend on positions only (summation
+density, no viscosity: the lattice mode); otherwise F⁰ lags the velocity/density
+correction by O(Δt) in those terms.
 """
 from __future__ import annotations
 
 __all__ = ["leapfrog", "leapfrog1", "midpoint", "INTEGRATORS"]
 
 
-def _integrated(ctx):
-    return [k for k in ctx.rates if k != "x"]
+def _split(model, ctx):
+    """(first-order fields, [(position, velocity)]) among the fields with a rate."""
+    pairs = [(p, v) for p, v in model.second_order if p in ctx.rates]
+    pos = {p for p, _ in pairs}
+    return [k for k in ctx.rates if k not in pos], pairs
 
 
 def leapfrog(model, state, dt, ctx0):
@@ -30,20 +37,21 @@ def leapfrog(model, state, dt, ctx0):
     Returns the new state.
     """
     sp, pred, corr, _ = _predict_correct(model, state, dt, ctx0)
-    return sp.replace(**corr), None
+    return model.constrain(sp.replace(**corr)), None
 
 
 def _predict_correct(model, state, dt, ctx0):
     """The (A4)–(A8) predictor and corrector shared by both leapfrog forms:
-    returns the predicted state, the predicted and corrected fields and the rates at
-    the predicted state."""
+    returns the (constrained) predicted state, the predicted and corrected fields and the
+    rates at the predicted state."""
     s = state
-    F0 = ctx0.rates["v"]
-    pred = {k: s.fields[k] + dt * ctx0.rates[k] for k in _integrated(ctx0)}
-    pred["x"] = s.x + dt * ctx0.rates["x"] + 0.5 * dt * dt * F0
-    sp = s.replace(t=s.t + dt, **pred)
+    first, pairs = _split(model, ctx0)
+    pred = {k: s.fields[k] + dt * ctx0.rates[k] for k in first}
+    for p, v in pairs:
+        pred[p] = s.fields[p] + dt * ctx0.rates[p] + 0.5 * dt * dt * ctx0.rates[v]
+    sp = model.constrain(s.replace(t=s.t + dt, **pred))
     ctx1 = model.rates(sp)
-    corr = {k: pred[k] + 0.5 * dt * (ctx1.rates[k] - ctx0.rates[k]) for k in _integrated(ctx0)}
+    corr = {k: pred[k] + 0.5 * dt * (ctx1.rates[k] - ctx0.rates[k]) for k in first}
     corr.update(ctx1.derived)
     return sp, pred, corr, ctx1
 
@@ -54,8 +62,10 @@ def leapfrog1(model, state, dt, ctx0):
     sp, pred, corr, ctx1 = _predict_correct(model, state, dt, ctx0)
     # the position rate must use the corrected velocity (exact for dx/dt = v; XSPH's
     # smoothing of the correction is neglected)
-    ctx1.rates["x"] = ctx1.rates["x"] + (corr["v"] - pred["v"])
-    return sp.replace(**corr), ctx1
+    for p, v in _split(model, ctx1)[1]:
+        if v in corr:
+            ctx1.rates[p] = ctx1.rates[p] + (corr[v] - pred[v])
+    return model.constrain(sp.replace(**corr)), ctx1
 
 
 def midpoint(model, state, dt, ctx0):
@@ -64,13 +74,14 @@ def midpoint(model, state, dt, ctx0):
     Returns the new state.
     """
     s = state
-    keys = _integrated(ctx0) + ["x"]
+    first, pairs = _split(model, ctx0)
+    keys = first + [p for p, _ in pairs]
     half = {k: s.fields[k] + 0.5 * dt * ctx0.rates[k] for k in keys}
-    sh = s.replace(t=s.t + 0.5 * dt, **half)
+    sh = model.constrain(s.replace(t=s.t + 0.5 * dt, **half))
     ctx1 = model.rates(sh)
     sh = sh.replace(**ctx1.derived)
     new = {k: s.fields[k] + dt * ctx1.rates[k] for k in keys}
-    return sh.replace(t=s.t + dt, **new), None
+    return model.constrain(sh.replace(t=s.t + dt, **new)), None
 
 
 INTEGRATORS = {"leapfrog": leapfrog, "leapfrog1": leapfrog1, "midpoint": midpoint}

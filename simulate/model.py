@@ -1,9 +1,14 @@
-"""An SPH model: kernel + ordered terms + smoothing-length rule; evaluates the rates.
+"""An SPH model: kernel + particle kinds + ordered terms + smoothing-length rule +
+constraints; evaluates the rates.
 
-:meth:`Model.rates` builds the pair geometry once (neighbour search, minimum
-image, W, dW/dr, ∇W), runs the terms by stage, applies the accumulated
-symmetric pair coefficient as the force of (2.1), and returns the
-:class:`~simulate.terms.Context` holding rates, derived fields and diagnostics.
+:meth:`Model.rates` builds the pair geometry once (neighbour search, pairs of excluded
+kind pairs dropped, minimum image, W, dW/dr, ∇W), lets the smoothing rule finish, runs
+the terms by stage, applies the accumulated pair forces — the symmetric scalar
+coefficient of (2.1) and the symmetric tensor coefficient of (4.11) — and returns the
+:class:`~simulate.terms.Context` holding rates, derived fields and diagnostics.  The
+term chain (every quantity a term needs provided by an earlier one) is checked when the
+Model is built; the state fields terms and constraints read by :meth:`Model.check_state`
+before a run.
 """
 from __future__ import annotations
 
@@ -11,9 +16,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .constraints import Constraint
 from .kernel_eval import PairKernel
 from .neighbours import VerletList
-from .terms import STAGES, Context, Term, pair_acceleration
+from .smoothing import get_smoothing
+from .terms import (
+    MODEL_PROVIDES,
+    STAGES,
+    Context,
+    Term,
+    pair_acceleration,
+    producers,
+    tensor_pair_acceleration,
+)
 
 __all__ = ["Model", "search_radius"]
 
@@ -33,9 +48,28 @@ def search_radius(support, skin):
     return support + skin * support
 
 
+def _check_chain(ordered, smoothing):
+    """ValueError naming the producer when a term needs what no earlier term provides."""
+    available = set(MODEL_PROVIDES) | set(smoothing.provides)
+    applied = False
+    for t in ordered:
+        if t.stage in ("body", "position") and not applied:
+            available.add("accel")                       # the pair forces, applied here
+            applied = True
+        for q in t.needs:
+            if q not in available:
+                prod = [p for p in producers(q) if p != t.name]
+                hint = (f"add a term that provides it before {t.name!r} (provided by: "
+                        f"{', '.join(repr(p) for p in prod)})" if prod else
+                        "no registered term provides it")
+                raise ValueError(f"term {t.name!r} needs {q!r}, which no earlier term of the "
+                                 f"model provides; {hint}")
+        available |= set(t.provides)
+
+
 @dataclass(frozen=True)
 class Model:
-    """Kernel, physics terms and the smoothing-length rule of a scene.
+    """Kernel, particle kinds, physics terms, smoothing-length rule and constraints.
 
     Parameters
     ----------
@@ -43,15 +77,33 @@ class Model:
         Kernel name (:func:`dispersion.get_kernel`).
     dim : int
     terms : tuple of Term
-        Run in stage order (``density``, ``eos``, ``pair``, ``body``, ``position``),
-        list order within a stage.
+        Run in stage order (:data:`~simulate.terms.STAGES`), list order within a stage.
     h_factor : float or None
-        None: h is the state's field (fixed).  A number η: h_a = η (m_a/ρ_a)^{1/d}
-        (variable h), with the symmetric pair kernel W(r_ab, (h_a + h_b)/2).
+        Shorthand for ``smoothing="variable"`` with η = ``h_factor``: h_a = η (m_a/ρ_a)^{1/d},
+        with the symmetric pair kernel W(r_ab, (h_a + h_b)/2).  None: h is the state's field.
     skin : float
         Verlet-list skin as a fraction of the kernel support κ h_max (0: search every
         evaluation); the search radius is :func:`search_radius`.
     backend : {"kdtree", "cells"}
+    smoothing : str or SmoothingRule, optional
+        ``"fixed"``, ``"variable"`` or a :class:`~simulate.smoothing.SmoothingRule`
+        (default from ``h_factor``).
+    kinds : tuple of str
+        Names of the particle kinds; the state's integer field ``kind`` indexes them
+        (absent: every particle is ``kinds[0]``).
+    no_pairs : tuple of (str, str)
+        Kind pairs that do not interact at all (e.g. ``(("wall", "wall"),)``): dropped
+        from the pair list, for every term.
+    constraints : tuple of Constraint
+        Applied by the integrators to every new state (:mod:`simulate.constraints`).
+
+    Examples
+    --------
+    >>> from simulate.terms import SummationDensity, Viscosity
+    >>> Model(kernel="cubic_spline", dim=2, terms=(SummationDensity(), Viscosity()))
+    Traceback (most recent call last):
+    ...
+    ValueError: term 'viscosity' needs 'c', which no earlier term of the model provides; add a term that provides it before 'viscosity' (provided by: 'eos')
     """
 
     kernel: str
@@ -60,10 +112,17 @@ class Model:
     h_factor: float | None = None
     skin: float = 0.0
     backend: str = "kdtree"
+    smoothing: object = None
+    kinds: tuple = ("fluid",)
+    no_pairs: tuple = ()
+    constraints: tuple = ()
     _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
 
     def __post_init__(self):
         object.__setattr__(self, "terms", tuple(self.terms))
+        object.__setattr__(self, "kinds", tuple(self.kinds))
+        object.__setattr__(self, "no_pairs", tuple(tuple(p) for p in self.no_pairs))
+        object.__setattr__(self, "constraints", tuple(self.constraints))
         for t in self.terms:
             if not isinstance(t, Term):
                 raise ValueError(f"{t!r} is not a physics term (see simulate.terms.get_term)")
@@ -72,53 +131,148 @@ class Model:
         dens = [t.name for t in self.terms if t.stage == "density"]
         if len(dens) != 1:
             raise ValueError(f"a model needs exactly one density term, got {dens}")
-        if self.h_factor is not None and (not np.isfinite(self.h_factor) or self.h_factor <= 0):
+        if self.h_factor is not None and (isinstance(self.h_factor, bool)
+                                          or not np.isfinite(self.h_factor)
+                                          or self.h_factor <= 0):
             raise ValueError(f"h_factor must be positive, got {self.h_factor!r}")
+        rule = get_smoothing(self.smoothing, h_factor=self.h_factor)
+        if self.h_factor is not None and getattr(rule, "eta", self.h_factor) != self.h_factor:
+            raise ValueError(f"h_factor={self.h_factor!r} contradicts smoothing={rule!r}")
         if not np.isfinite(self.skin) or self.skin < 0:
             raise ValueError(f"skin must be >= 0, got {self.skin!r}")
+        self._check_kinds()
+        for c in self.constraints:
+            if not isinstance(c, Constraint):
+                raise ValueError(f"{c!r} is not a constraint (see simulate.constraints)")
+            c.check(self)
+        self._cache["smoothing"] = rule
         self._cache["kernel"] = PairKernel(self.kernel, dim=self.dim)
         self._cache["verlet"] = None
+        self._cache["kept"] = None
         order = {s: k for k, s in enumerate(STAGES)}
         self._cache["ordered"] = sorted(self.terms, key=lambda t: order[t.stage])
+        _check_chain(self._cache["ordered"], rule)
+
+    def _check_kinds(self):
+        if not self.kinds or not all(isinstance(k, str) and k for k in self.kinds) \
+                or len(set(self.kinds)) != len(self.kinds):
+            raise ValueError(f"kinds must be distinct non-empty names, got {self.kinds!r}")
+
+        def known(name, where):
+            if name not in self.kinds:
+                raise ValueError(f"{where}: unknown particle kind {name!r}; the model's kinds "
+                                 f"are {self.kinds}")
+
+        for p in self.no_pairs:
+            if len(p) != 2:
+                raise ValueError(f"no_pairs entries are (kind, kind), got {p!r}")
+            for k in p:
+                known(k, "no_pairs")
+        for t in self.terms:
+            if t.on is None:
+                continue
+            if t.on_kind is None:
+                raise ValueError(f"term {t.name!r} does not take 'on' (it acts on every "
+                                 f"particle), got on={t.on!r}")
+            for entry in t.on:
+                if t.on_kind == "pairs":
+                    if isinstance(entry, str) or len(entry) != 2:
+                        raise ValueError(f"term {t.name!r}: 'on' takes kind pairs like "
+                                         f"('fluid', 'wall'), got {entry!r}")
+                    for k in entry:
+                        known(k, f"term {t.name!r}")
+                else:
+                    known(entry, f"term {t.name!r}")
 
     @property
     def pair_kernel(self) -> PairKernel:
         return self._cache["kernel"]
 
     @property
+    def smoothing_rule(self):
+        return self._cache["smoothing"]
+
+    @property
     def continuity(self) -> bool:
         return any(t.name == "continuity_density" for t in self.terms)
 
+    @property
+    def second_order(self) -> tuple:
+        """(position, velocity) field pairs the leapfrog advances like (x, v)."""
+        out = [("x", "v")]
+        for c in self.constraints:
+            out.extend(p for p in c.positions if p not in out)
+        return tuple(out)
+
     def smoothing_length(self, state):
-        """Per-particle h: the state's field, or η (m/ρ)^{1/d} for variable h."""
-        if self.h_factor is None:
-            return state.h
-        return self.h_factor * (state.m / state.rho) ** (1.0 / self.dim)
+        """Per-particle h from the smoothing rule (the state's field, or η (m/ρ)^{1/d})."""
+        return self.smoothing_rule.smoothing_length(state, self)
+
+    def check_state(self, state):
+        """ValueError (before any work) if a field a term or constraint reads, or gives a
+        rate to, is missing from ``state``, or its ``kind`` field is out of range."""
+        for who, names in ([(f"term {t.name!r}", tuple(t.reads) + tuple(t.rates))
+                            for t in self.terms]
+                           + [(f"constraint {c.name!r}", tuple(c.reads))
+                              for c in self.constraints]):
+            for f in names:
+                if f != "x" and f not in state.fields:
+                    raise ValueError(f"{who} needs the state field {f!r}, which the state "
+                                     f"does not have (fields: {sorted(state.fields)})")
+        if "kind" in state.fields:
+            k = np.asarray(state.kind)
+            if k.dtype.kind not in "iu" or (k.size and (k.min() < 0 or k.max() >= len(self.kinds))):
+                raise ValueError(f"state field 'kind' must hold integers 0..{len(self.kinds) - 1}"
+                                 f" (kinds {self.kinds}), got values {np.unique(k)[:8].tolist()}")
+        if state.dim != self.dim:
+            raise ValueError(f"state is {state.dim}D, the model {self.dim}D")
+
+    def constrain(self, state):
+        """``state`` with every constraint applied (itself if there are none)."""
+        for c in self.constraints:
+            state = state.replace(**c.apply(state, self))
+        return state
 
     def reset(self):
         """Forget the Verlet list (call before reusing the model on a new run)."""
         self._cache["verlet"] = None
+        self._cache["kept"] = None
 
     def search_radius(self, h_max):
         """Neighbour-search radius at largest smoothing length ``h_max`` (support + skin)."""
         return search_radius(self.pair_kernel.radius * float(h_max), self.skin)
 
-    def pairs(self, x, radius, box):
+    def pairs(self, x, radius, box, kind=None):
         vl = self._cache["verlet"]
         if vl is None:
             # searches at radius + skin × radius = search_radius(radius, self.skin)
             vl = VerletList(skin=self.skin * radius, backend=self.backend)
             self._cache["verlet"] = vl
-        return vl.pairs(x, radius, box=box)
+        i, j = vl.pairs(x, radius, box=box)
+        if not self.no_pairs:
+            return i, j
+        kept = self._cache["kept"]
+        if kept is None or kept[0] is not i:            # a new search: filter once
+            K = len(self.kinds)
+            drop = np.zeros((K, K), bool)
+            for a, b in self.no_pairs:
+                ca, cb = self.kinds.index(a), self.kinds.index(b)
+                drop[ca, cb] = drop[cb, ca] = True
+            k = np.zeros(x.shape[0], np.intp) if kind is None else np.asarray(kind)
+            keep = ~drop[k[i], k[j]]
+            kept = (i, i[keep], j[keep])
+            self._cache["kept"] = kept
+        return kept[1], kept[2]
 
     def rates(self, state) -> Context:
         """Evaluate every term at ``state``; returns the filled Context."""
         pk = self.pair_kernel
         h = self.smoothing_length(state)
         x = state.x
+        kind = state.fields.get("kind")
         uniform = bool(h.min() == h.max())
         radius = pk.radius * float(h.max())
-        i, j = self.pairs(x, radius, state.box)
+        i, j = self.pairs(x, radius, state.box, kind)
         xt = np.ascontiguousarray(x.T)                  # (d, N): contiguous gathers
         dx = np.take(xt, i, axis=1) - np.take(xt, j, axis=1)     # np.take: ~10x fancy idx
         if state.box is not None:
@@ -132,12 +286,13 @@ class Model:
         with np.errstate(invalid="ignore", divide="ignore"):
             gW = dx * np.where(r > 0, dW / r, 0.0)
         ctx = Context(state=state, i=i, j=j, dx=dx, r=r, W=W, dW=dW, gW=gW, h=h, h_pair=hp,
-                      kernel=pk, rho=state.rho, uniform_h=uniform)
+                      kernel=pk, rho=state.rho, uniform_h=uniform, kind=kind, kinds=self.kinds)
         ctx.aux["r_min"] = float(np.min(r, initial=np.inf))
         m = state.m
         if m.size and m.min() == m.max():
             # equal masses: the scalar gives the same products as the gathered array
             ctx.aux["m_i"] = ctx.aux["m_j"] = m[0]
+        self.smoothing_rule.finish(ctx)
         applied = False
         for t in self._cache["ordered"]:
             if t.stage in ("body", "position") and not applied:
@@ -147,8 +302,9 @@ class Model:
         if not applied:
             self._apply_pairs(ctx)
         ctx.rates.setdefault("x", state.v)
-        if self.h_factor is not None:
-            ctx.derived["h"] = h
+        for p, vel in self.second_order[1:]:
+            if p in state.fields and vel in ctx.rates:
+                ctx.rates.setdefault(p, state.fields[vel])
         return ctx
 
     @staticmethod
@@ -156,5 +312,9 @@ class Model:
         if ctx.pair_coef is not None:
             ctx.add_rate("v", pair_acceleration(ctx.state.m, ctx.pair_coef, ctx.gW, ctx.i, ctx.j,
                                                 m_i=ctx.m_i, m_j=ctx.m_j))
-        else:
+        elif ctx.pair_tensor is None:
             ctx.add_rate("v", np.zeros_like(ctx.state.v))
+        if ctx.pair_tensor is not None:
+            ctx.add_rate("v", tensor_pair_acceleration(ctx.state.m, ctx.pair_tensor, ctx.gW,
+                                                       ctx.i, ctx.j))
+        ctx.aux["accel"] = ctx.rates["v"]

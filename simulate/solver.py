@@ -1,9 +1,21 @@
 """The time loop: step a Model from a State, check health, record snapshots and diagnostics.
 
-:func:`integrate` returns an :class:`xarray.Dataset` with snapshots (``x``, ``v``,
-``rho``, ``P`` over ``time``, ``particle`` [, ``dim``]) and per-step diagnostics on
-``step`` (time, dt, energies, momentum, minimum pair distance).  A NaN, an
-exploding or non-positive density or a CFL violation raises
+:func:`integrate` returns an :class:`xarray.Dataset` with snapshots of every state field
+— those that evolve (a rate, a derived value, a constraint) over ``time``, the others
+once — per particle (dim ``particle``) or per body (dim ``body``), vectors with dim
+``dim`` and tensors with ``dim``, ``dim2`` (coordinate labels "x", "y", "z"; 1D
+vectors and tensors drop them), plus the per-particle outputs terms declare (``P``), and
+per-step diagnostics on ``step`` (time, dt, energies, momentum, minimum pair distance).
+
+Energy: ``E_kin`` and every term's contribution — a potential (``E_int`` of the EOS,
+``E_ap`` of the artificial pressure with R frozen, ``E_g`` of gravity) and/or the time
+integral of the rate of work its forces do (``E_visc`` of the viscosity, ``W_ap`` of
+the artificial pressure), integrated by the trapezoidal rule over each step.
+``E_total`` = E_kin + Σ over terms of the potential where a term has one, else minus
+its work integral; ``E_budget`` = E_kin + Σ of minus the work integral where a term has
+one, else its potential (exact when R is local, where the AP force has no potential).
+
+A NaN, an exploding or non-positive density or a CFL violation raises
 :class:`SimulationError`, whose ``dataset`` holds everything up to the last
 good state (saved as the final snapshot).
 """
@@ -16,6 +28,7 @@ from dispersion.io import netcdf_safe
 
 from .integrators import INTEGRATORS
 from .progress import Progress
+from .state import is_body_field
 
 __all__ = ["SimulationError", "cfl_bound", "integrate", "netcdf_safe"]
 
@@ -48,7 +61,8 @@ def _health(state, ctx, rho_limit):
         a = np.asarray(arr)
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             bad = np.argwhere(~np.isfinite(a))[0]
-            return f"non-finite {name!r} at particle {int(bad[0])} (t = {state.t:.6g})"
+            where = "body" if is_body_field(name) else "particle"
+            return f"non-finite {name!r} at {where} {int(bad[0])} (t = {state.t:.6g})"
     rho = ctx.rho
     if np.any(rho <= 0):
         a = int(np.argmin(rho))
@@ -104,7 +118,9 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     if not np.isfinite(cfl) or cfl <= 0:
         raise ValueError(f"cfl must be positive, got {cfl!r}")
     step_fn = INTEGRATORS[integrator]
+    model.check_state(state)
     model.reset()
+    state = model.constrain(state)
     ctx = model.rates(state)
     state = state.replace(**ctx.derived)
     bound = cfl_bound(ctx)
@@ -119,8 +135,14 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     snaps_req = [s for s in snaps_req if s <= t_stop + 1e-12]
     snaps, diag = [], []
     next_snap = 0
-    e_visc = 0.0
-    w_ap = 0.0
+    ordered = model._cache["ordered"]
+    potentials = [t.potential for t in ordered if t.potential]
+    works = {t.work[0]: 0.0 for t in ordered if t.work}      # time integrals of work rates
+    rate_of = {t.work[0]: t.work[1] for t in ordered if t.work}
+    outputs = [q for t in ordered for q in t.outputs]
+    evolving = (set(("x", "v", "rho", "h")) | set(ctx.rates) | set(ctx.derived)
+                | {f for c in model.constraints for f in c.sets})
+    constant = {k: np.array(a, copy=True) for k, a in state.fields.items() if k not in evolving}
     bar = Progress(n_stop if t_end is None else t_stop - state.t, label=label,
                    enabled=progress)
     t0 = state.t
@@ -128,22 +150,35 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     message = None
 
     def snapshot(s, c):
-        snaps.append({"time": s.t, "x": s.x.copy(), "v": s.v.copy(), "rho": s.rho.copy(),
-                      "P": np.asarray(c.aux.get("P", np.full(s.n, np.nan))).copy(),
-                      "h": np.asarray(c.h).copy()})
+        snap = {"time": s.t}
+        for k, a in s.fields.items():
+            if k not in constant:
+                snap[k] = np.array(c.h if k == "h" else a, copy=True)
+        for q in outputs:
+            snap[q] = np.array(c.aux[q], copy=True)
+        snaps.append(snap)
 
     while True:
         # ---- state and ctx agree here: record, check, choose dt
         m = state.m
         e_kin = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", state.v, state.v)))
-        e_int = float(np.sum(m * ctx.aux["u_fn"](state.rho))) if "u_fn" in ctx.aux else np.nan
-        e_ap = ctx.diagnostic("E_ap")
-        # E_visc, W_ap: time integrals of the work rates of viscosity and artificial
-        # pressure; E_total uses the frozen-R potential of the AP, E_budget its work
-        row = {"t": state.t, "E_kin": e_kin, "E_int": e_int, "E_ap": e_ap,
-               "E_visc": e_visc, "W_ap": w_ap, "E_total": e_kin + e_int + e_ap - e_visc,
-               "E_budget": e_kin + e_int - w_ap - e_visc,
-               "momentum": (m[:, None] * state.v).sum(axis=0), "r_min": ctx.aux["r_min"]}
+        row = {"t": state.t, "E_kin": e_kin}
+        ctx.recorded = state
+        pot = {name: ctx.diagnostic(name) for name in potentials}
+        row.update(pot)
+        row.update(works)
+        e_total = e_budget = e_kin
+        for t in ordered:
+            if t.potential:
+                e_total = e_total + pot[t.potential]
+            elif t.work:
+                e_total = e_total - works[t.work[0]]
+            if t.work:
+                e_budget = e_budget - works[t.work[0]]
+            elif t.potential:
+                e_budget = e_budget + pot[t.potential]
+        row.update({"E_total": e_total, "E_budget": e_budget,
+                    "momentum": (m[:, None] * state.v).sum(axis=0), "r_min": ctx.aux["r_min"]})
         if diagnostics is not None:
             row.update(diagnostics(state, ctx))
         message = _health(state, ctx, rho_limit)
@@ -168,8 +203,7 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
         if next_snap < len(snaps_req):
             h_step = min(h_step, snaps_req[next_snap] - state.t)
         h_step = min(h_step, t_stop - state.t)
-        p_visc = ctx.diagnostic("P_visc")
-        p_ap = ctx.diagnostic("P_ap")
+        p_work = {w: ctx.diagnostic(rate_of[w]) for w in works}
         good_state, good_ctx = state, ctx
         state, ctx_next = step_fn(model, state, h_step, ctx)
         if ctx_next is None:
@@ -177,8 +211,8 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
             state = state.replace(**ctx.derived)
         else:
             ctx = ctx_next
-        e_visc += 0.5 * h_step * (p_visc + ctx.diagnostic("P_visc"))
-        w_ap += 0.5 * h_step * (p_ap + ctx.diagnostic("P_ap"))
+        for w in works:
+            works[w] += 0.5 * h_step * (p_work[w] + ctx.diagnostic(rate_of[w]))
         diag[-1]["dt"] = h_step
         k += 1
         bar.update(k if t_end is None else state.t - t0, f"step {k} t={state.t:.4g}")
@@ -190,37 +224,73 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
                 snapshot(good_state, good_ctx)
     else:
         diag[-1].setdefault("dt", 0.0)
-    ds = _dataset(snaps, diag, state.dim)
+    ds = _dataset(snaps, diag, state.dim, constant, model)
     ds.attrs.update({"integrator": integrator, "dt_mode": "fixed" if dt is not None else "cfl",
                      "cfl": float(cfl), "steps_done": np.int32(k),
                      "status": "ok" if message is None else "stopped: " + message,
                      "neighbour_searches": np.int32(model._cache["verlet"].searches)})
     for t in model.terms:
         ds.attrs.update({a: netcdf_safe(v) for a, v in t.attrs().items()})
+    rule = model.smoothing_rule
     ds.attrs.update({"model.kernel": model.kernel, "model.h_factor":
-                     netcdf_safe(model.h_factor), "model.skin": float(model.skin)})
+                     netcdf_safe(getattr(rule, "eta", model.h_factor)),
+                     "model.skin": float(model.skin), "model.smoothing": rule.name,
+                     "model.kinds": ",".join(model.kinds)})
+    if model.no_pairs:
+        ds.attrs["model.no_pairs"] = ",".join("-".join(p) for p in model.no_pairs)
+    for c in model.constraints:
+        ds.attrs.update({a: netcdf_safe(v) for a, v in c.attrs().items()})
     if message is not None:
         raise SimulationError(message, ds)
     return ds
 
 
-def _dataset(snaps, diag, dim):
+AXES = ("x", "y", "z")
+_LONG_NAMES = {"x": "position", "v": "velocity", "rho": "density", "P": "pressure",
+               "h": "smoothing length", "m": "mass", "kind": "particle kind",
+               "S": "deviatoric stress"}
+
+
+def _field_dims(name, shape, dim, lead):
+    """Named dims of one field (without time): ``lead`` (particle/body), then ``dim`` for
+    a vector, ``dim``, ``dim2`` for a tensor (1D: dropped), else ``<name>_<axis>``."""
+    rest = shape[1:]
+    if rest == (dim,):
+        return (lead, "dim") if dim > 1 else (lead,)
+    if rest == (dim, dim):
+        return (lead, "dim", "dim2") if dim > 1 else (lead,)
+    return (lead,) + tuple(f"{name}_{k + 1}" for k in range(len(rest)))
+
+
+def _squeeze(a, dims):
+    """Drop the singleton component axes of a 1D vector/tensor so ``a`` matches ``dims``."""
+    while a.ndim > len(dims):
+        a = a[..., 0]
+    return a
+
+
+def _dataset(snaps, diag, dim, constant, model):
     for r in diag:
         r.setdefault("dt", 0.0)
     time = np.array([s["time"] for s in snaps])
-    vec = ("time", "particle", "dim") if dim > 1 else ("time", "particle")
+    data = {}
 
-    def stack(key):
-        a = np.stack([s[key] for s in snaps])
-        return a[..., 0] if (dim == 1 and a.ndim == 3) else a
+    def add(name, arr, timed):
+        lead = "body" if is_body_field(name) else "particle"
+        shape = arr.shape[1:] if timed else arr.shape
+        dims = _field_dims(name, shape, dim, lead)
+        dims = ("time",) + dims if timed else dims
+        arr = _squeeze(arr, dims)
+        attrs = {"long_name": _LONG_NAMES[name]} if name in _LONG_NAMES else {}
+        if name == "kind":
+            attrs["flag_meanings"] = " ".join(model.kinds)
+        data[name] = (dims, arr, attrs)
 
-    data = {
-        "x": (vec, stack("x"), {"long_name": "position"}),
-        "v": (vec, stack("v"), {"long_name": "velocity"}),
-        "rho": (("time", "particle"), stack("rho"), {"long_name": "density"}),
-        "P": (("time", "particle"), stack("P"), {"long_name": "pressure"}),
-        "h": (("time", "particle"), stack("h"), {"long_name": "smoothing length"}),
-    }
+    for key in snaps[0]:
+        if key != "time":
+            add(key, np.stack([s[key] for s in snaps]), True)
+    for key, arr in constant.items():
+        add(key, arr, False)
     keys = [k for k in diag[0] if k not in ("t",)]
     data["step_time"] = (("step",), np.array([r["t"] for r in diag]), {"long_name": "time"})
     for key in keys:
@@ -234,5 +304,11 @@ def _dataset(snaps, diag, dim):
     coords = {"time": time, "particle": np.arange(snaps[0]["x"].shape[0]),
               "step": np.arange(len(diag))}
     if dim > 1:
-        coords["dim"] = np.arange(dim)
+        coords["dim"] = list(AXES[:dim])
+        if any("dim2" in v[0] for v in data.values()):
+            coords["dim2"] = list(AXES[:dim])
+    nb = next((np.shape(a)[0] for k, a in list(snaps[0].items()) + list(constant.items())
+               if is_body_field(k)), 0)
+    if nb:
+        coords["body"] = np.arange(nb)
     return xr.Dataset(data, coords=coords)

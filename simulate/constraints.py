@@ -1,0 +1,177 @@
+"""Post-step constraints: fixed (wall) particles and rigid-body kinematics.
+
+The appendix integrators (:mod:`simulate.integrators`) apply every constraint of the
+model to each new state they make — after the predictor and after the corrector — so
+the rates are always evaluated on constrained states.  A constraint is a frozen
+dataclass with ``apply(state, model) -> {field: new array}``, declaring the state
+fields it ``reads`` and ``sets``, and the position/velocity pairs it adds to the
+integrators' second-order update (``positions``, e.g. ``(("body_x", "body_v"),)``: the
+leapfrog advances body_x like x, r̂ = r + Δt ṙ + ½Δt² F, uncorrected).
+
+* :class:`FixedParticles` — particles of one kind held at reference positions with
+  zero velocity (fixed walls);
+* :class:`RigidBodies` — particles that belong to a rigid body (per-particle ``rigid_body``
+  index, −1 for none, and body-frame offsets ``r_body``) placed from the per-body state
+  (``body_x``, ``body_v``, ``body_theta``, ``body_omega``; 2D):
+  x_a = X_B + R(θ_B) r_a, v_a = V_B + ω_B ẑ × R(θ_B) r_a.  What drives the body (its
+  rates: summed fluid force and torque, gravity, a slide-only constraint) is a term of
+  the rigid-body family; :func:`body_sums` and :func:`body_mass_properties` are the
+  sums it needs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Constraint", "FixedParticles", "RigidBodies", "body_sums", "body_mass_properties",
+           "rotate"]
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """Base class of the post-step constraints."""
+
+    name = "constraint"
+    reads = ()
+    sets = ()
+    positions = ()               # ((position field, velocity field), ...)
+
+    def apply(self, state, model) -> dict:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def check(self, model) -> None:
+        """Called when the Model is built (e.g. unknown kind names, dimension)."""
+
+    def attrs(self) -> dict:
+        return {f"constraint.{self.name}": 1}
+
+
+@dataclass(frozen=True)
+class FixedParticles(Constraint):
+    """Hold the particles of kind ``kind`` at the state field ``ref`` with v = 0.
+
+    Examples
+    --------
+    >>> from simulate.state import State
+    >>> class M:
+    ...     kinds = ("fluid", "wall")
+    >>> s = State({"x": np.array([[0.5], [2.0]]), "v": np.ones((2, 1)), "rho": np.ones(2),
+    ...            "m": np.ones(2), "h": np.ones(2), "kind": np.array([0, 1]),
+    ...            "x_ref": np.array([[0.0], [1.0]])})
+    >>> out = FixedParticles("wall").apply(s, M())
+    >>> out["x"].ravel().tolist(), out["v"].ravel().tolist()
+    ([0.5, 1.0], [1.0, 0.0])
+    """
+
+    kind: str = "wall"
+    ref: str = "x_ref"           # state field of the reference positions (N, d)
+    name = "fixed_particles"
+    sets = ("x", "v")
+
+    @property
+    def reads(self):
+        return ("kind", self.ref)
+
+    def check(self, model):
+        if self.kind not in model.kinds:
+            raise ValueError(f"FixedParticles kind {self.kind!r} is not one of the model's "
+                             f"kinds {model.kinds}")
+
+    def apply(self, state, model):
+        sel = np.asarray(state.kind) == model.kinds.index(self.kind)
+        x = np.where(sel[:, None], state.fields[self.ref], state.x)
+        v = np.where(sel[:, None], 0.0, state.v)
+        return {"x": x, "v": v}
+
+    def attrs(self):
+        return {"constraint.fixed_particles": self.kind}
+
+
+def rotate(theta, r):
+    """R(θ) r for 2D offsets r (N, 2) and angles θ (N,).
+
+    Examples
+    --------
+    >>> rotate(np.array([np.pi / 2]), np.array([[1.0, 0.0]])).round(12).tolist()
+    [[0.0, 1.0]]
+    """
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * r[:, 0] - s * r[:, 1], s * r[:, 0] + c * r[:, 1]], axis=1)
+
+
+@dataclass(frozen=True)
+class RigidBodies(Constraint):
+    """Place the particles of each rigid body from the per-body state (2D: translation
+    and rotation; 1D and 3D are not implemented)."""
+
+    name = "rigid_bodies"
+    sets = ("x", "v")
+    reads = ("rigid_body", "r_body", "body_x", "body_v", "body_theta", "body_omega")
+    positions = (("body_x", "body_v"), ("body_theta", "body_omega"))
+
+    def check(self, model):
+        if model.dim != 2:
+            raise ValueError(f"RigidBodies is implemented in 2D only, the model is "
+                             f"{model.dim}D")
+
+    def apply(self, state, model):
+        b = np.asarray(state.rigid_body)
+        sel = b >= 0
+        bs = b[sel]
+        X, V = state.body_x[bs], state.body_v[bs]
+        r = state.r_body[sel]
+        x, v = state.x.copy(), state.v.copy()
+        Rr = rotate(state.body_theta[bs], r)
+        om = state.body_omega[bs]
+        x[sel] = X + Rr
+        v[sel] = V + om[:, None] * np.stack([-Rr[:, 1], Rr[:, 0]], axis=1)
+        return {"x": x, "v": v}
+
+
+def body_mass_properties(body, m, x, n_bodies):
+    """Mass M_B, centre of mass X_B (B, d) and, in 2D, moment of inertia I_B about X_B
+    of the particles of each body (``body`` index per particle, −1 for none).
+
+    Examples
+    --------
+    >>> M, X, I = body_mass_properties(np.array([0, 0, -1]), np.ones(3),
+    ...                                np.array([[-1.0, 0.0], [1.0, 0.0], [5.0, 5.0]]), 1)
+    >>> M.tolist(), X.tolist(), I.tolist()
+    ([2.0], [[0.0, 0.0]], [2.0])
+    """
+    body = np.asarray(body)
+    sel = body >= 0
+    bs = body[sel]
+    M = np.bincount(bs, weights=m[sel], minlength=n_bodies)
+    d = x.shape[1]
+    X = np.stack([np.bincount(bs, weights=m[sel] * x[sel, k], minlength=n_bodies)
+                  for k in range(d)], axis=1) / M[:, None]
+    r = x[sel] - X[bs]
+    I_ = np.bincount(bs, weights=m[sel] * np.einsum("ij,ij->i", r, r), minlength=n_bodies)
+    return M, X, I_
+
+
+def body_sums(body, m, a, x, body_x, n_bodies):
+    """Force F_B = Σ_{a∈B} m_a a_a (B, d) and, in 2D, torque about X_B,
+    τ_B = Σ_{a∈B} (x_a − X_B) × m_a a_a (B,), from per-particle accelerations ``a``.
+
+    Examples
+    --------
+    >>> F, tau = body_sums(np.array([0, 0]), np.ones(2), np.array([[0.0, 1.0], [0.0, -1.0]]),
+    ...                    np.array([[1.0, 0.0], [-1.0, 0.0]]), np.zeros((1, 2)), 1)
+    >>> F.tolist(), tau.tolist()
+    ([[0.0, 0.0]], [2.0])
+    """
+    body = np.asarray(body)
+    sel = body >= 0
+    bs = body[sel]
+    f = m[sel, None] * a[sel]
+    d = a.shape[1]
+    F = np.stack([np.bincount(bs, weights=f[:, k], minlength=n_bodies) for k in range(d)],
+                 axis=1)
+    if d != 2:
+        return F, None
+    r = x[sel] - body_x[bs]
+    tau = np.bincount(bs, weights=r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0], minlength=n_bodies)
+    return F, tau

@@ -1,0 +1,80 @@
+"""SPH physics terms, one module per physics family.
+
+* :mod:`~simulate.terms.base` — the term interface (:class:`Context`, :class:`Term`,
+  needs/provides, the registry);
+* :mod:`~simulate.terms.pairsums` — pure pair sums (scatter, density, pair-force
+  application in the scalar and tensor channels, ∇v, XSPH);
+* :mod:`~simulate.terms.generic` — terms for any material (density, body force, XSPH, ∇v);
+* :mod:`~simulate.terms.fluid` — equation of state, momentum with artificial pressure,
+  viscosity;
+* later families (elastic, boundary, rigid) are new modules here: every module of this
+  package is imported, so its ``@register``-ed terms appear in :data:`TERMS` and
+  :func:`get_term` without touching this file.
+
+A scene lists the terms it needs; :class:`~simulate.model.Model` runs them by stage
+(:data:`STAGES`) after checking that every quantity a term needs is provided earlier.
+See ``docs/solver_core.md``.
+"""
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+from .base import MODEL_PROVIDES, STAGES, TERMS, Context, Term, check_num, producers, register
+from .fluid import (
+    EquationOfState,
+    Momentum,
+    Viscosity,
+    artificial_pressure_coefficient,
+    internal_energy,
+    pair_pressure_coefficient,
+    viscosity_Pi,
+)
+from .generic import XSPH, BodyForce, ContinuityDensity, SummationDensity, VelocityGradient
+from .pairsums import (
+    continuity_rate,
+    ipow,
+    pair_acceleration,
+    scatter,
+    scatter_tensor,
+    scatter_vec,
+    summation_density,
+    tensor_pair_acceleration,
+    velocity_gradient,
+    xsph_velocity,
+)
+
+for _m in pkgutil.iter_modules(__path__):
+    if not _m.name.startswith("_"):
+        importlib.import_module(f"{__name__}.{_m.name}")
+
+__all__ = ["STAGES", "MODEL_PROVIDES", "TERMS", "Context", "Term", "register", "producers",
+           "check_num", "get_term",
+           "SummationDensity", "ContinuityDensity", "EquationOfState", "Momentum", "Viscosity",
+           "BodyForce", "XSPH", "VelocityGradient",
+           "scatter", "scatter_vec", "scatter_tensor", "ipow", "summation_density",
+           "continuity_rate", "pair_acceleration", "tensor_pair_acceleration",
+           "velocity_gradient", "xsph_velocity", "pair_pressure_coefficient",
+           "artificial_pressure_coefficient", "viscosity_Pi", "internal_energy"]
+
+
+def get_term(name, **options) -> Term:
+    """Build a term by name, e.g. ``get_term("viscosity", alpha=1.0)``.
+
+    Examples
+    --------
+    >>> get_term("xsph").eps_x
+    0.5
+    >>> get_term("gravity")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown term 'gravity'; choose one of ['body_force', 'continuity_density', 'eos', 'momentum', 'summation_density', 'velocity_gradient', 'viscosity', 'xsph']
+    """
+    if name not in TERMS:
+        raise ValueError(f"unknown term {name!r}; choose one of {sorted(TERMS)}")
+    cls = TERMS[name]
+    fields = set(cls.__dataclass_fields__)
+    bad = sorted(set(options) - fields)
+    if bad:
+        raise ValueError(f"unknown option(s) {bad} for term {name!r}; options: {sorted(fields)}")
+    return cls(**options)

@@ -1,0 +1,119 @@
+"""Terms for any material: density (summation, continuity), body force, XSPH, ∇v.
+
+Thin adapters of the pure pair sums in :mod:`simulate.terms.pairsums` to the evaluation
+context.  References: Monaghan (2000) — continuity (3.2), body force in (2.1), XSPH
+(4.14), velocity gradient (4.10); Monaghan (1992) — summation density.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import Term, check_num, register
+from .pairsums import (
+    continuity_rate,
+    summation_density,
+    velocity_gradient,
+    xsph_velocity,
+)
+
+__all__ = ["SummationDensity", "ContinuityDensity", "BodyForce", "XSPH", "VelocityGradient"]
+
+
+@register
+@dataclass(frozen=True)
+class SummationDensity(Term):
+    """ρ_a from the kernel sum (replaces the state's density; nothing integrated)."""
+
+    stage = "density"
+    name = "summation_density"
+
+    def __call__(self, ctx):
+        s = ctx.state
+        rho = summation_density(s.m, ctx.W, ctx.kernel.W0(ctx.h), ctx.i, ctx.j)
+        ctx.rho = rho
+        ctx.derived["rho"] = rho
+
+
+@register
+@dataclass(frozen=True)
+class ContinuityDensity(Term):
+    """dρ_a/dt from the continuity equation (3.2)."""
+
+    stage = "density"
+    name = "continuity_density"
+    rates = ("rho",)
+
+    def __call__(self, ctx):
+        s = ctx.state
+        ctx.add_rate("rho", continuity_rate(s.m, ctx.vij_dot_gW, ctx.i, ctx.j,
+                                            m_i=ctx.m_i, m_j=ctx.m_j))
+
+
+@register
+@dataclass(frozen=True)
+class BodyForce(Term):
+    """Constant body force per unit mass g (2.1) on the particles of kinds ``on``; its
+    potential is E_g = −Σ_a m_a g·x_a (over those particles)."""
+
+    g: tuple = (0.0,)           # acceleration vector, length dim
+    stage = "body"
+    name = "body_force"
+    rates = ("v",)
+    potential = "E_g"
+    on_kind = "particles"
+
+    def __call__(self, ctx):
+        g = np.asarray(self.g, float)
+        if g.shape != (ctx.state.dim,):
+            raise ValueError(f"body force g={self.g!r} does not match dim {ctx.state.dim}")
+        mask = ctx.particle_mask(self.on)
+        a = np.broadcast_to(g, ctx.state.v.shape)
+        if mask is not None:
+            a = np.where(mask[:, None], a, 0.0)
+        ctx.add_rate("v", a)
+        m = ctx.state.m if mask is None else np.where(mask, ctx.state.m, 0.0)
+        ctx.deferred["E_g"] = lambda: float(-np.sum(m * (ctx.state.x @ g)))
+
+    def attrs(self):
+        out = {"body_force.g": np.asarray(self.g, float)}
+        if self.on is not None:
+            out["body_force.on"] = ",".join(self.on)
+        return out
+
+
+@register
+@dataclass(frozen=True)
+class XSPH(Term):
+    """Move particles with the XSPH velocity (4.14)."""
+
+    eps_x: float = 0.5          # XSPH coefficient (0.5 in eq. 4.14)
+    stage = "position"
+    name = "xsph"
+    rates = ("x",)
+
+    def __post_init__(self):
+        check_num("eps_x", self.eps_x, low=0)
+
+    def __call__(self, ctx):
+        s = ctx.state
+        ctx.rates["x"] = xsph_velocity(s.v, s.m, ctx.rho, ctx.W, ctx.i, ctx.j, eps_x=self.eps_x)
+
+
+@register
+@dataclass(frozen=True)
+class VelocityGradient(Term):
+    """The SPH velocity gradient (4.10), provided as ``grad_v`` (N, d, d), [a, k, l] =
+    (∂v^k/∂x^l)_a, over the kind pairs ``on``."""
+
+    stage = "field"
+    name = "velocity_gradient"
+    provides = ("grad_v",)
+    on_kind = "pairs"
+
+    def __call__(self, ctx):
+        s = ctx.state
+        mask = ctx.pair_mask(self.on)
+        gW = ctx.gW if mask is None else np.where(mask[None, :], ctx.gW, 0.0)
+        ctx.aux["grad_v"] = velocity_gradient(s.m, ctx.rho, s.v, gW, ctx.i, ctx.j)
