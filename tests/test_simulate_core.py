@@ -67,15 +67,22 @@ def test_momentum_conserved_to_round_off_with_every_pair_term():
     assert np.max(np.abs(ds.momentum.values)) < 1e-13 * p_scale
 
 
-@pytest.mark.parametrize("scene,kw", [
-    ("lattice_mode", dict(cells=6, mode="1", periods=0.1, steps_per_period=20)),
-    ("lattice_mode", dict(lattice="hexagonal", cells=8, mode="1,1", periods=0.1,
-                          steps_per_period=20)),
-    ("disk", dict(grid=10, steps=3)),
-    ("disk", dict(grid=10, steps=3, integrator="midpoint", density="summation", xsph=0.5)),
-    ("expansion_1d", dict(half_length=1.0, t_end=0.1)),
-    ("expansion_1d", dict(half_length=1.0, t_end=0.1, h_follows=False, density="summation")),
-])
+SMOKE_CASES = [(scene, kw) for scene in simulate.SCENES
+               for kw in simulate.get_scene(scene).SMOKE]
+
+
+def test_scenes_are_discovered_with_smoke_configurations():
+    """Every scene module is found (no list to keep) and has at least one smoke set."""
+    import pkgutil
+
+    import simulate.scenes as sc
+    files = {m.name for m in pkgutil.iter_modules(sc.__path__) if not m.name.startswith("_")}
+    assert set(simulate.SCENES) == files >= {"disk", "expansion_1d", "lattice_mode"}
+    for scene in simulate.SCENES:
+        assert len(simulate.get_scene(scene).SMOKE) >= 1
+
+
+@pytest.mark.parametrize("scene,kw", SMOKE_CASES)
 def test_every_scene_smoke(scene, kw, tmp_path):
     out = tmp_path / "run.nc"
     ds = simulate.run(scene, out=out, progress=False, **kw)
@@ -105,6 +112,11 @@ def test_command_line_round_trip(tmp_path, capsys):
     ("lattice_mode", dict(cells=3), "cells=3"),
     ("expansion_1d", dict(spacing=0.1), "spacing"),
     ("disk", dict(dt=1.0), "dt=1.0"),                  # above the CFL bound
+    # shared fields are checked by one rule in every scene
+    ("lattice_mode", dict(positive_term="no"), "positive_term.*'no'"),
+    ("disk", dict(integrator="euler"), "euler"),
+    ("expansion_1d", dict(kernel="box"), "box"),
+    ("expansion_1d", dict(rng_seed=-1), "rng_seed"),
 ])
 def test_bad_parameters_rejected(scene, kw, needle):
     with pytest.raises(ValueError, match=needle.replace("(", r"\(")):

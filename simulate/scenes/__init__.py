@@ -1,20 +1,69 @@
-"""The scenes: one module each with a frozen ``Params`` and ``build(params)``.
+"""The scenes: one module each with a frozen ``Params``, ``build(params)`` and ``SMOKE``.
 
-``build`` returns a :class:`Built`: the initial :class:`~simulate.state.State`,
-the :class:`~simulate.model.Model` (kernel + the terms the scene needs) and
-how to run it.  :func:`make_params` layers defaults → ``Params`` →
-overrides and rejects unknown keys.
+Scenes are found by discovery: every module of this package whose name does not start
+with ``_`` is a scene (:data:`SCENES`), so a new scene is one new file.  ``build``
+returns a :class:`Built`: the initial :class:`~simulate.state.State`, the
+:class:`~simulate.model.Model` (kernel + the groups and terms the scene needs) and how to
+run it.  ``SMOKE`` is a tuple of tiny parameter sets (a second or less each) that one
+test runs for every scene.  :func:`make_params` layers defaults → ``Params`` →
+overrides, rejects unknown keys and checks every shared field (:data:`SHARED`).
+
+Fields that several scenes have (``eps``, ``n``, ``kernel``, ``integrator``, ``dt``,
+``cfl``, ``seed`` …) are declared once, in :data:`SHARED` (help text and check), and
+used in a scene's ``Params`` as ``eps: float = shared("eps", 0.2)`` (the default is the
+scene's).
 """
 from __future__ import annotations
 
 import dataclasses
 import importlib
+import numbers
+import pkgutil
 from dataclasses import dataclass, field
 
-__all__ = ["SCENES", "Built", "get_scene", "make_params", "param", "check_positive",
-           "check_choice", "check_nonneg", "check_optional_positive"]
+import numpy as np
 
-SCENES = ("lattice_mode", "disk", "expansion_1d")
+__all__ = ["SCENES", "SHARED", "Built", "get_scene", "make_params", "param", "shared",
+           "check_shared", "check_positive", "check_choice", "check_nonneg",
+           "check_optional_positive", "check_positive_int"]
+
+
+def _discover():
+    return tuple(sorted(m.name for m in pkgutil.iter_modules(__path__)
+                        if not m.name.startswith("_")))
+
+
+#: Names of the scene modules of this package, found by discovery.
+SCENES = _discover()
+
+INTEGRATOR_HELP = ("leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) "
+                   "or midpoint")
+
+#: The Params fields several scenes share: name -> (help, check).  A check is
+#: "positive", "nonneg", "posint", "int", "bool", "kernel" or a tuple of choices.
+SHARED = {
+    "eps": ("artificial-pressure coefficient epsilon (2.8)", "nonneg"),
+    "n": ("artificial-pressure exponent n (2.4)", "nonneg"),
+    "positive_term": ("0.01 positive-pressure term (2.9)", "bool"),
+    "kernel": ("kernel name (dispersion.get_kernel)", "kernel"),
+    "h_over_dp": ("smoothing length h/dp", "positive"),
+    "rho0": ("reference density rho0", "positive"),
+    "c0": ("sound speed c0 at rho0 (length/time)", "positive"),
+    "gamma": ("Tait exponent gamma (2.2)", "positive"),
+    "alpha": ("viscosity alpha", "nonneg"),
+    "beta": ("viscosity beta", "nonneg"),
+    "density": ("continuity (3.2) or summation density", ("continuity", "summation")),
+    "xsph": ("XSPH coefficient (4.14); 0 = off", "nonneg"),
+    "integrator": (INTEGRATOR_HELP, ("leapfrog", "leapfrog1", "midpoint")),
+    "dt": ("fixed time step (time); 0 = CFL step", "nonneg"),
+    "cfl": ("Courant number of the CFL step (dt = 0)", "positive"),
+    "steps": ("number of steps", "posint"),
+    "t_end": ("end time (time)", "positive"),
+    "snapshots": ("number of snapshot intervals", "posint"),
+    "seed": ("random displacement amplitude (units of dp)", "nonneg"),
+    "rng_seed": ("random seed of the displacement", "int"),
+    "skin": ("Verlet skin (units of the search radius)", "nonneg"),
+}
 
 
 def param(default, help, *, type=None):
@@ -26,6 +75,21 @@ def param(default, help, *, type=None):
     if type is not None:
         meta["type"] = type
     return field(default=default, metadata=meta)
+
+
+def shared(name, default, help=None):
+    """A Params field declared in :data:`SHARED` (its help text and check), with this
+    scene's ``default`` (and optionally a more specific ``help``).
+
+    Examples
+    --------
+    >>> f = shared("eps", 0.2)
+    >>> f.default, f.metadata["help"]
+    (0.2, 'artificial-pressure coefficient epsilon (2.8)')
+    """
+    if name not in SHARED:
+        raise ValueError(f"{name!r} is not a shared field; shared: {sorted(SHARED)}")
+    return field(default=default, metadata={"help": help or SHARED[name][0], "shared": name})
 
 
 @dataclass(frozen=True)
@@ -55,38 +119,87 @@ def get_scene(name):
     >>> get_scene("box")
     Traceback (most recent call last):
     ...
-    ValueError: unknown scene 'box'; choose one of ('lattice_mode', 'disk', 'expansion_1d')
+    ValueError: unknown scene 'box'; choose one of ('disk', 'expansion_1d', 'lattice_mode')
     """
     if name not in SCENES:
         raise ValueError(f"unknown scene {name!r}; choose one of {SCENES}")
-    return importlib.import_module(f"{__name__}.{name}")
+    mod = importlib.import_module(f"{__name__}.{name}")
+    missing = [a for a in ("Params", "build", "SMOKE") if not hasattr(mod, a)]
+    if missing:
+        raise ValueError(f"scene module {mod.__name__} lacks {missing}")
+    return mod
 
 
 def make_params(scene, **overrides):
-    """``Params`` of a scene with overrides; unknown keys raise ValueError."""
+    """``Params`` of a scene with overrides; unknown keys and bad shared fields raise
+    ValueError."""
     mod = get_scene(scene) if isinstance(scene, str) else scene
     names = {f.name for f in dataclasses.fields(mod.Params)}
     bad = sorted(set(overrides) - names)
     if bad:
         raise ValueError(f"unknown parameter(s) {bad} for scene {mod.__name__.split('.')[-1]!r}; "
                          f"known: {sorted(names)}")
-    return dataclasses.replace(mod.Params(), **overrides)
+    p = dataclasses.replace(mod.Params(), **overrides)
+    check_shared(p)
+    return p
+
+
+def _is_number(v):
+    return not isinstance(v, bool) and isinstance(v, numbers.Real)
+
+
+def _is_int(v):
+    return not isinstance(v, bool) and isinstance(v, numbers.Integral)
+
+
+def check_shared(p):
+    """Check every field of ``p`` named in :data:`SHARED` by its rule (ValueError naming
+    the field and value)."""
+    for f in dataclasses.fields(p):
+        if f.name not in SHARED:
+            continue
+        rule = SHARED[f.name][1]
+        v = getattr(p, f.name)
+        if v is None and f.default is None:          # an optional field left unset
+            continue
+        if rule == "positive":
+            check_positive(p, f.name)
+        elif rule == "nonneg":
+            check_nonneg(p, f.name)
+        elif rule == "posint":
+            check_positive_int(p, f.name)
+        elif rule == "int":
+            if not _is_int(v) or v < 0:
+                raise ValueError(f"{f.name} must be a non-negative integer, got {v!r}")
+        elif rule == "bool":
+            if not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"{f.name} must be True or False, got {v!r}")
+        elif rule == "kernel":
+            import dispersion
+            dispersion.get_kernel(v)
+        else:
+            check_choice(p, f.name, rule)
 
 
 def check_positive(p, *names):
     for n in names:
         v = getattr(p, n)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 or v != v \
-                or v == float("inf"):
+        if not _is_number(v) or not v > 0 or v != v or v == float("inf"):
             raise ValueError(f"{n} must be a positive finite number, got {v!r}")
 
 
 def check_nonneg(p, *names):
     for n in names:
         v = getattr(p, n)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0 \
-                or v == float("inf"):
+        if not _is_number(v) or not v >= 0 or v == float("inf"):
             raise ValueError(f"{n} must be a finite number >= 0, got {v!r}")
+
+
+def check_positive_int(p, *names):
+    for n in names:
+        v = getattr(p, n)
+        if not _is_int(v) or v < 1:
+            raise ValueError(f"{n} must be a positive integer, got {v!r}")
 
 
 def check_optional_positive(p, *names):

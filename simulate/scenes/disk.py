@@ -25,49 +25,49 @@ from ..analysis import clumping_fraction
 from ..model import Model
 from ..state import State
 from ..terms import XSPH, ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
-from . import Built, check_choice, check_nonneg, check_positive, param
+from . import Built, check_positive, check_positive_int, check_shared, param, shared
 
-__all__ = ["Params", "build"]
+__all__ = ["Params", "SMOKE", "build", "validate"]
 
 
 @dataclass(frozen=True)
 class Params:
     """Parameters of the disk (defaults: the paper's, plus stated choices)."""
 
-    eps: float = param(0.2, "artificial-pressure coefficient epsilon (2.8)")
-    n: float = param(4.0, "artificial-pressure exponent n (2.4)")
+    eps: float = shared("eps", 0.2)
+    n: float = shared("n", 4.0)
     rho_ratio: float = param(0.98, "initial density rho_bar/rho0 (text 0.98, caption 0.95)")
-    rho0: float = param(1.0, "reference density rho0 (mass/area)")
-    c0: float = param(1.0, "sound speed c0 at rho0 (length/time)")
-    gamma: float = param(7.0, "Tait exponent gamma (2.2)")
+    rho0: float = shared("rho0", 1.0, "reference density rho0 (mass/area)")
+    c0: float = shared("c0", 1.0)
+    gamma: float = shared("gamma", 7.0)
     radius: float = param(0.1, "disk radius R (length)")
     grid: int = param(50, "grid points per side of the square [-R, R]^2")
-    h_over_dp: float = param(1.3, "smoothing length h/dp")
-    alpha: float = param(0.01, "viscosity alpha")
-    beta: float = param(0.02, "viscosity beta")
-    positive_term: bool = param(True, "0.01 positive-pressure term (2.9)")
-    density: str = param("continuity", "continuity (3.2) or summation density")
-    xsph: float = param(0.0, "XSPH coefficient (4.14); 0 = off")
-    kernel: str = param("cubic_spline", "kernel name (dispersion.get_kernel)")
-    integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
-    dt: float = param(1e-3, "fixed time step (time); 0 = CFL step")
-    cfl: float = param(0.2, "Courant number when dt = 0")
-    steps: int = param(1000, "number of steps")
-    snapshots: int = param(10, "number of snapshot intervals")
-    seed: float = param(1e-6, "random displacement amplitude (units of dp)")
-    rng_seed: int = param(0, "random seed of the displacement")
-    skin: float = param(0.1, "Verlet skin (units of the search radius)")
+    h_over_dp: float = shared("h_over_dp", 1.3)
+    alpha: float = shared("alpha", 0.01)
+    beta: float = shared("beta", 0.02)
+    positive_term: bool = shared("positive_term", True)
+    density: str = shared("density", "continuity")
+    xsph: float = shared("xsph", 0.0)
+    kernel: str = shared("kernel", "cubic_spline")
+    integrator: str = shared("integrator", "leapfrog")
+    dt: float = shared("dt", 1e-3)
+    cfl: float = shared("cfl", 0.2)
+    steps: int = shared("steps", 1000)
+    snapshots: int = shared("snapshots", 10)
+    seed: float = shared("seed", 1e-6)
+    rng_seed: int = shared("rng_seed", 0)
+    skin: float = shared("skin", 0.1)
+
+
+#: Tiny configurations run by the scene smoke test (tests/test_simulate_core.py).
+SMOKE = (dict(grid=10, steps=3),
+         dict(grid=10, steps=3, integrator="midpoint", density="summation", xsph=0.5))
 
 
 def validate(p: Params):
-    check_positive(p, "rho_ratio", "rho0", "c0", "gamma", "radius", "h_over_dp", "cfl")
-    check_nonneg(p, "eps", "n", "alpha", "beta", "xsph", "dt", "seed", "skin")
-    check_choice(p, "density", ("continuity", "summation"))
-    check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
-    for name in ("grid", "steps", "snapshots"):
-        v = getattr(p, name)
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-            raise ValueError(f"{name} must be a positive integer, got {v!r}")
+    check_shared(p)
+    check_positive(p, "rho_ratio", "radius")
+    check_positive_int(p, "grid")
     if p.grid < 4:
         raise ValueError(f"grid={p.grid!r} is too small (>= 4)")
 

@@ -29,37 +29,42 @@ import numpy as np
 from ..model import Model
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
-from . import Built, check_choice, check_nonneg, check_positive, param
+from . import Built, check_nonneg, check_positive, check_shared, param, shared
 
-__all__ = ["Params", "build", "exact_zeta", "exact_rho", "exact_pressure"]
+__all__ = ["Params", "SMOKE", "build", "validate", "exact_zeta", "exact_rho", "exact_pressure"]
 
 
 @dataclass(frozen=True)
 class Params:
     """Parameters of the 1D expansion (defaults: the paper's values)."""
 
-    eps: float = param(0.2, "artificial-pressure coefficient epsilon (2.8)")
-    n: float = param(4.0, "artificial-pressure exponent n (2.4)")
-    rho0: float = param(10.0, "reference and initial density rho0 (mass/length)")
-    c0: float = param(1.0, "sound speed c0 of the linear EOS (4.1) (length/time)")
+    eps: float = shared("eps", 0.2)
+    n: float = shared("n", 4.0)
+    rho0: float = shared("rho0", 10.0, "reference and initial density rho0 (mass/length)")
+    c0: float = shared("c0", 1.0, "sound speed c0 of the linear EOS (4.1) (length/time)")
     zeta0: float = param(1.0, "initial velocity gradient zeta0 (1/time)")
     dp: float = param(0.1, "initial particle spacing (length)")
-    h_over_dp: float = param(1.5, "smoothing length h/dp")
+    h_over_dp: float = shared("h_over_dp", 1.5)
     half_length: float = param(10.0, "particles fill -L < x < L, L in length units")
-    alpha: float = param(1.0, "viscosity alpha")
-    beta: float = param(0.0, "viscosity beta")
+    alpha: float = shared("alpha", 1.0)
+    beta: float = shared("beta", 0.0)
     visc_always_on: bool = param(True, "viscosity on for receding pairs too (paper: yes)")
-    positive_term: bool = param(True, "0.01 positive-pressure term (2.9)")
+    positive_term: bool = shared("positive_term", True)
     h_follows: bool = param(True, "h = (h/dp) m/rho follows the expansion (else fixed)")
-    density: str = param("continuity", "continuity (3.2) or summation density")
-    kernel: str = param("cubic_spline", "kernel name (dispersion.get_kernel)")
-    integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
-    dt: float = param(0.0, "fixed time step (time); 0 = CFL step")
-    cfl: float = param(0.2, "Courant number of the CFL step")
-    t_end: float = param(6.0, "end time (time)")
+    density: str = shared("density", "continuity")
+    kernel: str = shared("kernel", "cubic_spline")
+    integrator: str = shared("integrator", "leapfrog")
+    dt: float = shared("dt", 0.0)
+    cfl: float = shared("cfl", 0.2)
+    t_end: float = shared("t_end", 6.0)
     snapshot_dt: float = param(0.1, "interval between snapshots (time); 2.26, 2.94 added")
-    seed: float = param(1e-6, "random displacement amplitude (units of dp)")
-    rng_seed: int = param(0, "random seed of the displacement")
+    seed: float = shared("seed", 1e-6)
+    rng_seed: int = shared("rng_seed", 0)
+
+
+#: Tiny configurations run by the scene smoke test (tests/test_simulate_core.py).
+SMOKE = (dict(half_length=1.0, t_end=0.1),
+         dict(half_length=1.0, t_end=0.1, h_follows=False, density="summation"))
 
 
 def exact_zeta(t, zeta0=1.0):
@@ -79,11 +84,12 @@ def exact_pressure(t, rho0=10.0, zeta0=1.0, c0=1.0):
 
 
 def validate(p: Params):
-    check_positive(p, "rho0", "c0", "dp", "h_over_dp", "half_length", "cfl", "t_end",
-                   "snapshot_dt")
-    check_nonneg(p, "eps", "n", "alpha", "beta", "dt", "seed", "zeta0")
-    check_choice(p, "density", ("continuity", "summation"))
-    check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
+    check_shared(p)
+    check_positive(p, "dp", "half_length", "snapshot_dt")
+    check_nonneg(p, "zeta0")
+    for name in ("visc_always_on", "h_follows"):
+        if not isinstance(getattr(p, name), (bool, np.bool_)):
+            raise ValueError(f"{name} must be True or False, got {getattr(p, name)!r}")
     if p.h_over_dp <= 1.0 / 2.0:
         raise ValueError(f"h_over_dp={p.h_over_dp!r} leaves W(dp) = 0 for a 2h-support kernel")
     if 2 * p.half_length / p.dp < 4:

@@ -72,7 +72,7 @@ from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity
 from . import Built, check_choice, check_nonneg, check_optional_positive, check_positive, param
 
-__all__ = ["NullModeError", "Params", "RunCappedWarning", "branch_index", "build",
+__all__ = ["NullModeError", "Params", "RunCappedWarning", "SMOKE", "branch_index", "build",
            "commensurate_kvectors", "is_null_mode", "lattice_extremes", "lattice_positions",
            "min_cells", "parse_mode", "plan", "plan_run", "predictions", "wavevector"]
 
@@ -126,6 +126,11 @@ class Params:
     density: str = param("summation", "summation or continuity (3.2)")
     integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
     snapshots: int = param(4, "number of snapshot intervals")
+
+
+#: Tiny configurations run by the scene smoke test (tests/test_simulate_core.py).
+SMOKE = (dict(cells=6, mode="1", periods=0.1, steps_per_period=20),
+         dict(lattice="hexagonal", cells=8, mode="1,1", periods=0.1, steps_per_period=20))
 
 
 def parse_mode(mode, dim):
