@@ -20,13 +20,22 @@ for the GIL.)
 """
 from __future__ import annotations
 
+import argparse
+import json
 import os
+import subprocess
+import sys
 import time
 
 import numpy as np
 
 import simulate
 from simulate.neighbours import find_pairs
+
+CASES = (("disk", dict(eps=0.2)), ("disk", dict(eps=0.0)),
+         ("disk", dict(eps=0.2, integrator="leapfrog1")),
+         ("expansion_1d", dict(eps=0.2)),
+         ("expansion_1d", dict(eps=0.2, integrator="leapfrog1")))
 
 
 def _time_run(scene, repeat=1, **kw):
@@ -48,7 +57,54 @@ def _pairs_per_eval(ds, scene, **kw):
     return ctx.i.size
 
 
-def main():
+def _worker(k):
+    """Time case ``k`` once (after a warm-up run) in this process; print JSON."""
+    scene, kw = CASES[k]
+    ds, t, cpu = _time_run(scene, **kw)
+    print(json.dumps({"wall": t, "cpu": cpu, "steps": int(ds.attrs["steps_done"]),
+                      "N": int(ds.sizes["particle"])}))
+
+
+def ab(ref_src, repeat=3):
+    """Before/after in one run: each case timed ``repeat`` times in fresh processes,
+    alternating the reference tree ``ref_src`` (on PYTHONPATH) and this tree; best of each."""
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    me = os.path.abspath(__file__)
+    print(f"before: {ref_src}\nafter:  {here}\n(best of {repeat}, alternating)")
+    print(f"{'scene':14s} {'opts':28s} {'N':>5s} {'steps':>5s} {'before s':>8s} {'after s':>8s} "
+          f"{'after/before':>12s} {'cpu ratio':>9s} {'p-steps/s before':>16s} {'after':>9s}")
+    for k, (scene, kw) in enumerate(CASES):
+        best = {"before": np.inf, "after": np.inf}
+        cpu = {"before": np.inf, "after": np.inf}
+        info = None
+        for _ in range(repeat):
+            for which, path in (("before", ref_src), ("after", here)):
+                env = dict(os.environ, PYTHONPATH=path)
+                out = subprocess.run([sys.executable, me, "--worker", str(k)], env=env,
+                                     capture_output=True, text=True, check=True, cwd=path)
+                r = json.loads(out.stdout.strip().splitlines()[-1])
+                best[which] = min(best[which], r["wall"])
+                cpu[which] = min(cpu[which], r["cpu"])
+                info = r
+        opts = ",".join(f"{a}={b}" for a, b in kw.items())
+        ps = info["N"] * info["steps"]
+        print(f"{scene:14s} {opts:28s} {info['N']:5d} {info['steps']:5d} {best['before']:8.2f} "
+              f"{best['after']:8.2f} {best['after'] / best['before']:12.3f} "
+              f"{cpu['after'] / cpu['before']:9.3f} {ps / best['before']:16.3g} "
+              f"{ps / best['after']:9.3g}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ab", metavar="SRC", help="before/after table against the source tree "
+                    "SRC (e.g. a `git archive` of main in /tmp)")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--worker", type=int, help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.worker is not None:
+        return _worker(a.worker)
+    if a.ab:
+        return ab(a.ab, a.repeat)
     cores = os.cpu_count()
     try:
         load = os.getloadavg()[0]
@@ -56,10 +112,7 @@ def main():
         load = float("nan")
     print(f"machine: {cores} cores (load average {load:.2f} at start)")
     rows = []
-    for scene, kw in (("disk", dict(eps=0.2)), ("disk", dict(eps=0.0)),
-                      ("disk", dict(eps=0.2, integrator="leapfrog1")),
-                      ("expansion_1d", dict(eps=0.2)),
-                      ("expansion_1d", dict(eps=0.2, integrator="leapfrog1"))):
+    for scene, kw in CASES:
         ds, t, cpu = _time_run(scene, **kw)
         steps = int(ds.attrs["steps_done"])
         N = ds.sizes["particle"]
