@@ -9,7 +9,9 @@ The pair term added to P_a/ρ_a² + P_b/ρ_b² in the momentum equation (2.4) is
 
 The solver calls :func:`indexed_pair_R` (particle arrays and pair indices, the
 per-particle parts computed once); both it and :func:`pair_R` go through one pair rule,
-:func:`_pair_rule`.  The dispersion engine
+:func:`_pair_rule`.  Its one-pair form :func:`pair_rule` is what the solver's compiled
+pair loops call (numba compiles this same function; a doctest checks it against
+:func:`_pair_rule` on every branch).  The dispersion engine
 calls :func:`linearised_R` for the uniform state, which gives R̄ and
 κ = ∂R_ab/∂ρ_b (the response of R to one particle's density).
 """
@@ -17,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["POSITIVE_COEFF", "particle_R", "pair_R", "indexed_pair_R", "linearised_R"]
+__all__ = ["POSITIVE_COEFF", "particle_R", "pair_R", "pair_rule", "indexed_pair_R",
+           "linearised_R"]
 
 #: Coefficient of the small positive-pressure term, eq. (2.9).
 POSITIVE_COEFF = 0.01
@@ -62,6 +65,23 @@ def _pair_rule(R_a, R_b, both_positive, A_sum, positive_term):
     if positive_term:
         R = np.where(both_positive, POSITIVE_COEFF * A_sum(), R)
     return R
+
+
+def pair_rule(R_a, R_b, both_positive, A_sum, positive_term):
+    """:func:`_pair_rule` for one pair (plain Python on floats, so that numba can compile
+    it into the solver's pair loops): R_a + R_b (2.7), or 0.01 (P_a/ρ_a² + P_b/ρ_b²) =
+    0.01 ``A_sum`` where both pressures are positive and ``positive_term`` (2.9).
+
+    Examples
+    --------
+    >>> Ra, Rb, pos, A = np.array([0.3, 0.0]), np.array([0.1, 0.0]), np.array([False, True]), np.array([0.0, 2.0])
+    >>> all(pair_rule(Ra[k], Rb[k], pos[k], A[k], pt) == _pair_rule(Ra, Rb, pos, lambda: A, pt)[k]
+    ...     for k in range(2) for pt in (True, False))
+    True
+    """
+    if positive_term and both_positive:
+        return POSITIVE_COEFF * A_sum
+    return R_a + R_b
 
 
 def indexed_pair_R(P, rho, i, j, eps, *, positive_term=True, A_pair=None):

@@ -35,6 +35,8 @@ def build_parser(scene):
                        help=f"{f.metadata.get('help', '')} (default: {f.default!r})")
     p.add_argument("--out", default=None, help="netCDF output file (written atomically)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--threads", type=int, default=None,
+                   help="threads of the compiled pair loops (default: every core)")
     return p
 
 
@@ -50,9 +52,9 @@ def main(argv=None):
         return 2
     ns = build_parser(scene).parse_args(argv[1:])
     args = vars(ns)
-    out, quiet = args.pop("out"), args.pop("quiet")
+    out, quiet, nthreads = args.pop("out"), args.pop("quiet"), args.pop("threads")
     try:
-        ds = run(scene, out=out, progress=not quiet, **args)
+        ds = run(scene, out=out, progress=not quiet, threads=nthreads, **args)
     except SimulationError as err:
         print(f"stopped: {err}" + (f" (last good state saved to {out})" if out else ""),
               file=sys.stderr)

@@ -23,18 +23,21 @@ def write_netcdf(ds: xr.Dataset, path) -> None:
     atomic_to_netcdf(ds, path)
 
 
-def run(scene, *, out=None, progress=True, **params) -> xr.Dataset:
+def run(scene, *, out=None, progress=True, threads=None, **params) -> xr.Dataset:
     """Run a scene with parameter overrides; return (and optionally save) its Dataset.
 
     Parameters
     ----------
     scene : str
-        ``lattice_mode``, ``disk`` or ``expansion_1d``.
+        A scene name (:data:`simulate.scenes.SCENES`: ``disk``, ``expansion_1d``,
+        ``lattice_mode`` …).
     out : path, optional
         netCDF file to write (atomically); on a stopped run the partial Dataset is
         written before :class:`SimulationError` is raised.
     progress : bool
-        Progress bar on stderr.
+        Progress bar on stderr (only when stderr is a terminal).
+    threads : int, optional
+        Threads of the compiled pair loops (default: every core).
     **params
         Fields of the scene's ``Params``; unknown names raise ValueError.
 
@@ -50,7 +53,7 @@ def run(scene, *, out=None, progress=True, **params) -> xr.Dataset:
     attrs = {"scene": scene, **params_attrs(p), **built.attrs}
     try:
         ds = integrate(built.model, built.state, diagnostics=built.diagnostics,
-                       progress=progress, label=scene, **built.run)
+                       progress=progress, label=scene, threads=threads, **built.run)
     except SimulationError as err:
         ds = err.dataset
         ds.attrs.update(attrs)

@@ -16,19 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import ops as compiled_ops
 from .constraints import Constraint
 from .kernel_eval import PairKernel
-from .neighbours import VerletList
+from .neighbours import DEFAULT_BACKEND, VerletList
 from .smoothing import get_smoothing
-from .terms import (
-    MODEL_PROVIDES,
-    STAGES,
-    Context,
-    Term,
-    pair_acceleration,
-    producers,
-    tensor_pair_acceleration,
-)
+from .terms import MODEL_PROVIDES, STAGES, Context, Term, producers
 
 __all__ = ["Model", "search_radius"]
 
@@ -84,7 +77,8 @@ class Model:
     skin : float
         Verlet-list skin as a fraction of the kernel support κ h_max (0: search every
         evaluation); the search radius is :func:`search_radius`.
-    backend : {"kdtree", "cells"}
+    backend : {"cells", "kdtree"}
+        Neighbour search (:mod:`simulate.neighbours`).
     smoothing : str or SmoothingRule, optional
         ``"fixed"``, ``"variable"`` or a :class:`~simulate.smoothing.SmoothingRule`
         (default from ``h_factor``).
@@ -96,6 +90,9 @@ class Model:
         from the pair list, for every term.
     constraints : tuple of Constraint
         Applied by the integrators to every new state (:mod:`simulate.constraints`).
+    ops : module, optional
+        The operations the model and terms call (default :mod:`simulate.ops`, compiled);
+        the tests pass the numpy oracle.
 
     Examples
     --------
@@ -111,12 +108,14 @@ class Model:
     terms: tuple
     h_factor: float | None = None
     skin: float = 0.0
-    backend: str = "kdtree"
+    backend: str = DEFAULT_BACKEND
     smoothing: object = None
     kinds: tuple = ("fluid",)
     no_pairs: tuple = ()
     constraints: tuple = ()
-    _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
+    ops: object = field(default=None, compare=False)
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False,
+                         hash=False)
 
     def __post_init__(self):
         object.__setattr__(self, "terms", tuple(self.terms))
@@ -146,6 +145,7 @@ class Model:
                 raise ValueError(f"{c!r} is not a constraint (see simulate.constraints)")
             c.check(self)
         self._cache["smoothing"] = rule
+        self._cache["ops"] = compiled_ops if self.ops is None else self.ops
         self._cache["kernel"] = PairKernel(self.kernel, dim=self.dim)
         self._cache["verlet"] = None
         self._cache["kept"] = None
@@ -246,7 +246,8 @@ class Model:
         vl = self._cache["verlet"]
         if vl is None:
             # searches at radius + skin × radius = search_radius(radius, self.skin)
-            vl = VerletList(skin=self.skin * radius, backend=self.backend)
+            vl = VerletList(skin=self.skin * radius, backend=self.backend,
+                            search=self._cache["ops"].find_pairs)
             self._cache["verlet"] = vl
         i, j = vl.pairs(x, radius, box=box)
         if not self.no_pairs:
@@ -266,6 +267,7 @@ class Model:
 
     def rates(self, state) -> Context:
         """Evaluate every term at ``state``; returns the filled Context."""
+        ops = self._cache["ops"]
         pk = self.pair_kernel
         h = self.smoothing_length(state)
         x = state.x
@@ -273,25 +275,16 @@ class Model:
         uniform = bool(h.min() == h.max())
         radius = pk.radius * float(h.max())
         i, j = self.pairs(x, radius, state.box, kind)
-        xt = np.ascontiguousarray(x.T)                  # (d, N): contiguous gathers
-        dx = np.take(xt, i, axis=1) - np.take(xt, j, axis=1)     # np.take: ~10x fancy idx
-        if state.box is not None:
-            box = np.asarray(state.box, float)[:, None]
-            dx -= box * np.round(dx / box)
-        r2 = np.einsum("kp,kp->p", dx, dx)
-        # pairs of the Verlet skin beyond the support stay: W = dW = 0 there
-        hp = np.full(i.shape, h[0]) if uniform else 0.5 * (np.take(h, i) + np.take(h, j))
-        r = np.sqrt(r2)
-        W, dW = pk(r, h[0] if uniform else hp)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            gW = dx * np.where(r > 0, dW / r, 0.0)
-        ctx = Context(state=state, i=i, j=j, dx=dx, r=r, W=W, dW=dW, gW=gW, h=h, h_pair=hp,
-                      kernel=pk, rho=state.rho, uniform_h=uniform, kind=kind, kinds=self.kinds)
-        ctx.aux["r_min"] = float(np.min(r, initial=np.inf))
-        m = state.m
-        if m.size and m.min() == m.max():
-            # equal masses: the scalar gives the same products as the gathered array
-            ctx.aux["m_i"] = ctx.aux["m_j"] = m[0]
+        box = self._cache.get("box")
+        if box is None or box[0] is not state.box:
+            box = (state.box, np.zeros(self.dim) if state.box is None
+                   else np.asarray(state.box, float))
+            self._cache["box"] = box
+        # pairs of the Verlet skin beyond the support stay: W = F = 0 there
+        W, F, r_min = ops.pair_geometry(pk, x, box[1], i, j, h, uniform)
+        ctx = Context(state=state, i=i, j=j, W=W, F=F, h=h, kernel=pk, rho=state.rho,
+                      box=box[1], ops=ops, uniform_h=uniform, kind=kind, kinds=self.kinds)
+        ctx.aux["r_min"] = float(r_min)
         self.smoothing_rule.finish(ctx)
         applied = False
         for t in self._cache["ordered"]:
@@ -307,14 +300,36 @@ class Model:
                 ctx.rates.setdefault(p, state.fields[vel])
         return ctx
 
-    @staticmethod
-    def _apply_pairs(ctx):
-        if ctx.pair_coef is not None:
-            ctx.add_rate("v", pair_acceleration(ctx.state.m, ctx.pair_coef, ctx.gW, ctx.i, ctx.j,
-                                                m_i=ctx.m_i, m_j=ctx.m_j))
-        elif ctx.pair_tensor is None:
-            ctx.add_rate("v", np.zeros_like(ctx.state.v))
-        if ctx.pair_tensor is not None:
-            ctx.add_rate("v", tensor_pair_acceleration(ctx.state.m, ctx.pair_tensor, ctx.gW,
-                                                       ctx.i, ctx.j))
+    def _apply_pairs(self, ctx):
+        """The pair pass (:func:`simulate.terms.pairpass.pair_pass`): scalar channel with the
+        fluid sources, tensor channel, continuity rate (if asked for) and the rates of work
+        of the declared pair forces, in one loop over the pairs."""
+        ops, s = ctx.ops, ctx.state
+        div = ctx._masks.pop("continuity", False)
+        works = ctx._masks.pop("pair_works", {})
+        src = ctx._masks.pop("sources", {})
+        out = ops.pair_pass(s.m, s.x, s.v, ctx.box, ctx.i, ctx.j, ctx.W, ctx.F,
+                            coef=ctx.pair_coef, T=ctx.pair_tensor, div=div,
+                            works=np.stack(list(works.values())) if works else None,
+                            kind=self._kind_codes(ctx.kind), pressure=src.get("pressure"),
+                            viscosity=src.get("viscosity"))
+        ctx.add_rate("v", out["acc"])
+        if div:
+            ctx.add_rate("rho", out["drho"])
+        for name, value in zip(works, out["works"]):
+            ctx.aux[name] = float(value)
+        for key in ("E_ap", "P_ap", "P_visc", "mu_max"):
+            if key in out:
+                ctx.aux[key] = out[key]
         ctx.aux["accel"] = ctx.rates["v"]
+        ctx._masks["pair_pass"] = out
+
+    def _kind_codes(self, kind):
+        """The state's kind field as np.intp (converted once per distinct array)."""
+        if kind is None:
+            return None
+        kc = self._cache.get("kind")
+        if kc is None or kc[0] is not kind:
+            kc = (kind, np.ascontiguousarray(kind, dtype=np.intp))
+            self._cache["kind"] = kc
+        return kc[1]

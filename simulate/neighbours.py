@@ -1,28 +1,31 @@
 """Neighbour search: i<j pair index arrays within a radius, open or periodic boxes.
 
-Two interchangeable back-ends return the same pairs:
+Two interchangeable back-ends return the same pairs, sorted by i (then j for
+``kdtree``), which keeps the compiled pair loops' memory access local:
 
+* ``cells`` — a compiled cell list (numba): particles binned into cells of at least the
+  search radius, each particle scanning the 3^d neighbouring cells for partners b > a
+  (periodic axes with fewer than three cells are one cell wide, so no pair is found
+  twice); two passes (count, fill), parallel over particles;
 * ``kdtree`` — :class:`scipy.spatial.cKDTree` ``query_pairs`` (``boxsize`` for
-  periodic boxes);
-* ``cells`` — a vectorised numpy cell list (sort by cell, half stencil, pair
-  blocks built with ``np.repeat``).
+  periodic boxes), then sorted.
 
-Measured with ``benchmarks/bench_simulate.py`` on this 2-core machine (load
-≈ 2 from other jobs; 2D, radius 2.6, one particle per unit area): 2 000
-particles, ~20 000 pairs: kdtree 1.5 ms (periodic 2.4 ms), cells 7.0 ms
-(8.3 ms); 40 000 particles: kdtree 38 ms (47 ms), cells 138 ms (170 ms).
-``kdtree`` is the default; with the Verlet skin the disk searches 40–84 times
-in 1 000 steps.  :class:`VerletList` adds a skin so that the search
-is repeated only when some particle has moved more than half the skin.
+Timings (``python -m benchmarks.bench_simulate``) are in the README's Speed section;
+:class:`VerletList` adds a skin so that the search is repeated only when some particle
+has moved more than half the skin.
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["find_pairs", "minimum_image", "VerletList", "BACKENDS"]
+from .parallel import chunks, jit, pjit
 
-BACKENDS = ("kdtree", "cells")
+__all__ = ["find_pairs", "minimum_image", "VerletList", "BACKENDS", "DEFAULT_BACKEND"]
+
+BACKENDS = ("cells", "kdtree")
+DEFAULT_BACKEND = "cells"
 
 
 def minimum_image(dx, box):
@@ -61,56 +64,132 @@ def _kdtree(x, radius, box):
         return np.zeros(0, np.intp), np.zeros(0, np.intp)
     i, j = p[:, 0].astype(np.intp), p[:, 1].astype(np.intp)
     swap = i > j
-    return np.where(swap, j, i), np.where(swap, i, j)
+    i, j = np.where(swap, j, i), np.where(swap, i, j)
+    order = np.lexsort((j, i))
+    return i[order], j[order]
+
+
+@jit
+def _bin(x, box, lo, size, ncell):
+    """Cell of every particle (flat index), particles sorted by cell, cell starts."""
+    n, d = x.shape
+    flat = np.empty(n, np.int64)
+    stride = 1
+    cc = np.zeros(n, np.int64)
+    for k in range(d):
+        for a in range(n):
+            xk = x[a, k]
+            if box[k] > 0:
+                xk = xk - box[k] * np.floor(xk / box[k])
+            c = int((xk - lo[k]) // size[k])
+            c = min(max(c, 0), ncell[k] - 1)
+            cc[a] += c * stride
+        stride *= ncell[k]
+    flat[:] = cc
+    counts = np.zeros(stride + 1, np.int64)
+    for a in range(n):
+        counts[flat[a] + 1] += 1
+    for c in range(stride):
+        counts[c + 1] += counts[c]
+    order = np.empty(n, np.int64)
+    fill = counts[:-1].copy()
+    for a in range(n):
+        order[fill[flat[a]]] = a
+        fill[flat[a]] += 1
+    return flat, order, counts
+
+
+@jit
+def _scan(a, x, box, radius2, ncell, flat, order, start, out_j, pos, count_only):
+    """Partners b > a of particle a in the 3^d cells around it; returns their number
+    (and writes them to out_j[pos:] unless ``count_only``)."""
+    d = x.shape[1]
+    rest = flat[a]
+    c0 = rest % ncell[0]
+    rest //= ncell[0]
+    c1 = rest % ncell[1] if d > 1 else 0
+    rest = rest // ncell[1] if d > 1 else rest
+    c2 = rest % ncell[2] if d > 2 else 0
+    found = 0
+    for t in range(3**d):
+        cell = 0
+        stride = 1
+        ok = True
+        tt = t
+        for k in range(d):
+            off = tt % 3 - 1
+            tt //= 3
+            ck = (c0 if k == 0 else (c1 if k == 1 else c2)) + off
+            if box[k] > 0 and ncell[k] >= 3:
+                ck = ck % ncell[k]
+            elif box[k] > 0:                        # periodic, one cell wide: offset 0 only
+                if off != 0:
+                    ok = False
+                    break
+            elif ck < 0 or ck >= ncell[k]:
+                ok = False
+                break
+            cell += ck * stride
+            stride *= ncell[k]
+        if not ok:
+            continue
+        for q in range(start[cell], start[cell + 1]):
+            b = order[q]
+            if b <= a:
+                continue
+            r2 = 0.0
+            for k in range(d):
+                dxk = x[a, k] - x[b, k]
+                if box[k] > 0:
+                    dxk -= box[k] * np.round(dxk / box[k])
+                r2 += dxk * dxk
+            if r2 < radius2:
+                if not count_only:
+                    out_j[pos + found] = b
+                found += 1
+    return found
+
+
+@pjit
+def _cell_pairs(x, box, radius, lo, size, ncell):
+    n = x.shape[0]
+    flat, order, start = _bin(x, box, lo, size, ncell)
+    r2 = radius * radius
+    cnt = np.zeros(n + 1, np.int64)
+    dummy = np.empty(0, np.int64)
+    for a in numba.prange(n):
+        cnt[a + 1] = _scan(a, x, box, r2, ncell, flat, order, start, dummy, 0, True)
+    for a in range(n):
+        cnt[a + 1] += cnt[a]
+    i = np.empty(cnt[n], np.int64)
+    j = np.empty(cnt[n], np.int64)
+    for a in numba.prange(n):
+        _scan(a, x, box, r2, ncell, flat, order, start, j, cnt[a], False)
+        for p in range(cnt[a], cnt[a + 1]):
+            i[p] = a
+    return i, j
 
 
 def _cells(x, radius, box):
     n, d = x.shape
     if box is not None:
-        xw = np.mod(x, box)
-        ncell = np.maximum((box // radius).astype(int), 1)
+        ncell = np.maximum((box // radius).astype(np.int64), 1)
+        ncell = np.where(ncell < 3, 1, ncell)           # < 3 cells: one cell, no double count
         size = box / ncell
         lo = np.zeros(d)
+        boxa = np.asarray(box, float)
     else:
-        lo = x.min(axis=0)
-        ncell = np.maximum(((x.max(axis=0) - lo) // radius).astype(int) + 1, 1)
-        size = np.full(d, radius)
-        xw = x
-    c = np.minimum(((xw - lo) // size).astype(np.intp), ncell - 1)
-    strides = np.cumprod(np.r_[1, ncell[:-1]])
-    flat = c @ strides
-    order = np.argsort(flat, kind="stable")
-    counts = np.bincount(flat, minlength=int(np.prod(ncell)))
-    start = np.r_[0, np.cumsum(counts)[:-1]]
-    ii, jj = [], []
-    # full stencil (3^d neighbouring cells); keep i<j afterwards
-    stencil = np.stack(np.meshgrid(*([np.arange(-1, 2)] * d), indexing="ij"), -1).reshape(-1, d)
-    for off in stencil:                                # at most 27 vectorised passes
-        cn = c + off
-        if box is not None:
-            cn = np.mod(cn, ncell)
-            valid = np.ones(n, bool)
-        else:
-            valid = np.all((cn >= 0) & (cn < ncell), axis=1)
-        cf = np.where(valid, np.clip(cn, 0, ncell - 1) @ strides, 0)
-        cnt = np.where(valid, counts[cf], 0)
-        a = np.repeat(np.arange(n), cnt)
-        base = np.repeat(start[cf] - np.r_[0, np.cumsum(cnt)[:-1]], cnt)
-        b = order[np.arange(cnt.sum()) + base]
-        keep = a < b
-        ii.append(a[keep])
-        jj.append(b[keep])
-    i = np.concatenate(ii)
-    j = np.concatenate(jj)
-    if box is not None and np.any(ncell < 3):
-        key = np.unique(i * n + j)                     # small boxes revisit cells
-        i, j = key // n, key % n
-    dx = minimum_image(x[i] - x[j], box)
-    keep = np.einsum("ij,ij->i", dx, dx) < radius**2
-    return i[keep], j[keep]
+        lo = x.min(axis=0) if n else np.zeros(d)
+        ncell = np.maximum(((x.max(axis=0) - lo) // radius).astype(np.int64) + 1, 1) if n \
+            else np.ones(d, np.int64)
+        size = np.full(d, float(radius))
+        boxa = np.zeros(d)
+    chunks(8 * n)                                   # threads of the prange over particles
+    return _cell_pairs(np.ascontiguousarray(x, dtype=float), boxa, float(radius), lo,
+                       size.astype(float), ncell)
 
 
-def find_pairs(x, radius, *, box=None, backend="kdtree"):
+def find_pairs(x, radius, *, box=None, backend=DEFAULT_BACKEND):
     """All pairs (i, j), i < j, with minimum-image distance below ``radius``.
 
     Parameters
@@ -121,11 +200,11 @@ def find_pairs(x, radius, *, box=None, backend="kdtree"):
         Search radius (same units as x).
     box : sequence of float, optional
         Periodic box lengths (the box starts at the origin); None for open space.
-    backend : {"kdtree", "cells"}
+    backend : {"cells", "kdtree"}
 
     Returns
     -------
-    i, j : integer arrays of equal length with i < j.
+    i, j : integer arrays of equal length with i < j, sorted by i.
 
     Examples
     --------
@@ -147,16 +226,19 @@ class VerletList:
     ----------
     skin : float
         Extra search distance (units of x); 0 searches every call.
-    backend : {"kdtree", "cells"}
+    backend : {"cells", "kdtree"}
+    search : callable, optional
+        ``search(x, radius, box=, backend=) -> (i, j)``; default :func:`find_pairs`.
     """
 
-    def __init__(self, *, skin=0.0, backend="kdtree"):
+    def __init__(self, *, skin=0.0, backend=DEFAULT_BACKEND, search=None):
         if not np.isfinite(skin) or skin < 0:
             raise ValueError(f"skin must be >= 0, got {skin!r}")
         if backend not in BACKENDS:
             raise ValueError(f"unknown neighbour backend {backend!r}; choose one of {BACKENDS}")
         self.skin = float(skin)
         self.backend = backend
+        self._search = find_pairs if search is None else search
         self._x0 = None
         self._pairs = None
         self._radius = None
@@ -175,7 +257,7 @@ class VerletList:
                     0.5 * (self._radius - radius)) ** 2:
                 return self._pairs
         r = radius + self.skin
-        self._pairs = find_pairs(x, r, box=box, backend=self.backend)
+        self._pairs = self._search(x, r, box=box, backend=self.backend)
         self._x0 = np.array(x, copy=True)
         self._radius = r
         self.searches += 1

@@ -27,6 +27,8 @@ import xarray as xr
 from dispersion.io import netcdf_safe
 
 from .integrators import INTEGRATORS
+from .parallel import jit
+from .parallel import threads as _threads
 from .progress import Progress
 from .state import is_body_field
 
@@ -41,33 +43,53 @@ class SimulationError(RuntimeError):
         self.dataset = dataset
 
 
+@jit
+def _cfl(h, c, visc, acc):
+    """min_a h_a/(c_a + 0.6(α c_a + β μ)) (visc = (α, βμ)) and min_a √(h_a/|a_a|) (inf
+    where none), in one pass (the same operations as the numpy form)."""
+    n, d = acc.shape
+    t1 = np.inf
+    q = np.inf
+    for a in range(n):
+        den = c[a] + 0.6 * (visc[0] * c[a] + visc[1])
+        t1 = min(t1, h[a] / den if den > 0 else np.inf)
+        a2 = 0.0
+        for k in range(d):
+            a2 += acc[a, k] * acc[a, k]
+        if a2 > 0:
+            q = min(q, h[a] / np.sqrt(a2))
+    return t1, np.sqrt(q)
+
+
 def cfl_bound(ctx):
     """Largest stable step: min over particles of h/(c + 0.6(αc + β μ_max)) and
     0.25 √(h/|a|) (Monaghan 1992 sec. 10, Courant number 1)."""
     h = ctx.h
-    c = ctx.aux.get("c", np.zeros_like(h))
+    c = ctx.aux.get("c")
+    c = np.zeros_like(h) if c is None else np.ascontiguousarray(c, dtype=float)
     alpha, beta = ctx.aux.get("visc", (0.0, 0.0))
     mu = ctx.aux.get("mu_max", 0.0)
-    with np.errstate(divide="ignore"):
-        t1 = np.min(h / (c + 0.6 * (alpha * c + beta * mu)))
-        a = np.sqrt(np.einsum("ij,ij->i", ctx.rates["v"], ctx.rates["v"]))
-        t2 = 0.25 * np.min(np.sqrt(h / np.where(a > 0, a, np.nan)), initial=np.inf) \
-            if np.any(a > 0) else np.inf
-    return float(min(t1, t2))
+    t1, t2 = _cfl(np.ascontiguousarray(h, dtype=float), c, np.array([alpha, beta * mu]),
+                  np.ascontiguousarray(ctx.rates["v"], dtype=float))
+    return float(min(t1, 0.25 * t2))
 
 
 def _health(state, ctx, rho_limit):
     for name, arr in list(state.fields.items()) + list(ctx.rates.items()):
         a = np.asarray(arr)
-        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+        # one pass per array: a sum is finite unless some entry is not (or it overflows,
+        # then the entries are checked one by one)
+        if a.dtype.kind == "f" and not np.isfinite(np.add.reduce(a, axis=None)) \
+                and not np.all(np.isfinite(a)):
             bad = np.argwhere(~np.isfinite(a))[0]
             where = "body" if is_body_field(name) else "particle"
             return f"non-finite {name!r} at {where} {int(bad[0])} (t = {state.t:.6g})"
     rho = ctx.rho
-    if np.any(rho <= 0):
+    lo, hi = np.min(rho), np.max(rho)
+    if lo <= 0:
         a = int(np.argmin(rho))
         return f"non-positive density rho = {rho[a]:.6g} at particle {a} (t = {state.t:.6g})"
-    if np.max(rho) > rho_limit:
+    if hi > rho_limit:
         a = int(np.argmax(rho))
         return (f"exploding density rho = {rho[a]:.6g} > {rho_limit:.6g} at particle {a} "
                 f"(t = {state.t:.6g})")
@@ -76,7 +98,7 @@ def _health(state, ctx, rho_limit):
 
 def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_limit=1.0,
               steps=None, t_end=None, snapshot_times=None, rho_limit_factor=10.0,
-              diagnostics=None, progress=True, label="") -> xr.Dataset:
+              diagnostics=None, progress=True, label="", threads=None) -> xr.Dataset:
     """Integrate ``model`` from ``state``.
 
     Parameters
@@ -100,11 +122,25 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     diagnostics : callable, optional
         ``f(state, ctx) -> dict`` of extra per-step scalars.
     progress : bool
+        Progress bar on stderr (only when stderr is a terminal).
+    threads : int, optional
+        Threads of the compiled pair loops (default: numba's, every core).  Results with
+        different thread counts agree to round-off (the pair sums are split per thread).
 
     Returns
     -------
     xarray.Dataset
     """
+    with _threads(threads) as n:
+        ds = _integrate(model, state, integrator=integrator, dt=dt, cfl=cfl,
+                        cfl_limit=cfl_limit, steps=steps, t_end=t_end,
+                        snapshot_times=snapshot_times, rho_limit_factor=rho_limit_factor,
+                        diagnostics=diagnostics, progress=progress, label=label, threads=n)
+    return ds
+
+
+def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, snapshot_times,
+               rho_limit_factor, diagnostics, progress, label, threads):
     if integrator not in INTEGRATORS:
         raise ValueError(f"unknown integrator {integrator!r}; choose one of {sorted(INTEGRATORS)}")
     if steps is None and t_end is None:
@@ -226,7 +262,7 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
         diag[-1].setdefault("dt", 0.0)
     ds = _dataset(snaps, diag, state.dim, constant, model)
     ds.attrs.update({"integrator": integrator, "dt_mode": "fixed" if dt is not None else "cfl",
-                     "cfl": float(cfl), "steps_done": np.int32(k),
+                     "cfl": float(cfl), "steps_done": np.int32(k), "threads": np.int32(threads),
                      "status": "ok" if message is None else "stopped: " + message,
                      "neighbour_searches": np.int32(model._cache["verlet"].searches)})
     for t in model.terms:

@@ -2,9 +2,11 @@
 
 * :mod:`~simulate.terms.base` — the term interface (:class:`Context`, :class:`Term`,
   needs/provides, the registry);
-* :mod:`~simulate.terms.pairsums` — pure pair sums (scatter, density, pair-force
-  application in the scalar and tensor channels, ∇v, XSPH);
+* :mod:`~simulate.terms.pairsums` — pure pair sums, compiled (scatter, density, pair-force
+  application in the scalar and tensor channels, ∇v, XSPH, pair energy sums);
 * :mod:`~simulate.terms.generic` — terms for any material (density, body force, XSPH, ∇v);
+* :mod:`~simulate.terms.pairpass` — the model's one loop over the pairs (pair forces,
+  continuity, work rates; the fluid sources evaluated inside);
 * :mod:`~simulate.terms.fluid` — equation of state, momentum with artificial pressure,
   viscosity;
 * later families (elastic, boundary, rigid) are new modules here: every module of this
@@ -21,20 +23,14 @@ import importlib
 import pkgutil
 
 from .base import MODEL_PROVIDES, STAGES, TERMS, Context, Term, check_num, producers, register
-from .fluid import (
-    EquationOfState,
-    Momentum,
-    Viscosity,
-    artificial_pressure_coefficient,
-    internal_energy,
-    pair_pressure_coefficient,
-    viscosity_Pi,
-)
+from .fluid import EquationOfState, Momentum, Viscosity, internal_energy
 from .generic import XSPH, BodyForce, ContinuityDensity, SummationDensity, VelocityGradient
+from .pairpass import PressureSource, ViscositySource, pair_pass
 from .pairsums import (
     continuity_rate,
-    ipow,
     pair_acceleration,
+    pair_power,
+    pair_sum,
     scatter,
     scatter_tensor,
     scatter_vec,
@@ -52,10 +48,10 @@ __all__ = ["STAGES", "MODEL_PROVIDES", "TERMS", "Context", "Term", "register", "
            "check_num", "get_term",
            "SummationDensity", "ContinuityDensity", "EquationOfState", "Momentum", "Viscosity",
            "BodyForce", "XSPH", "VelocityGradient",
-           "scatter", "scatter_vec", "scatter_tensor", "ipow", "summation_density",
+           "scatter", "scatter_vec", "scatter_tensor", "summation_density",
            "continuity_rate", "pair_acceleration", "tensor_pair_acceleration",
-           "velocity_gradient", "xsph_velocity", "pair_pressure_coefficient",
-           "artificial_pressure_coefficient", "viscosity_Pi", "internal_energy"]
+           "velocity_gradient", "xsph_velocity", "pair_sum", "pair_power",
+           "internal_energy", "pair_pass", "PressureSource", "ViscositySource"]
 
 
 def get_term(name, **options) -> Term:

@@ -84,6 +84,13 @@ def check_num(name, value, *, low=None, strict=False):
 class Context:
     """Everything one rate evaluation shares: state arrays, pair geometry, results.
 
+    The pair geometry is ``i < j`` (sorted by i), ``W`` = W(r_ij, h_ij) and
+    ``F`` = (dW/dr)/r per pair (so ∇_i W_ij = F (x_i − x_j)), with the periodic ``box``
+    (d,) (0 along open axes) for the minimum image; ``dx``, ``r``, ``dW``, ``gW`` and
+    ``h_pair`` are computed from them on first use (numpy, for terms written in numpy).
+    ``ops`` is the namespace of compiled operations (:mod:`simulate.ops`; the tests
+    substitute the numpy oracle).
+
     ``rates`` maps a state field to its time derivative; ``derived`` holds fields
     recomputed from positions (summation density, h) that replace the state's;
     ``pair_coef`` accumulates the symmetric scalar coefficient of (2.1)/(2.4), applied as
@@ -101,21 +108,19 @@ class Context:
     state: object
     i: np.ndarray
     j: np.ndarray
-    dx: np.ndarray         # (d, npair) x_i − x_j (minimum image)
-    r: np.ndarray
     W: np.ndarray
-    dW: np.ndarray
-    gW: np.ndarray         # (d, npair) ∇_i W_ij
+    F: np.ndarray          # (dW/dr)/r per pair
     h: np.ndarray          # per particle
-    h_pair: np.ndarray     # per pair (symmetric mean)
     kernel: object         # PairKernel
     rho: np.ndarray        # current density (state's, or summation result)
+    box: np.ndarray        # (d,) periodic lengths, 0 along open axes
+    ops: object = None
     rates: dict = field(default_factory=dict)
     derived: dict = field(default_factory=dict)
     pair_coef: np.ndarray | None = None
     pair_tensor: np.ndarray | None = None
     aux: dict = field(default_factory=dict)
-    uniform_h: bool = False  # every h equal: h_pair is h_pair[0] everywhere
+    uniform_h: bool = False  # every h equal: h_ij = h[0]
     deferred: dict = field(default_factory=dict)
     kind: np.ndarray | None = None
     kinds: tuple = ("fluid",)
@@ -124,43 +129,111 @@ class Context:
 
     def diagnostic(self, name, default=0.0):
         """``aux[name]``, computing (once) a :attr:`deferred` diagnostic; ``default``
-        if neither holds it."""
+        if neither holds it.  A deferred function may return a dict of several values
+        (e.g. the work rates of every pair term from one pass)."""
         if name not in self.aux and name in self.deferred:
-            self.aux[name] = self.deferred.pop(name)()
+            out = self.deferred.pop(name)()
+            if isinstance(out, dict):
+                self.aux.update(out)
+                for k in out:
+                    self.deferred.pop(k, None)
+            else:
+                self.aux[name] = out
         return self.aux.get(name, default)
+
+    def kind_pair_matrix(self, on):
+        """K×K boolean matrix of the unordered kind pairs ``on`` (None → None)."""
+        if on is None:
+            return None
+        K = len(self.kinds)
+        M = np.zeros((K, K), np.bool_)
+        for a, b in on:
+            ca, cb = self.kind_code(a), self.kind_code(b)
+            M[ca, cb] = M[cb, ca] = True
+        return M
+
+    def add_source(self, name, source):
+        """Hand a fluid source (``"pressure"``, ``"viscosity"``) to the model's pair pass
+        (:func:`simulate.terms.pairpass.pair_pass`); one of each per model."""
+        sources = self._masks.setdefault("sources", {})
+        if name in sources:
+            raise ValueError(f"two {name!r} sources in one model: the pair pass takes one")
+        sources[name] = source
+
+    def request_continuity(self):
+        """Have the model's pair pass add the continuity rate (3.2) to the rate of rho."""
+        self._masks["continuity"] = True
+
+    def add_pair_work(self, name, coef):
+        """Declare the diagnostic ``name`` = rate of work of the scalar-channel pair force
+        with coefficient ``coef``, −Σ_pairs m_i m_j coef (v_i − v_j)·∇_i W_ij: the model's
+        pair pass computes it (nearly free) into ``aux[name]``.  Pair-stage terms only."""
+        self._masks.setdefault("pair_works", {})[name] = coef
+
+    def _lazy(self, key, fn):
+        if key not in self._masks:
+            self._masks[key] = fn()
+        return self._masks[key]
 
     @property
     def n(self):
         return self.state.n
 
     @property
+    def dx(self):
+        """x_i − x_j per pair, (d, npair), minimum image (computed on first use)."""
+        def f():
+            xt = np.ascontiguousarray(self.state.x.T)
+            dx = np.take(xt, self.i, axis=1) - np.take(xt, self.j, axis=1)
+            per = self.box > 0
+            if np.any(per):
+                L = np.where(per, self.box, 1.0)[:, None]
+                dx = np.where(per[:, None], dx - L * np.round(dx / L), dx)
+            return dx
+        return self._lazy("dx", f)
+
+    @property
+    def r(self):
+        return self._lazy("r", lambda: np.sqrt(np.einsum("kp,kp->p", self.dx, self.dx)))
+
+    @property
+    def gW(self):
+        """∇_i W_ij per pair, (d, npair)."""
+        return self._lazy("gW", lambda: self.dx * self.F)
+
+    @property
+    def dW(self):
+        """dW/dr per pair."""
+        return self._lazy("dW", lambda: self.F * self.r)
+
+    @property
+    def h_pair(self):
+        """h_ij per pair: h[0] (uniform) or (h_i + h_j)/2."""
+        return self._lazy("h_pair", lambda: np.full(self.i.shape, self.h[0]) if self.uniform_h
+                          else 0.5 * (np.take(self.h, self.i) + np.take(self.h, self.j)))
+
+    @property
     def vij(self):
-        """v_i − v_j per pair, (d, npair) (computed once per evaluation)."""
-        if "vij" not in self.aux:
+        """v_i − v_j per pair, (d, npair)."""
+        def f():
             vt = np.ascontiguousarray(self.state.v.T)
-            self.aux["vij"] = np.take(vt, self.i, axis=1) - np.take(vt, self.j, axis=1)
-        return self.aux["vij"]
+            return np.take(vt, self.i, axis=1) - np.take(vt, self.j, axis=1)
+        return self._lazy("vij", f)
 
     @property
     def vij_dot_gW(self):
-        """(v_i − v_j)·∇_i W_ij per pair (computed once per evaluation)."""
-        if "vgW" not in self.aux:
-            self.aux["vgW"] = np.einsum("kp,kp->p", self.vij, self.gW)
-        return self.aux["vgW"]
+        """(v_i − v_j)·∇_i W_ij per pair."""
+        return self._lazy("vgW", lambda: np.einsum("kp,kp->p", self.vij, self.gW))
 
     @property
     def m_i(self):
-        """m_i per pair (computed once per evaluation; a scalar when all masses are equal)."""
-        if "m_i" not in self.aux:
-            self.aux["m_i"] = np.take(self.state.m, self.i)
-        return self.aux["m_i"]
+        """m_i per pair."""
+        return self._lazy("m_i", lambda: np.take(self.state.m, self.i))
 
     @property
     def m_j(self):
-        """m_j per pair (computed once per evaluation; a scalar when all masses are equal)."""
-        if "m_j" not in self.aux:
-            self.aux["m_j"] = np.take(self.state.m, self.j)
-        return self.aux["m_j"]
+        """m_j per pair."""
+        return self._lazy("m_j", lambda: np.take(self.state.m, self.j))
 
     def kind_code(self, name):
         """Integer code of kind ``name``; ValueError naming the known kinds."""
@@ -197,12 +270,21 @@ class Context:
             self._masks[key] = M[np.take(kind, self.i), np.take(kind, self.j)]
         return self._masks[key]
 
-    def add_pair_coef(self, c):
-        self.pair_coef = c if self.pair_coef is None else self.pair_coef + c
+    def add_pair_coef(self, c, *, owned=False):
+        """Add a per-pair coefficient to the scalar channel; ``owned``: the caller hands
+        the array over (it may be added to in place)."""
+        if self.pair_coef is None:
+            self.pair_coef = c
+            self._masks["coef_owned"] = owned
+        elif self._masks.get("coef_owned"):
+            self.pair_coef += c
+        else:
+            self.pair_coef = self.pair_coef + c
+            self._masks["coef_owned"] = True
 
     def add_pair_tensor(self, T):
         """Add a symmetric (T_ab = T_ba) per-pair tensor coefficient, (d, d, npair)."""
-        d, npair = self.dx.shape
+        d, npair = self.state.dim, self.i.size
         if np.shape(T) != (d, d, npair):
             raise ValueError(f"pair tensor has shape {np.shape(T)}, expected {(d, d, npair)}")
         self.pair_tensor = T if self.pair_tensor is None else self.pair_tensor + T

@@ -1,8 +1,9 @@
 """Fluid terms: equation of state, momentum with artificial pressure, Monaghan viscosity.
 
-Pure functions of named arrays (pair index arrays ``i < j``, component-first (d, npair)
-pair vectors, see :mod:`simulate.terms.pairsums`) and the :class:`Term` objects that
-adapt them to the evaluation context.
+The EOS is evaluated per particle from the one sympy expression of :mod:`dispersion.eos`;
+momentum (pressure + artificial pressure) and viscosity hand their per-particle data to
+the model's pair pass (:mod:`simulate.terms.pairpass`), which evaluates Π_ab and
+R_ab f^n in its loop (the AP pair rule compiled from :mod:`dispersion.artificial_pressure`).
 
 References: Monaghan (2000) J. Comput. Phys. 159 — momentum (2.1), artificial pressure
 (2.3)–(2.9), Tait EOS (2.2), linear EOS (4.1); Monaghan (1992) ARA&A 30 for the
@@ -16,64 +17,59 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from dispersion.artificial_pressure import indexed_pair_R
+from dispersion.artificial_pressure import particle_R
 from dispersion.eos import get_eos
 from dispersion.eos import rho as _rho_sym
 
 from .base import Term, check_num, register
-from .pairsums import ipow
+from .pairpass import PressureSource, ViscositySource
 
-__all__ = ["pair_pressure_coefficient", "artificial_pressure_coefficient", "viscosity_Pi",
-           "internal_energy", "EquationOfState", "Momentum", "Viscosity"]
+__all__ = ["internal_energy", "EquationOfState", "Momentum", "Viscosity"]
 
 
 # --------------------------------------------------------------------------- pure functions
-def pair_pressure_coefficient(P, rho, i, j):
-    """P_a/ρ_a² + P_b/ρ_b² per pair (2.1)."""
-    A = P / rho**2
-    return np.take(A, i) + np.take(A, j)
-
-
-def artificial_pressure_coefficient(P, rho, W, W_dp, i, j, *, eps, n, positive_term=True,
-                                    A_pair=None):
-    """R_ab f_ab^n with f_ab = W_ab/W(Δp) (2.3)–(2.9); R_ab from
-    :func:`dispersion.artificial_pressure.indexed_pair_R`.
-
-    Returns ``(Rf, R)`` per pair.
-    """
-    R = indexed_pair_R(P, rho, i, j, eps, positive_term=positive_term, A_pair=A_pair)
-    return R * ipow(W / W_dp, n), R
-
-
-def viscosity_Pi(vij, dx, r2, h, c, rho, i, j, *, alpha, beta, always_on=False):
-    """Monaghan's artificial viscosity Π_ab and μ_ab (Monaghan 1992 eq. 4.1).
-
-    Π_ab = (−α c̄_ab μ_ab + β μ_ab²)/ρ̄_ab, μ_ab = h_ab v_ab·r_ab/(r_ab² + 0.01 h_ab²),
-    applied to approaching pairs (v_ab·r_ab < 0) only, or to every pair if
-    ``always_on`` (as Monaghan 2000 does for the 1D expansion).
-    """
-    vr = np.einsum("kp,kp->p", vij, dx)
-    mu = h * vr / (r2 + 0.01 * h**2)
-    cbar = 0.5 * (np.take(c, i) + np.take(c, j))
-    rbar = 0.5 * (np.take(rho, i) + np.take(rho, j))
-    Pi = (-alpha * cbar * mu + beta * mu**2) / rbar
-    if not always_on:
-        approaching = vr < 0
-        Pi = np.where(approaching, Pi, 0.0)
-        mu = np.where(approaching, mu, 0.0)
-    return Pi, mu
-
-
 @functools.cache
 def _u_expr(eos_name):
     e = get_eos(eos_name)
-    return sp.integrate(e.expr / _rho_sym**2, _rho_sym)
+    # expanded first: a sum of powers, integrated term by term (10x faster than sympy's
+    # heuristic Risch on the Tait fraction, 0.2 s against 2 s)
+    return sp.integrate(sp.expand(e.expr / _rho_sym**2), _rho_sym)
 
 
 @functools.cache
 def _u_fn(eos_name):
     from dispersion.eos import c0, gamma, rho0
     return sp.lambdify((_rho_sym, rho0, c0, gamma), _u_expr(eos_name), "numpy")
+
+
+@functools.lru_cache(maxsize=64)
+def _eos_fns(eos_name, rho0_, c0_, gamma_):
+    """P(ρ), c²(ρ) = dP/dρ and u(ρ) − u(ρ0) of one EOS at given parameters, lambdified
+    from the expression in :mod:`dispersion.eos` with the parameters substituted (no
+    broadcasting of scalar parameters, and the Piecewise of u in γ resolved: 3x faster
+    than the generic functions, to round-off the same)."""
+    from dispersion.eos import c0, gamma, rho0
+    e = get_eos(eos_name)
+    sub = {rho0: sp.Float(rho0_), c0: sp.Float(c0_), gamma: sp.Float(gamma_)}
+    P = e.expr.subs(sub)
+    dP = sp.diff(e.expr, _rho_sym).subs(sub)
+    u = _u_expr(eos_name).subs(sub)
+    u = sp.piecewise_fold(u)
+    if isinstance(u, sp.Piecewise):
+        u = u.args[0][0] if u.args[0][1] == sp.true else u
+    fP, fc2, fu = (sp.lambdify(_rho_sym, ex, "numpy") for ex in (P, dP, u))
+    u0 = float(fu(float(rho0_)))
+
+    def pressure(r):
+        return np.asarray(fP(r), dtype=float) * np.ones_like(r)
+
+    def sound_speed2(r):
+        return np.asarray(fc2(r), dtype=float) * np.ones_like(r)
+
+    def energy(r):
+        return np.asarray(fu(r), dtype=float) - u0
+
+    return pressure, sound_speed2, energy
 
 
 def internal_energy(rho, *, eos, rho0, c0, gamma):
@@ -88,15 +84,7 @@ def internal_energy(rho, *, eos, rho0, c0, gamma):
     0.0
     """
     name = get_eos(eos).name
-    f = _u_fn(name)
-    return np.asarray(f(np.asarray(rho, float), rho0, c0, gamma) - _u_ref(name, rho0, c0, gamma),
-                      dtype=float)
-
-
-@functools.lru_cache(maxsize=64)
-def _u_ref(eos_name, rho0, c0, gamma):
-    """The integration constant f(ρ0) of :func:`internal_energy` (the same every step)."""
-    return _u_fn(eos_name)(rho0, rho0, c0, gamma)
+    return _eos_fns(name, float(rho0), float(c0), float(gamma))[2](np.asarray(rho, float))
 
 
 @functools.lru_cache(maxsize=64)
@@ -107,10 +95,6 @@ def _kernel_at_dp(kernel, h, h_over_dp):
     out = kernel(hp / h_over_dp, hp)[0]
     out.setflags(write=False)
     return out
-
-
-def _masked(x, mask):
-    return x if mask is None else np.where(mask, x, 0.0)
 
 
 # --------------------------------------------------------------------------- terms
@@ -137,16 +121,17 @@ class EquationOfState(Term):
         check_num("gamma", self.gamma, low=0, strict=True)
 
     def __call__(self, ctx):
-        e = get_eos(self.eos)
-        kw = dict(rho0=self.rho0, c0=self.c0, gamma=self.gamma)
-        ctx.aux["P"] = e.pressure(ctx.rho, **kw)
-        ctx.aux["c"] = np.sqrt(np.maximum(e.sound_speed2(ctx.rho, **kw), 0.0))
+        pressure, sound_speed2, energy = _eos_fns(get_eos(self.eos).name, float(self.rho0),
+                                                  float(self.c0), float(self.gamma))
+        ctx.aux["P"] = pressure(ctx.rho)
+        ctx.aux["c"] = np.sqrt(np.maximum(sound_speed2(ctx.rho), 0.0))
+
         # internal energy of the recorded state, evaluated only when the solver records
         # diagnostics
         def e_int():
             s = ctx.recorded
             rho = ctx.rho if s is None else s.rho
-            return float(np.sum(ctx.state.m * internal_energy(rho, eos=self.eos, **kw)))
+            return float(np.sum(ctx.state.m * energy(rho)))
 
         ctx.deferred["E_int"] = e_int
 
@@ -188,30 +173,31 @@ class Momentum(Term):
         return ("P_R", "rho_R") if self.R_from == "frozen" else ()
 
     def __call__(self, ctx):
-        P, rho, i, j = ctx.aux["P"], ctx.rho, ctx.i, ctx.j
-        mask = ctx.pair_mask(self.on)
-        coef = pair_pressure_coefficient(P, rho, i, j)
-        if self.eps > 0 or self.positive_term:
-            hp = ctx.h_pair
-            if hp.size and (ctx.uniform_h or hp[0] == hp.min() == hp.max()):  # one value
-                W_dp = _kernel_at_dp(ctx.kernel, float(hp[0]), float(self.h_over_dp))
+        P, rho, s = ctx.aux["P"], ctx.rho, ctx.state
+        with_ap = self.eps > 0 or self.positive_term
+        W_dp = np.ones(1)
+        if with_ap:
+            if ctx.uniform_h:
+                W_dp = _kernel_at_dp(ctx.kernel, float(ctx.h[0]), float(self.h_over_dp))
             else:
+                hp = ctx.h_pair
                 W_dp = ctx.kernel(hp / self.h_over_dp, hp)[0]
-            if self.R_from == "frozen":
-                PR, rR, A_pair = ctx.state.P_R, ctx.state.rho_R, None
-            else:
-                PR, rR, A_pair = P, rho, coef               # P_a/ρ_a² + P_b/ρ_b² again
-            Rf, R = artificial_pressure_coefficient(PR, rR, ctx.W, W_dp, i, j, eps=self.eps,
-                                                    n=self.n, positive_term=self.positive_term,
-                                                    A_pair=A_pair)
-            Rf = _masked(Rf, mask)
-            coef = coef + Rf
-            # potential of the frozen-R pair force: R W^{n+1} / ((n+1) W(Δp)^n)
-            ctx.deferred["E_ap"] = lambda: float(np.sum(ctx.m_i * ctx.m_j * Rf * ctx.W
-                                                       / (self.n + 1)))
-            # rate of work of the artificial-pressure forces (exact budget for local R)
-            ctx.deferred["P_ap"] = lambda: float(-np.sum(ctx.m_i * ctx.m_j * Rf * ctx.vij_dot_gW))
-        ctx.add_pair_coef(_masked(coef, mask))
+        A = P / rho**2
+        if self.R_from == "frozen":
+            PR, rR = s.P_R, s.rho_R
+            AR = PR / rR**2
+        else:
+            PR, rR, AR = P, rho, A
+        # per particle: P/ρ², R_a (2.8), the P/ρ² of the R-source and its sign
+        pdata = np.empty((s.n, 4))
+        pdata[:, 0] = A
+        pdata[:, 1] = particle_R(PR, rR, self.eps)
+        pdata[:, 2] = AR
+        pdata[:, 3] = PR > 0
+        # E_ap (frozen-R potential R W^{n+1}/((n+1) W(Δp)^n)) and P_ap (rate of work of the
+        # AP forces, exact budget for local R) come out of the pair pass
+        ctx.add_source("pressure", PressureSource(pdata, W_dp, self.n, self.positive_term,
+                                                  with_ap, ctx.kind_pair_matrix(self.on)))
 
 
 @register
@@ -235,15 +221,14 @@ class Viscosity(Term):
         check_num("beta", self.beta, low=0)
 
     def __call__(self, ctx):
-        r2 = ctx.r**2
-        hp = ctx.h_pair[0] if ctx.uniform_h and ctx.h_pair.size else ctx.h_pair
-        Pi, mu = viscosity_Pi(ctx.vij, ctx.dx, r2, hp, ctx.aux["c"], ctx.rho,
-                              ctx.i, ctx.j, alpha=self.alpha, beta=self.beta,
-                              always_on=self.always_on)
-        mask = ctx.pair_mask(self.on)
-        Pi, mu = _masked(Pi, mask), _masked(mu, mask)
-        ctx.aux["mu_max"] = float(np.max(np.abs(mu), initial=0.0))
+        s = ctx.state
+        vdata = np.empty((s.n, 3))
+        vdata[:, 0] = ctx.aux["c"]
+        vdata[:, 1] = ctx.rho
+        vdata[:, 2] = ctx.h
         ctx.aux["visc"] = (self.alpha, self.beta)
-        # rate of work of the viscous forces (dissipation when < 0)
-        ctx.deferred["P_visc"] = lambda: float(-np.sum(ctx.m_i * ctx.m_j * Pi * ctx.vij_dot_gW))
-        ctx.add_pair_coef(Pi)
+        # Π_ab in the pair pass; max |μ_ab| (over interacting pairs) and the rate of work of
+        # the viscous forces P_visc (dissipation when < 0) come out of it
+        ctx.add_source("viscosity", ViscositySource(vdata, ctx.uniform_h, self.alpha, self.beta,
+                                                    self.always_on,
+                                                    ctx.kind_pair_matrix(self.on)))

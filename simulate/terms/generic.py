@@ -1,7 +1,7 @@
 """Terms for any material: density (summation, continuity), body force, XSPH, ∇v.
 
-Thin adapters of the pure pair sums in :mod:`simulate.terms.pairsums` to the evaluation
-context.  References: Monaghan (2000) — continuity (3.2), body force in (2.1), XSPH
+Thin adapters of the pure (compiled) pair sums in :mod:`simulate.terms.pairsums`, called
+through ``ctx.ops``, to the evaluation context.  References: Monaghan (2000) — continuity (3.2), body force in (2.1), XSPH
 (4.14), velocity gradient (4.10); Monaghan (1992) — summation density.
 """
 from __future__ import annotations
@@ -11,12 +11,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import Term, check_num, register
-from .pairsums import (
-    continuity_rate,
-    summation_density,
-    velocity_gradient,
-    xsph_velocity,
-)
 
 __all__ = ["SummationDensity", "ContinuityDensity", "BodyForce", "XSPH", "VelocityGradient"]
 
@@ -31,7 +25,7 @@ class SummationDensity(Term):
 
     def __call__(self, ctx):
         s = ctx.state
-        rho = summation_density(s.m, ctx.W, ctx.kernel.W0(ctx.h), ctx.i, ctx.j)
+        rho = ctx.ops.summation_density(s.m, ctx.W, ctx.kernel.W0(ctx.h), ctx.i, ctx.j)
         ctx.rho = rho
         ctx.derived["rho"] = rho
 
@@ -39,16 +33,16 @@ class SummationDensity(Term):
 @register
 @dataclass(frozen=True)
 class ContinuityDensity(Term):
-    """dρ_a/dt from the continuity equation (3.2)."""
+    """dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab, the continuity equation (3.2)."""
 
     stage = "density"
     name = "continuity_density"
     rates = ("rho",)
 
     def __call__(self, ctx):
-        s = ctx.state
-        ctx.add_rate("rho", continuity_rate(s.m, ctx.vij_dot_gW, ctx.i, ctx.j,
-                                            m_i=ctx.m_i, m_j=ctx.m_j))
+        # the rate is accumulated in the model's pair pass (one loop for every
+        # Σ_b m_b (…)·∇_a W_ab: the pair forces and this; simulate.ops.pair_forces)
+        ctx.request_continuity()
 
 
 @register
@@ -98,7 +92,8 @@ class XSPH(Term):
 
     def __call__(self, ctx):
         s = ctx.state
-        ctx.rates["x"] = xsph_velocity(s.v, s.m, ctx.rho, ctx.W, ctx.i, ctx.j, eps_x=self.eps_x)
+        ctx.rates["x"] = ctx.ops.xsph_velocity(s.v, s.m, ctx.rho, ctx.W, ctx.i, ctx.j,
+                                               eps_x=self.eps_x)
 
 
 @register
@@ -115,5 +110,6 @@ class VelocityGradient(Term):
     def __call__(self, ctx):
         s = ctx.state
         mask = ctx.pair_mask(self.on)
-        gW = ctx.gW if mask is None else np.where(mask[None, :], ctx.gW, 0.0)
-        ctx.aux["grad_v"] = velocity_gradient(s.m, ctx.rho, s.v, gW, ctx.i, ctx.j)
+        F = ctx.F if mask is None else np.where(mask, ctx.F, 0.0)
+        ctx.aux["grad_v"] = ctx.ops.velocity_gradient(s.m, ctx.rho, s.v, s.x, ctx.box, F,
+                                                      ctx.i, ctx.j)

@@ -1,0 +1,29 @@
+"""The compiled operations the model and the terms call (through ``ctx.ops``).
+
+One namespace, so that a test can run the same model and terms on another
+implementation of the same operations (``tests/sph_oracle.py``, the numpy oracle) and
+compare the rates to round-off.  A later physics family adds its compiled operations
+here (or calls them directly if it needs no oracle).
+"""
+from .kernel_eval import pair_geometry
+from .neighbours import find_pairs
+from .terms.pairpass import pair_pass
+from .terms.pairsums import (
+    continuity_rate,
+    pair_acceleration,
+    pair_power,
+    pair_powers,
+    pair_sum,
+    scatter,
+    scatter_tensor,
+    scatter_vec,
+    summation_density,
+    tensor_pair_acceleration,
+    velocity_gradient,
+    xsph_velocity,
+)
+
+__all__ = ["pair_geometry", "find_pairs", "pair_pass",
+           "continuity_rate", "pair_acceleration", "pair_power", "pair_powers", "pair_sum", "scatter",
+           "scatter_tensor", "scatter_vec", "summation_density", "tensor_pair_acceleration",
+           "velocity_gradient", "xsph_velocity"]

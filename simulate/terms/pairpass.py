@@ -1,0 +1,246 @@
+"""The model's pair pass: every pair force and every Σ_b m_b (…)·∇_a W_ab in one loop.
+
+After the ``pair`` stage the model makes one compiled pass over the pairs (cut into one
+chunk per thread, each with its own buffer) that computes
+
+* the acceleration from the scalar channel (a per-pair coefficient array, and the fluid
+  *sources* evaluated in the loop: pressure + artificial pressure (2.1)–(2.9) and
+  Monaghan's viscosity Π_ab) and from the tensor channel (4.11);
+* the continuity rate (3.2), if a continuity term asked for it;
+* the rates of work of the declared scalar-channel pair forces and of the sources, the
+  artificial-pressure potential and max |μ_ab| (CFL), as sums.
+
+Evaluating the fluid sources in the loop instead of storing their coefficients saves two
+passes over the pairs and their arrays (1.6x on the disk); the terms
+(:class:`~simulate.terms.fluid.Momentum`, :class:`~simulate.terms.fluid.Viscosity`) only
+hand over their per-particle data.  Each source may be restricted to kind pairs (a K×K
+mask).  Flags, counts, the dimension and the periodic axes are compile-time constants of
+the loop (one compiled variant per combination that is used, cached on disk).
+"""
+from __future__ import annotations
+
+import functools
+
+import numba
+import numpy as np
+
+from dispersion.artificial_pressure import POSITIVE_COEFF, pair_rule
+
+from ..parallel import chunks, jit, pjit
+from .pairsums import _finish, _pdx, ipow
+
+__all__ = ["pair_pass", "PressureSource", "ViscositySource"]
+
+_rule = jit(inline="always")(pair_rule)           # (2.7)/(2.9), compiled from dispersion
+assert POSITIVE_COEFF > 0                           # (the rule's constant comes with it)
+
+
+class PressureSource:
+    """Pressure + artificial pressure of (2.1), (2.4) as a pair-pass source.
+
+    ``pdata`` (N, 4): P_a/ρ_a², R_a (2.8) of the R-source pressures, their P/ρ² and
+    (P > 0) as 1.0/0.0; ``W_dp`` W(Δp) (1 or npair values); ``n`` the exponent of f;
+    ``mask`` a K×K kind-pair mask or None.
+    """
+
+    __slots__ = ("pdata", "W_dp", "n", "positive_term", "with_ap", "mask")
+
+    def __init__(self, pdata, W_dp, n, positive_term, with_ap, mask=None):
+        self.pdata, self.W_dp, self.n = pdata, np.atleast_1d(np.asarray(W_dp, float)), float(n)
+        self.positive_term, self.with_ap, self.mask = bool(positive_term), bool(with_ap), mask
+
+
+class ViscositySource:
+    """Monaghan's viscosity Π_ab as a pair-pass source: ``vdata`` (N, 3) = c, ρ, h per
+    particle; h_ab = h[0] if ``uniform`` else (h_a + h_b)/2."""
+
+    __slots__ = ("vdata", "uniform", "alpha", "beta", "always_on", "mask")
+
+    def __init__(self, vdata, uniform, alpha, beta, always_on, mask=None):
+        self.vdata, self.uniform = vdata, bool(uniform)
+        self.alpha, self.beta, self.always_on, self.mask = (float(alpha), float(beta),
+                                                            bool(always_on), mask)
+
+
+@functools.cache
+def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc):
+    """pres: None or (n_int, with_ap, wdp_per_pair, masked); visc: None or (uniform,
+    always_on, masked) — compile-time constants (closures of plain values only)."""
+    w = d + 1 if has_div else d
+    need_vr = has_div or n_work > 0 or visc is not None or pres is not None
+    has_p = pres is not None
+    has_v = visc is not None
+    p_int, p_ap, p_wpp, p_mask = pres if has_p else (0, False, False, False)
+    v_uni, v_on, v_mask = visc if has_v else (True, False, False)
+
+    @pjit
+    def run(m, x, v, box, i, j, W, F, coef, T, works, kind, pdata, wdp, n_exp, pos_term,
+            pmask, vdata, alpha, beta, vmask, nchunk):
+        n = x.shape[0]
+        npair = i.size
+        buf = np.zeros((nchunk, n, w))
+        sums = np.zeros((nchunk, 4 + n_work))     # E_ap, P_ap, P_visc, mu_max, works
+        for c in numba.prange(nchunk):
+            lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
+            g = np.empty(d)
+            e_ap = 0.0
+            w_ap = 0.0
+            w_visc = 0.0
+            mu_max = 0.0
+            wk = np.zeros(max(n_work, 1))
+            for p in range(lo, hi):
+                f = F[p]
+                if f == 0.0:
+                    continue
+                a, b = i[p], j[p]
+                ma, mb = m[a], m[b]
+                vr = 0.0
+                r2 = 0.0
+                for k in range(d):
+                    dxk = _pdx(x, box, a, b, k, per[k])
+                    g[k] = dxk * f
+                    if need_vr:
+                        vr += (v[a, k] - v[b, k]) * dxk
+                    r2 += dxk * dxk
+                vg = vr * f
+                cf = coef[p] if has_coef else 0.0
+                if has_p and (not p_mask or pmask[kind[a], kind[b]]):
+                    pc = pdata[a, 0] + pdata[b, 0]
+                    if p_ap:
+                        R = _rule(pdata[a, 1], pdata[b, 1],
+                                  pdata[a, 3] > 0.0 and pdata[b, 3] > 0.0,
+                                  pdata[a, 2] + pdata[b, 2], pos_term)
+                        fw = W[p] / (wdp[p] if p_wpp else wdp[0])
+                        rf = R * (ipow(fw, p_int) if p_int >= 0 else fw**n_exp)
+                        pc = pc + rf
+                        e_ap += ma * mb * rf * W[p]
+                        w_ap += ma * mb * rf * vg
+                    cf += pc
+                if has_v and (not v_mask or vmask[kind[a], kind[b]]):
+                    if v_on or vr < 0:
+                        hp = vdata[0, 2] if v_uni else 0.5 * (vdata[a, 2] + vdata[b, 2])
+                        mu = hp * vr / (r2 + 0.01 * hp**2)
+                        cbar = 0.5 * (vdata[a, 0] + vdata[b, 0])
+                        rbar = 0.5 * (vdata[a, 1] + vdata[b, 1])
+                        pi = (-alpha * cbar * mu + beta * mu**2) / rbar
+                        cf += pi
+                        mu_max = max(mu_max, abs(mu))
+                        w_visc += ma * mb * pi * vg
+                if has_coef or has_p or has_v:
+                    for k in range(d):
+                        buf[c, a, k] -= mb * cf * g[k]
+                        buf[c, b, k] += ma * cf * g[k]
+                if has_T:
+                    for k in range(d):
+                        tg = 0.0
+                        for q in range(d):
+                            tg += T[k, q, p] * g[q]
+                        buf[c, a, k] += mb * tg
+                        buf[c, b, k] -= ma * tg
+                if has_div:
+                    buf[c, a, d] += mb * vg
+                    buf[c, b, d] += ma * vg
+                for q in range(n_work):
+                    wk[q] += ma * mb * works[q, p] * vg
+            sums[c, 0] = e_ap
+            sums[c, 1] = -w_ap
+            sums[c, 2] = -w_visc
+            sums[c, 3] = mu_max
+            for q in range(n_work):
+                sums[c, 4 + q] = -wk[q]
+        tot = np.zeros(4 + n_work)
+        for q in range(4 + n_work):
+            for c in range(nchunk):
+                if q == 3:
+                    tot[q] = max(tot[q], sums[c, q])
+                else:
+                    tot[q] += sums[c, q]
+        return _finish(buf, nchunk), tot
+
+    return run
+
+
+_E1 = np.zeros(0)
+_E2 = np.zeros((0, 0))
+_E3 = np.zeros((0, 0, 0))
+_EB = np.zeros((0, 0), np.bool_)
+_EK = np.zeros(0, np.int8)
+
+
+def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
+              kind=None, pressure=None, viscosity=None):
+    """One loop over the pairs (see the module docstring).
+
+    Parameters
+    ----------
+    m, x, v, box, i, j, W, F
+        Masses, positions, velocities, periodic box (0: open axis), pairs, W_ij and
+        (dW/dr)/r per pair.
+    coef : (npair,) array, optional
+        Scalar channel: dv_a/dt −= Σ_b m_b coef_ab ∇_a W_ab.
+    T : (d, d, npair) array, optional
+        Tensor channel (symmetric in the pair): dv_a/dt += Σ_b m_b T_ab·∇_a W_ab.
+    div : bool
+        Also the continuity rate Σ_b m_b (v_a − v_b)·∇_a W_ab (3.2).
+    works : (k, npair) array, optional
+        Coefficients whose rates of work −Σ_pairs m_a m_b w_ab (v_a − v_b)·∇_a W_ab are
+        wanted.
+    kind : (N,) int array, optional
+        Particle kinds (for the sources' kind-pair masks).
+    pressure : PressureSource, optional
+    viscosity : ViscositySource, optional
+
+    Returns
+    -------
+    dict with ``acc`` (N, d), ``drho`` (N,) or None, ``works`` (k,), and per source
+    ``E_ap``, ``P_ap`` (pressure) and ``P_visc``, ``mu_max`` (viscosity).
+
+    Examples
+    --------
+    Two unit masses a distance 1 apart, ∇_0 W_01 = F (x_0 − x_1) = (0.5, 0), a repulsive
+    coefficient 2 and particle 0 approaching at v = (1, 0): a_0 = −m coef ∇W = (−1, 0),
+    dρ/dt = m v_01·∇W = 0.5 for both, and the force does work −m² coef v_01·∇W = −1.
+
+    >>> x, box, F = np.array([[0.0, 0.0], [1.0, 0.0]]), np.zeros(2), np.array([-0.5])
+    >>> i, j = np.array([0]), np.array([1])
+    >>> out = pair_pass(np.ones(2), x, np.array([[1.0, 0], [0, 0]]), box, i, j,
+    ...                 np.array([0.1]), F, coef=np.array([2.0]), div=True,
+    ...                 works=np.array([[2.0]]))
+    >>> out["acc"].tolist(), out["drho"].tolist(), out["works"].tolist()
+    ([[-1.0, 0.0], [1.0, 0.0]], [0.5, 0.5], [-1.0])
+    """
+    n, d = x.shape
+    k = 0 if works is None else len(works)
+    out = {"acc": np.zeros((n, d)), "drho": None, "works": np.zeros(k)}
+    if coef is None and T is None and not div and k == 0 and pressure is None \
+            and viscosity is None:
+        return out
+    per = tuple(b > 0 for b in box.tolist())
+    ps, vs = pressure, viscosity
+    pres = None if ps is None else (
+        int(ps.n) if float(ps.n).is_integer() and 0 <= ps.n <= 16 else -1, ps.with_ap,
+        ps.W_dp.size > 1, ps.mask is not None)
+    visc = None if vs is None else (vs.uniform, vs.always_on, vs.mask is not None)
+    kern = _pass_kernel(d, per, coef is not None, T is not None, bool(div), k, pres, visc)
+    acc, tot = kern(
+        m, x, v, box, i, j, W, F, _E1 if coef is None else coef,
+        _E3 if T is None else np.ascontiguousarray(T, dtype=float),
+        _E2 if k == 0 else np.ascontiguousarray(works, dtype=float),
+        _EK if kind is None else kind,
+        _E2 if ps is None else ps.pdata, _E1 if ps is None else ps.W_dp,
+        1.0 if ps is None else ps.n, True if ps is None else ps.positive_term,
+        _EB if ps is None or ps.mask is None else ps.mask,
+        _E2 if vs is None else vs.vdata, 0.0 if vs is None else vs.alpha,
+        0.0 if vs is None else vs.beta, _EB if vs is None or vs.mask is None else vs.mask,
+        chunks(i.size))
+    if div:
+        out["acc"], out["drho"] = acc[:, :d], acc[:, d].copy()
+    else:
+        out["acc"] = acc
+    out["works"] = tot[4:]
+    if ps is not None:
+        out["E_ap"] = float(tot[0]) / (ps.n + 1)
+        out["P_ap"] = float(tot[1])
+    if vs is not None:
+        out["P_visc"], out["mu_max"] = float(tot[2]), float(tot[3])
+    return out
