@@ -1,36 +1,42 @@
-"""Benchmark of the SPH solver: pair interactions/s and particle-steps/s (disk, 1D expansion).
+"""Benchmark of the SPH solver: particle-steps/s, threads, compile time, scaling, memory.
 
-Run ``python benchmarks/bench_simulate.py`` (about a minute).  Also times the two
-neighbour-search back-ends.  A particle-step is one particle advanced one time
-step (two rate evaluations with the predictor–corrector integrators); a pair
-interaction is one pair (within the Verlet list) in one rate evaluation.
+``python -m benchmarks.bench_simulate`` prints the main table (about 2 minutes):
+the disk (1976 particles, two rate evaluations per step, leapfrog) and the 1D expansion
+at 1 and 2 threads.  Options add sections (``--all``: every one, about 10 minutes):
 
-Printed on this 2-core machine at load average 1.1 (wall = CPU time):
-disk ε = 0.2, 1 976 particles, 1 000 steps: leapfrog (two evaluations per
-step) 6.3 s → 3.1e5 particle-steps/s, 7.1e6 pair interactions/s (22 500
-pairs per evaluation, 40 neighbour searches); leapfrog1 (one evaluation per
-step) 3.65 s → 5.4e5 particle-steps/s; disk ε = 0 3.0e5 (leapfrog).  1D
-expansion (200 particles, overhead-bound): 1.1e5 (leapfrog), 1.7e5 (leapfrog1).
-Neighbour search, 2 000 particles: kdtree 1.5 ms (periodic 2.4), cell list
-7.1 ms (8.7); 40 000: kdtree 36 ms (47), cell list 147 ms (179).
-(Before the per-particle artificial-pressure R, equal-mass scalars, one-gather
-kernel and deferred diagnostics: leapfrog 7.5 s, leapfrog1 4.2 s.  Splitting the
-pairs over 2 threads was slower: numpy's ~10 µs ops on 11 000 pairs contend
-for the GIL.)
+* ``--ab SRC`` — before/after in one run against the source tree SRC (e.g. ``git archive``
+  of main unpacked in /tmp): each case timed in fresh processes, alternating SRC and this
+  tree, best of ``--repeat``;
+* ``--compile`` — first-call compile time with an empty numba cache and with the cache;
+* ``--scaling`` — the disk scaled up at the same Δp (10³ … 10⁶ particles, a few steps at
+  10⁶): cost per particle-step and peak memory per particle, 1 and 2 threads;
+* ``--skin`` — the Verlet skin against cost and number of searches;
+* ``--search`` — neighbour search, compiled cell list against cKDTree;
+* ``--strategy`` — the parallel pattern: per-thread buffers over the half pair list
+  against a full neighbour list (gather only), 1 and 2 threads;
+* ``--rings`` — an estimate of the rubber rings (issue 12): 4 400 particles, h = 1.5Δp,
+  dt = 0.1 h/c_L for 140 cm/c₀, from a disk of that size with the elastic terms' work
+  added (the ∇v pass, σ/ρ² + R^ij f^4 in the pair pass, the XSPH pass).
+
+A particle-step is one particle advanced one step.  Wall and CPU time are both printed
+(the machine is shared: CPU time is what an idle core would take); the load average
+is printed with each section.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
 
-import simulate
-from simulate.neighbours import find_pairs
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ME = os.path.abspath(__file__)
 
 CASES = (("disk", dict(eps=0.2)), ("disk", dict(eps=0.0)),
          ("disk", dict(eps=0.2, integrator="leapfrog1")),
@@ -38,112 +44,384 @@ CASES = (("disk", dict(eps=0.2)), ("disk", dict(eps=0.0)),
          ("expansion_1d", dict(eps=0.2, integrator="leapfrog1")))
 
 
-def _time_run(scene, repeat=1, **kw):
-    simulate.run(scene, progress=False, **{**kw, **({"steps": 2} if scene == "disk" else
-                                                      {"t_end": 0.05})})
-    best, cpu = np.inf, np.inf
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        ds = simulate.run(scene, progress=False, **kw)
-        best = min(best, time.perf_counter() - t0)
-        cpu = min(cpu, time.process_time() - c0)
-    return ds, best, cpu
+def _load():
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return float("nan")
 
 
-def _pairs_per_eval(ds, scene, **kw):
-    mod = simulate.get_scene(scene)
-    built = mod.build(simulate.make_params(mod, **kw))
-    ctx = built.model.rates(built.state)
-    return ctx.i.size
+def _time_run(scene, threads=None, **kw):
+    """Best wall and CPU time of one run (after a short warm-up run)."""
+    import simulate
+    extra = {} if threads is None else {"threads": threads}
+    simulate.run(scene, progress=False, **extra,
+                 **{**kw, **({"steps": 2} if scene == "disk" else {"t_end": 0.05})})
+    t0, c0 = time.perf_counter(), time.process_time()
+    ds = simulate.run(scene, progress=False, **extra, **kw)
+    return ds, time.perf_counter() - t0, time.process_time() - c0
 
 
-def _worker(k):
-    """Time case ``k`` once (after a warm-up run) in this process; print JSON."""
-    scene, kw = CASES[k]
-    ds, t, cpu = _time_run(scene, **kw)
-    print(json.dumps({"wall": t, "cpu": cpu, "steps": int(ds.attrs["steps_done"]),
-                      "N": int(ds.sizes["particle"])}))
+def _worker(args):
+    """Run one timing in this process; print JSON (used through subprocesses)."""
+    spec = json.loads(args)
+    kind = spec["kind"]
+    if kind == "case":
+        scene, kw = CASES[spec["k"]]
+        kw = {**kw, **spec.get("kw", {})}
+        ds, wall, cpu = _time_run(scene, spec.get("threads"), **kw)
+        out = {"wall": wall, "cpu": cpu, "steps": int(ds.attrs["steps_done"]),
+               "N": int(ds.sizes["particle"])}
+    elif kind == "compile":
+        t0 = time.perf_counter()
+        import simulate
+        t1 = time.perf_counter()
+        simulate.run("disk", grid=10, steps=2, progress=False)
+        t2 = time.perf_counter()
+        out = {"import": t1 - t0, "first_run": t2 - t1}
+    elif kind == "scaling":
+        out = _scaling_point(spec["N"], spec["steps"], spec["threads"])
+    else:
+        raise ValueError(kind)
+    print(json.dumps(out))
 
 
-def ab(ref_src, repeat=3):
-    """Before/after in one run: each case timed ``repeat`` times in fresh processes,
-    alternating the reference tree ``ref_src`` (on PYTHONPATH) and this tree; best of each."""
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    me = os.path.abspath(__file__)
-    print(f"before: {ref_src}\nafter:  {here}\n(best of {repeat}, alternating)")
-    print(f"{'scene':14s} {'opts':28s} {'N':>5s} {'steps':>5s} {'before s':>8s} {'after s':>8s} "
-          f"{'after/before':>12s} {'cpu ratio':>9s} {'p-steps/s before':>16s} {'after':>9s}")
+def _sub(spec, env=None, cwd=HERE):
+    e = dict(os.environ, **(env or {}))
+    r = subprocess.run([sys.executable, ME, "--worker", json.dumps(spec)], env=e, cwd=cwd,
+                       capture_output=True, text=True)
+    if r.returncode:
+        raise RuntimeError(r.stderr[-2000:])
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+# --------------------------------------------------------------------------- sections
+def main_table(repeat):
+    print(f"\n## main table (load average {_load():.2f}; best of {repeat} runs)")
+    print(f"{'scene':13s} {'opts':28s} {'thr':>3s} {'N':>5s} {'steps':>5s} {'wall s':>7s} "
+          f"{'cpu s':>7s} {'p-steps/s wall':>14s} {'p-steps/s cpu':>13s}")
     for k, (scene, kw) in enumerate(CASES):
-        best = {"before": np.inf, "after": np.inf}
-        cpu = {"before": np.inf, "after": np.inf}
+        for threads in (1, 2):
+            best = None
+            for _ in range(repeat):
+                r = _sub({"kind": "case", "k": k, "threads": threads})
+                if best is None or r["wall"] < best["wall"]:
+                    best = r
+            ps = best["N"] * best["steps"]
+            opts = ",".join(f"{a}={b}" for a, b in kw.items())
+            print(f"{scene:13s} {opts:28s} {threads:3d} {best['N']:5d} {best['steps']:5d} "
+                  f"{best['wall']:7.2f} {best['cpu']:7.2f} {ps / best['wall']:14.3g} "
+                  f"{ps / best['cpu']:13.3g}")
+
+
+def ab(ref_src, repeat):
+    """Before (numpy, ref_src) against after (compiled, this tree, 1 and 2 threads)."""
+    print(f"\n## before/after in one run (load average {_load():.2f}; best of {repeat}, "
+          f"alternating)\nbefore: {ref_src}\nafter:  {HERE}")
+    print(f"{'scene':13s} {'opts':28s} {'N':>5s} {'before s':>8s} {'after 1t':>8s} "
+          f"{'after 2t':>8s} {'p-steps/s before':>16s} {'1 thread':>9s} {'2 threads':>9s} "
+          f"{'speed-up 1t/2t':>14s}")
+    for k, (scene, kw) in enumerate(CASES):
+        best = {"before": np.inf, 1: np.inf, 2: np.inf}
         info = None
         for _ in range(repeat):
-            for which, path in (("before", ref_src), ("after", here)):
-                env = dict(os.environ, PYTHONPATH=path)
-                out = subprocess.run([sys.executable, me, "--worker", str(k)], env=env,
-                                     capture_output=True, text=True, check=True, cwd=path)
-                r = json.loads(out.stdout.strip().splitlines()[-1])
-                best[which] = min(best[which], r["wall"])
-                cpu[which] = min(cpu[which], r["cpu"])
+            r = _sub({"kind": "case", "k": k}, env={"PYTHONPATH": ref_src}, cwd=ref_src)
+            best["before"] = min(best["before"], r["wall"])
+            for t in (1, 2):
+                r = _sub({"kind": "case", "k": k, "threads": t}, env={"PYTHONPATH": HERE})
+                best[t] = min(best[t], r["wall"])
                 info = r
-        opts = ",".join(f"{a}={b}" for a, b in kw.items())
         ps = info["N"] * info["steps"]
-        print(f"{scene:14s} {opts:28s} {info['N']:5d} {info['steps']:5d} {best['before']:8.2f} "
-              f"{best['after']:8.2f} {best['after'] / best['before']:12.3f} "
-              f"{cpu['after'] / cpu['before']:9.3f} {ps / best['before']:16.3g} "
-              f"{ps / best['after']:9.3g}")
+        opts = ",".join(f"{a}={b}" for a, b in kw.items())
+        print(f"{scene:13s} {opts:28s} {info['N']:5d} {best['before']:8.2f} {best[1]:8.2f} "
+              f"{best[2]:8.2f} {ps / best['before']:16.3g} {ps / best[1]:9.3g} "
+              f"{ps / best[2]:9.3g} {best['before'] / best[1]:6.1f}/{best['before'] / best[2]:.1f}")
+
+
+def compile_times():
+    print(f"\n## compile time (load average {_load():.2f}): import simulate, then a tiny disk "
+          "run (every kernel of the disk compiled or loaded)")
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _sub({"kind": "compile"}, env={"NUMBA_CACHE_DIR": cache})
+        warm = _sub({"kind": "compile"}, env={"NUMBA_CACHE_DIR": cache})
+    print(f"empty numba cache: import {cold['import']:.2f} s, first run {cold['first_run']:.2f} s"
+          f"\ncached:            import {warm['import']:.2f} s, first run {warm['first_run']:.2f} s")
+
+
+def _disk_params(N, h_over_dp=1.3):
+    """Disk Params with about N particles at the paper's Δp = 0.004 (R = grid Δp/2)."""
+    grid = int(round(np.sqrt(4 * N / np.pi)))
+    return dict(grid=grid, radius=grid * 0.004 / 2, h_over_dp=h_over_dp)
+
+
+def _scaling_point(N, steps, threads):
+    import simulate
+    from simulate.parallel import threads as nthreads
+    kw = _disk_params(N)
+    simulate.run("disk", progress=False, threads=threads, steps=1, **kw)      # compile/load
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    mod = simulate.get_scene("disk")
+    built = mod.build(simulate.make_params(mod, steps=steps, snapshots=1, **kw))
+    from simulate.solver import integrate
+    with nthreads(threads):
+        t0, c0 = time.perf_counter(), time.process_time()
+        ds = integrate(built.model, built.state, progress=False, **built.run)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    n = built.state.n
+    return {"N": n, "steps": steps, "wall": wall, "cpu": cpu, "peak_kb": peak,
+            "base_kb": base, "pairs": int(built.model._cache["verlet"]._pairs[0].size),
+            "searches": int(ds.attrs["neighbour_searches"])}
+
+
+def scaling():
+    print(f"\n## cost per particle-step, disk scaled up at the same dp (load average "
+          f"{_load():.2f})")
+    print(f"{'N':>8s} {'steps':>5s} {'pairs/N':>7s} {'thr':>3s} {'us/p-step wall':>14s} "
+          f"{'us/p-step cpu':>13s} {'peak MB':>8s} {'bytes/particle':>14s}")
+    rows = []
+    for N, steps in ((1_000, 400), (10_000, 100), (100_000, 12), (1_000_000, 3)):
+        for t in (1, 2):
+            r = _sub({"kind": "scaling", "N": N, "steps": steps, "threads": t})
+            ps = r["N"] * r["steps"]
+            rows.append(r)
+            # ru_maxrss is in kB on Linux; memory per particle from the largest runs'
+            # peak above a 1000-particle run's peak
+            print(f"{r['N']:8d} {r['steps']:5d} {r['pairs'] / r['N']:7.1f} {t:3d} "
+                  f"{r['wall'] / ps * 1e6:14.3f} {r['cpu'] / ps * 1e6:13.3f} "
+                  f"{r['peak_kb'] / 1024:8.0f} "
+                  f"{(r['peak_kb'] - rows[0]['peak_kb']) * 1024 / max(r['N'] - rows[0]['N'], 1):14.0f}")
+
+
+def skin_scan():
+    import simulate
+    print(f"\n## Verlet skin (disk, 1000 steps, 1 thread; load average {_load():.2f})")
+    print(f"{'skin':>5s} {'wall s':>7s} {'cpu s':>7s} {'searches':>8s} {'pairs/eval':>10s}")
+    for skin in (0.0, 0.05, 0.1, 0.2, 0.3):
+        ds, wall, cpu = _time_run("disk", 1, skin=skin)
+        mod = simulate.get_scene("disk")
+        b = mod.build(simulate.make_params(mod, skin=skin))
+        npair = b.model.rates(b.state).i.size
+        print(f"{skin:5.2f} {wall:7.2f} {cpu:7.2f} {int(ds.attrs['neighbour_searches']):8d} "
+              f"{npair:10d}")
+
+
+def search():
+    from simulate.neighbours import find_pairs
+    from simulate.parallel import threads
+    print(f"\n## neighbour search, 2D, radius 2.6, density 1 (load average {_load():.2f}); ms")
+    rng = np.random.default_rng(0)
+    for n in (2_000, 40_000, 400_000):
+        L = np.sqrt(n)
+        x = rng.random((n, 2)) * L
+        for box in (None, [L, L]):
+            line = f"  N={n:7d} {'periodic' if box else 'open    '}"
+            for backend, thr in (("kdtree", 1), ("cells", 1), ("cells", 2)):
+                with threads(thr):
+                    find_pairs(x, 2.6, box=box, backend=backend)
+                    ts = []
+                    for _ in range(5):
+                        t0 = time.perf_counter()
+                        i, _ = find_pairs(x, 2.6, box=box, backend=backend)
+                        ts.append(time.perf_counter() - t0)
+                line += f"  {backend}({thr}t): {min(ts) * 1e3:8.2f}"
+            print(line + f"  ({i.size} pairs)")
+
+
+def _strategy_kernels(table):
+    """The disk's pair force (pressure + AP + viscosity) and continuity sum written two
+    ways, with the kernel from its piece table (simulate.kernel_eval._wdw)."""
+    import numba
+
+    from simulate.kernel_eval import _wdw
+    breaks, uppers, C, dC = table
+
+    @numba.njit(inline="always")
+    def pair(a, b, x, v, pd, h, hinv, hd, hd1, alpha, beta):
+        dx0, dx1 = x[a, 0] - x[b, 0], x[a, 1] - x[b, 1]
+        r2 = dx0 * dx0 + dx1 * dx1
+        r = np.sqrt(r2)
+        w, dw = _wdw(r * hinv, breaks, uppers, C, dC)
+        if dw == 0.0 or r == 0.0:
+            return 0.0, 0.0, 0.0
+        f = dw * hd1 / r
+        vr = (v[a, 0] - v[b, 0]) * dx0 + (v[a, 1] - v[b, 1]) * dx1
+        fw = w * hd / pd[0, 4]
+        f2 = fw * fw
+        cf = pd[a, 0] + pd[b, 0] + (pd[a, 1] + pd[b, 1]) * f2 * f2
+        if vr < 0:
+            mu = h * vr / (r2 + 0.01 * h * h)
+            cf += (-alpha * 0.5 * (pd[a, 2] + pd[b, 2]) * mu + beta * mu * mu) / (
+                0.5 * (pd[a, 3] + pd[b, 3]))
+        return cf * dx0 * f, cf * dx1 * f, vr * f
+
+    @numba.njit(parallel=True, error_model="numpy")
+    def half(m, x, v, pd, i, j, h, alpha, beta, nchunk):
+        n = x.shape[0]
+        hinv = 1.0 / h
+        hd = hinv * hinv
+        hd1 = hd * hinv
+        buf = np.zeros((nchunk, n, 3))
+        npair = i.size
+        for c in numba.prange(nchunk):
+            for p in range(c * npair // nchunk, (c + 1) * npair // nchunk):
+                a, b = i[p], j[p]
+                f0, f1, vg = pair(a, b, x, v, pd, h, hinv, hd, hd1, alpha, beta)
+                buf[c, a, 0] -= m[b] * f0
+                buf[c, a, 1] -= m[b] * f1
+                buf[c, b, 0] += m[a] * f0
+                buf[c, b, 1] += m[a] * f1
+                buf[c, a, 2] += m[b] * vg
+                buf[c, b, 2] += m[a] * vg
+        out = buf[0].copy()
+        for c in range(1, nchunk):
+            out += buf[c]
+        return out
+
+    @numba.njit(parallel=True, error_model="numpy")
+    def full(m, x, v, pd, start, nbr, h, alpha, beta):
+        n = x.shape[0]
+        hinv = 1.0 / h
+        hd = hinv * hinv
+        hd1 = hd * hinv
+        out = np.empty((n, 3))
+        for a in numba.prange(n):
+            s0 = s1 = s2 = 0.0
+            for q in range(start[a], start[a + 1]):
+                b = nbr[q]
+                f0, f1, vg = pair(a, b, x, v, pd, h, hinv, hd, hd1, alpha, beta)
+                s0 -= m[b] * f0
+                s1 -= m[b] * f1
+                s2 += m[b] * vg
+            out[a, 0], out[a, 1], out[a, 2] = s0, s1, s2
+        return out
+
+    return half, full
+
+
+def strategy():
+    import numba
+
+    import simulate
+    from simulate.parallel import threads
+
+    mod = simulate.get_scene("disk")
+    b = mod.build(simulate.make_params(mod))
+    s = b.state.replace(v=np.random.default_rng(0).normal(size=b.state.x.shape) * 1e-3)
+    ctx = b.model.rates(s)
+    i, j = ctx.i, ctx.j
+    ii, jj = np.r_[i, j], np.r_[j, i]
+    o = np.lexsort((jj, ii))
+    start, nbr = np.searchsorted(ii[o], np.arange(s.n + 1)), jj[o]
+    P = ctx.aux["P"]
+    pd = np.column_stack([P / ctx.rho**2, 0.2 * np.abs(P) / ctx.rho**2, ctx.aux["c"], ctx.rho,
+                          np.full(s.n, 0.5)])
+    half, full = _strategy_kernels(b.model.pair_kernel.table_tuples)
+    h = float(s.h[0])
+    print(f"\n## parallel pattern: the disk's pair force + continuity over its {i.size} "
+          f"pairs (load average {_load():.2f}); µs, best of 200")
+    ref = None
+    for t in (1, 2):
+        with threads(t):
+            numba.set_num_threads(t)
+            res = {}
+            for name, f in (("half list + per-thread buffers",
+                             lambda t=t: half(s.m, s.x, s.v, pd, i, j, h, 0.01, 0.02, t)),
+                            ("full list (each pair twice), gather only",
+                             lambda: full(s.m, s.x, s.v, pd, start, nbr, h, 0.01, 0.02))):
+                out = f()
+                ref = out if ref is None else ref
+                assert np.allclose(out, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+                ts = []
+                for _ in range(200):
+                    t0 = time.perf_counter()
+                    f()
+                    ts.append(time.perf_counter() - t0)
+                res[name] = min(ts) * 1e6
+            print(f"  {t} thread(s): " + ", ".join(f"{k}: {v:.0f}" for k, v in res.items()))
+
+
+def rings():
+    """Estimate of the rings from a 4 400-particle disk at h = 1.5 dp with the elastic
+    work added (the ∇v pass, σ/ρ² + R^ij f^4 in the pair pass, the XSPH pass)."""
+    from dataclasses import dataclass
+
+    import simulate
+    from simulate.model import Model
+    from simulate.solver import integrate
+    from simulate.terms import XSPH, TensorSource, Term, VelocityGradient
+
+    @dataclass(frozen=True)
+    class StressProxy(Term):
+        """σ/ρ² and R^ij per particle with f^4, through the pair pass's tensor source (zero
+        tensors here: the cost, not the physics), the form the elastic terms will take."""
+
+        stage = "pair"
+        name = "stress_proxy"
+
+        def __call__(self, ctx):
+            s = ctx.state
+            A = np.zeros((s.n, 2, 2))
+            ctx.add_source("tensor", TensorSource(A, A, W_dp=float(ctx.W.max()), n=4.0))
+
+    kw = _disk_params(4400, h_over_dp=1.5)
+    mod = simulate.get_scene("disk")
+    cL = np.sqrt(1 + 4 / 3 * 0.22)                     # longitudinal speed, mu = 0.22
+    dp = 0.004
+    dt = 0.1 * 1.5 * dp / cL
+    steps_paper = int(np.ceil(140 / (0.1 * 1.5 * 0.1 / cL)))   # 140 cm/c0, dp = 0.1 cm
+    print(f"\n## rings estimate (load average {_load():.2f}): {steps_paper} steps of "
+          f"dt = 0.1 h/c_L for 140 cm/c0 at dp = 0.1 cm, h = 1.5 dp")
+    for elastic in (False, True):
+        for t in (1, 2):
+            p = simulate.make_params(mod, dt=dt, steps=300, snapshots=1, **kw)
+            built = mod.build(p)
+            model = built.model
+            if elastic:
+                model = Model(kernel=model.kernel, dim=2, skin=model.skin,
+                              terms=model.terms + (VelocityGradient(), StressProxy(),
+                                                   XSPH(eps_x=0.5)))
+            integrate(model, built.state, progress=False, threads=t, dt=dt, steps=5)
+            t0 = time.perf_counter()
+            ds = integrate(model, built.state, progress=False, threads=t, dt=dt, steps=300)
+            wall = time.perf_counter() - t0
+            n = ds.sizes["particle"]
+            rate = n * 300 / wall
+            label = "disk + elastic passes" if elastic else "disk terms only      "
+            print(f"  {label} N={n} {t} thread(s): {rate:.3g} p-steps/s -> "
+                  f"{steps_paper * n / rate:.0f} s for the rings")
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ab", metavar="SRC", help="before/after table against the source tree "
-                    "SRC (e.g. a `git archive` of main in /tmp)")
+    ap.add_argument("--ab", metavar="SRC", help="before/after against the source tree SRC")
+    for name in ("compile", "scaling", "skin", "search", "strategy", "rings", "all"):
+        ap.add_argument(f"--{name}", action="store_true")
+    ap.add_argument("--no-table", action="store_true", help="skip the main table")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--worker", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.worker is not None:
         return _worker(a.worker)
+    print(f"machine: {os.cpu_count()} cores, load average {_load():.2f} at start")
+    if not a.no_table:
+        main_table(a.repeat)
     if a.ab:
-        return ab(a.ab, a.repeat)
-    cores = os.cpu_count()
-    try:
-        load = os.getloadavg()[0]
-    except OSError:
-        load = float("nan")
-    print(f"machine: {cores} cores (load average {load:.2f} at start)")
-    rows = []
-    for scene, kw in CASES:
-        ds, t, cpu = _time_run(scene, **kw)
-        steps = int(ds.attrs["steps_done"])
-        N = ds.sizes["particle"]
-        npair = _pairs_per_eval(ds, scene, **kw)
-        evals = steps * (1 if kw.get("integrator") == "leapfrog1" else 2)
-        rows.append((scene, kw, N, steps, t, cpu, N * steps / t, N * steps / cpu,
-                     npair * evals / t, int(ds.attrs["neighbour_searches"])))
-    print("rates per wall second and per CPU second of this process (the CPU figure is what an "
-          "idle machine would give when other jobs share the cores)")
-    print(f"{'scene':14s} {'opts':28s} {'N':>5s} {'steps':>5s} {'wall s':>6s} {'cpu s':>6s} "
-          f"{'p-steps/s wall':>14s} {'p-steps/s cpu':>13s} {'pair-int/s':>10s} {'searches':>8s}")
-    for scene, kw, N, steps, t, cpu, ps, pc, pi, ns in rows:
-        opts = ",".join(f"{k}={v}" for k, v in kw.items())
-        print(f"{scene:14s} {opts:28s} {N:5d} {steps:5d} {t:6.2f} {cpu:6.2f} {ps:14.3g} {pc:13.3g} "
-              f"{pi:10.3g} {ns:8d}")
-    print("\nneighbour search (2D, radius 2.6, uniform random, density 1 per unit area):")
-    rng = np.random.default_rng(0)
-    for n in (2000, 40000):
-        L = np.sqrt(n)
-        x = rng.random((n, 2)) * L
-        for box in (None, [L, L]):
-            line = f"  N={n:6d} {'periodic' if box else 'open    '}"
-            for backend in ("kdtree", "cells"):
-                find_pairs(x, 2.6, box=box, backend=backend)
-                t0 = time.perf_counter()
-                reps = 5
-                for _ in range(reps):
-                    i, _ = find_pairs(x, 2.6, box=box, backend=backend)
-                line += f"  {backend}: {(time.perf_counter() - t0) / reps * 1e3:7.2f} ms"
-            print(line + f"  ({i.size} pairs)")
+        ab(a.ab, a.repeat)
+    if a.compile or a.all:
+        compile_times()
+    if a.scaling or a.all:
+        scaling()
+    if a.skin or a.all:
+        skin_scan()
+    if a.search or a.all:
+        search()
+    if a.strategy or a.all:
+        strategy()
+    if a.rings or a.all:
+        rings()
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

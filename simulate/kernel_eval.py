@@ -131,10 +131,8 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC):
     the disk cache recognises the compiled code in the next process)."""
 
     @pjit
-    def geometry(x, box, i, j, h, uniform, nchunk):
+    def geometry(x, box, i, j, h, uniform, W, F, nchunk):
         npair = i.size
-        W = np.empty(npair)
-        F = np.empty(npair)
         rmin = np.full(nchunk, np.inf)
         h0 = h[0]
         hinv0 = 1.0 / h0
@@ -168,7 +166,7 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC):
     return geometry
 
 
-def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk):
+def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk, out=None):
     """W_ij and F_ij = (dW/dr)/r per pair (i, j) (0 at r = 0) of a piecewise-polynomial
     ``kernel`` (:class:`PairKernel`), minimum image along the axes with box > 0,
     h_ij = h[0] if ``uniform`` else (h_i + h_j)/2; also min r.
@@ -177,8 +175,9 @@ def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk):
     storing it (24 bytes a pair instead of 56).
     """
     per = tuple(bool(b > 0) for b in box)
+    W, F = (np.empty(i.size), np.empty(i.size)) if out is None else out
     return _geometry_kernel(kernel.dim, per, *kernel.table_tuples)(x, box, i, j, h,
-                                                                  bool(uniform), nchunk)
+                                                                  bool(uniform), W, F, nchunk)
 
 
 class PairKernel:
@@ -279,15 +278,16 @@ def _pair_distance(x, box, i, j):
     return r
 
 
-def pair_geometry(kernel, x, box, i, j, h, uniform):
+def pair_geometry(kernel, x, box, i, j, h, uniform, out=None):
     """(W, F, r_min) of the pairs (i, j): W = W(r_ij, h_ij), F = (dW/dr)/r (0 at r = 0),
     h_ij = h[0] if ``uniform`` else (h_i + h_j)/2, minimum image along box > 0.
 
     Compiled from the kernel's piece table; a kernel without one (the Gaussian) gets r
-    compiled and W, dW/dr from its lambdified expression.
+    compiled and W, dW/dr from its lambdified expression.  ``out`` = (W, F) arrays of
+    length npair to write into (the model recycles them in large runs).
     """
     if kernel.table is not None:
-        return pair_kernel_values(kernel, x, box, i, j, h, uniform, chunks(i.size))
+        return pair_kernel_values(kernel, x, box, i, j, h, uniform, chunks(i.size), out)
     r = _pair_distance(x, box, i, j)
     hp = h[0] if uniform else 0.5 * (h[i] + h[j])
     W, dW = kernel(r, hp)

@@ -199,10 +199,13 @@ class Model:
     @property
     def second_order(self) -> tuple:
         """(position, velocity) field pairs the leapfrog advances like (x, v)."""
-        out = [("x", "v")]
-        for c in self.constraints:
-            out.extend(p for p in c.positions if p not in out)
-        return tuple(out)
+        so = self._cache.get("second_order")
+        if so is None:
+            out = [("x", "v")]
+            for c in self.constraints:
+                out.extend(p for p in c.positions if p not in out)
+            so = self._cache["second_order"] = tuple(out)
+        return so
 
     def smoothing_length(self, state):
         """Per-particle h from the smoothing rule (the state's field, or η (m/ρ)^{1/d})."""
@@ -281,7 +284,8 @@ class Model:
                    else np.asarray(state.box, float))
             self._cache["box"] = box
         # pairs of the Verlet skin beyond the support stay: W = F = 0 there
-        W, F, r_min = ops.pair_geometry(pk, x, box[1], i, j, h, uniform)
+        W, F, r_min = ops.pair_geometry(pk, x, box[1], i, j, h, uniform,
+                                        out=self._pair_buffers(i.size))
         ctx = Context(state=state, i=i, j=j, W=W, F=F, h=h, kernel=pk, rho=state.rho,
                       box=box[1], ops=ops, uniform_h=uniform, kind=kind, kinds=self.kinds)
         ctx.aux["r_min"] = float(r_min)
@@ -312,17 +316,33 @@ class Model:
                             coef=ctx.pair_coef, T=ctx.pair_tensor, div=div,
                             works=np.stack(list(works.values())) if works else None,
                             kind=self._kind_codes(ctx.kind), pressure=src.get("pressure"),
-                            viscosity=src.get("viscosity"))
+                            viscosity=src.get("viscosity"), tensor=src.get("tensor"))
         ctx.add_rate("v", out["acc"])
         if div:
             ctx.add_rate("rho", out["drho"])
         for name, value in zip(works, out["works"]):
             ctx.aux[name] = float(value)
-        for key in ("E_ap", "P_ap", "P_visc", "mu_max"):
+        for key in ("E_ap", "P_ap", "P_visc", "mu_max", "P_stress", "P_as"):
             if key in out:
                 ctx.aux[key] = out[key]
         ctx.aux["accel"] = ctx.rates["v"]
         ctx._masks["pair_pass"] = out
+
+    #: Pair arrays above this many bytes are recycled between evaluations (two sets,
+    #: alternating): fresh allocations that large are mmapped and page-faulted each time
+    #: (≈ 10 % of a 10⁶-particle step).  ctx.W, ctx.F stay valid until the model's
+    #: next-but-one evaluation.
+    RECYCLE_BYTES = 16 * 2**20
+
+    def _pair_buffers(self, npair):
+        if npair * 8 < self.RECYCLE_BYTES:
+            return None
+        pool = self._cache.setdefault("pair_buffers", [None, None])
+        k = self._cache["pair_buffer_turn"] = 1 - self._cache.get("pair_buffer_turn", 1)
+        buf = pool[k]
+        if buf is None or buf[0].size != npair:
+            buf = pool[k] = (np.empty(npair), np.empty(npair))
+        return buf
 
     def _kind_codes(self, kind):
         """The state's kind field as np.intp (converted once per distinct array)."""

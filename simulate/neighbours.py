@@ -218,6 +218,22 @@ def find_pairs(x, radius, *, box=None, backend=DEFAULT_BACKEND):
     return (_kdtree if backend == "kdtree" else _cells)(x, radius, box)
 
 
+@jit
+def _max_moved2(x, x0, box):
+    """max_a |x_a − x0_a|² (minimum image along box > 0), one pass."""
+    n, d = x.shape
+    out = 0.0
+    for a in range(n):
+        s = 0.0
+        for k in range(d):
+            dk = x[a, k] - x0[a, k]
+            if box[k] > 0:
+                dk -= box[k] * np.round(dk / box[k])
+            s += dk * dk
+        out = max(out, s)
+    return out
+
+
 class VerletList:
     """Pair list with a skin: searches at ``radius + skin``, reuses it until some
     particle has moved more than ``skin / 2`` since the last search.
@@ -252,9 +268,8 @@ class VerletList:
     def pairs(self, x, radius, *, box=None):
         """Candidate pairs (i, j) containing every pair closer than ``radius``."""
         if self._x0 is not None and self._x0.shape == x.shape and radius <= self._radius:
-            moved = minimum_image(x - self._x0, box)
-            if np.max(np.einsum("ij,ij->i", moved, moved), initial=0.0) < (
-                    0.5 * (self._radius - radius)) ** 2:
+            L = np.zeros(x.shape[1]) if box is None else np.asarray(box, float)
+            if _max_moved2(x, self._x0, L) < (0.5 * (self._radius - radius)) ** 2:
                 return self._pairs
         r = radius + self.skin
         self._pairs = self._search(x, r, box=box, backend=self.backend)

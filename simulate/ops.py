@@ -14,6 +14,7 @@ from .terms.pairsums import (
     pair_power,
     pair_powers,
     pair_sum,
+    particle_tensor_acceleration,
     scatter,
     scatter_tensor,
     scatter_vec,
@@ -24,6 +25,7 @@ from .terms.pairsums import (
 )
 
 __all__ = ["pair_geometry", "find_pairs", "pair_pass",
-           "continuity_rate", "pair_acceleration", "pair_power", "pair_powers", "pair_sum", "scatter",
+           "continuity_rate", "pair_acceleration", "pair_power", "pair_powers", "pair_sum",
+           "particle_tensor_acceleration", "scatter",
            "scatter_tensor", "scatter_vec", "summation_density", "tensor_pair_acceleration",
            "velocity_gradient", "xsph_velocity"]

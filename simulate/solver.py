@@ -74,8 +74,28 @@ def cfl_bound(ctx):
     return float(min(t1, 0.25 * t2))
 
 
-def _health(state, ctx, rho_limit):
-    for name, arr in list(state.fields.items()) + list(ctx.rates.items()):
+@jit
+def _kinetic(m, v):
+    """Kinetic energy ½ Σ m |v|² and total momentum Σ m v, one pass."""
+    n, d = v.shape
+    e = 0.0
+    p = np.zeros(d)
+    for a in range(n):
+        s = 0.0
+        for k in range(d):
+            s += v[a, k] * v[a, k]
+            p[k] += m[a] * v[a, k]
+        e += m[a] * s
+    return 0.5 * e, p
+
+
+def _health(state, ctx, rho_limit, evolving=None):
+    """A message if a field or rate is not finite or the density is non-positive or above
+    ``rho_limit``, else None.  With ``evolving`` (every step after the first) only the rates
+    and derived fields are checked: the state was finite, and it changes only by them
+    (constraints place particles from finite body fields)."""
+    fields = state.fields.items() if evolving is None else ctx.derived.items()
+    for name, arr in list(fields) + list(ctx.rates.items()):
         a = np.asarray(arr)
         # one pass per array: a sum is finite unless some entry is not (or it overflows,
         # then the entries are checked one by one)
@@ -164,6 +184,9 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
         raise ValueError(f"dt={dt!r} is above the CFL bound {cfl_limit * bound:.6g} "
                          f"(cfl_limit={cfl_limit} x min h/(c + ...)) of the initial state")
     rho_limit = rho_limit_factor * float(np.max(ctx.rho))
+    message = _health(state, ctx, np.inf)                   # every field, once
+    if message is not None:
+        raise ValueError(f"the initial state is unusable: {message}")
     t_stop = np.inf if t_end is None else float(t_end)
     n_stop = np.inf if steps is None else int(steps)
     snaps_req = sorted(set([state.t] + ([] if snapshot_times is None
@@ -197,7 +220,7 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
     while True:
         # ---- state and ctx agree here: record, check, choose dt
         m = state.m
-        e_kin = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", state.v, state.v)))
+        e_kin, mom = _kinetic(m, state.v)
         row = {"t": state.t, "E_kin": e_kin}
         ctx.recorded = state
         pot = {name: ctx.diagnostic(name) for name in potentials}
@@ -214,10 +237,10 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
             elif t.potential:
                 e_budget = e_budget + pot[t.potential]
         row.update({"E_total": e_total, "E_budget": e_budget,
-                    "momentum": (m[:, None] * state.v).sum(axis=0), "r_min": ctx.aux["r_min"]})
+                    "momentum": mom, "r_min": ctx.aux["r_min"]})
         if diagnostics is not None:
             row.update(diagnostics(state, ctx))
-        message = _health(state, ctx, rho_limit)
+        message = _health(state, ctx, rho_limit, evolving)
         if message is None:
             bound = cfl_bound(ctx)
             if dt is not None and dt > cfl_limit * bound:

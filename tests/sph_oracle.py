@@ -14,6 +14,7 @@ from dispersion.artificial_pressure import _pair_rule
 
 __all__ = ["find_pairs", "pair_geometry", "summation_density", "continuity_rate",
            "pair_pass", "pair_acceleration", "tensor_pair_acceleration", "velocity_gradient",
+           "particle_tensor_acceleration",
            "xsph_velocity", "pair_sum", "pair_power", "pair_powers", "pressure_coefficient",
            "viscosity_Pi", "scatter", "scatter_vec", "scatter_tensor"]
 
@@ -106,7 +107,7 @@ def kernel_values(kernel, r, h):
     return W / h**d, dW / h ** (d + 1)
 
 
-def pair_geometry(kernel, x, box, i, j, h, uniform):
+def pair_geometry(kernel, x, box, i, j, h, uniform, out=None):
     dx = _dx(x, box, i, j)
     r = np.sqrt(np.einsum("kp,kp->p", dx, dx))
     hp = h[0] if uniform else 0.5 * (np.take(h, i) + np.take(h, j))
@@ -161,6 +162,14 @@ def pair_acceleration(m, coef, x, box, F, i, j):
 def tensor_pair_acceleration(m, T, x, box, F, i, j):
     f = np.einsum("klp,lp->kp", T, _gW(x, box, F, i, j))
     return scatter_vec(i, j, m[j] * f, -m[i] * f, m.shape[0])
+
+
+def particle_tensor_acceleration(m, A, x, box, F, i, j, *, B=None, wB=None):
+    T = np.take(A, i, axis=0) + np.take(A, j, axis=0)                # (npair, d, d)
+    if B is not None:
+        T = T + wB[:, None, None] * (np.take(B, i, axis=0) + np.take(B, j, axis=0))
+    return tensor_pair_acceleration(m, np.ascontiguousarray(T.transpose(1, 2, 0)), x, box, F,
+                                    i, j)
 
 
 def velocity_gradient(m, rho, v, x, box, F, i, j):
@@ -248,7 +257,7 @@ def viscosity_Pi(src, v, x, box, F, i, j):
 
 
 def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
-              kind=None, pressure=None, viscosity=None):
+              kind=None, pressure=None, viscosity=None, tensor=None):
     n, d = x.shape
     live = F != 0                                      # interacting pairs
     total = np.zeros(i.size) if coef is None else coef.copy()
@@ -273,6 +282,26 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     acc = pair_acceleration(m, total, x, box, F, i, j)
     if T is not None:
         acc = acc + tensor_pair_acceleration(m, T, x, box, F, i, j)
+    if tensor is not None:
+        TT = np.take(tensor.A, i, axis=0) + np.take(tensor.A, j, axis=0)
+        TB = np.zeros_like(TT)
+        if tensor.B is not None:
+            W_dp = tensor.W_dp[0] if tensor.W_dp.size == 1 else tensor.W_dp
+            TB = _ipow(W / W_dp, tensor.n)[:, None, None] * (np.take(tensor.B, i, axis=0)
+                                                             + np.take(tensor.B, j, axis=0))
+        mk = _kind_mask(tensor.mask, kind, i, j)
+        if mk is not None:
+            TT, TB = TT * mk[:, None, None], TB * mk[:, None, None]
+        Tp = np.ascontiguousarray((TT + TB).transpose(1, 2, 0))
+        acc = acc + tensor_pair_acceleration(m, Tp, x, box, F, i, j)
+        gW = _gW(x, box, F, i, j)
+        vt = np.ascontiguousarray(v.T)
+        vij = np.take(vt, i, axis=1) - np.take(vt, j, axis=1)
+        mm = m[i] * m[j]
+        out["P_stress"] = float(np.sum(mm * np.einsum("kp,klp,lp->p", vij, Tp, gW)))
+        out["P_as"] = float(np.sum(mm * np.einsum("kp,klp,lp->p", vij,
+                                                 np.ascontiguousarray(TB.transpose(1, 2, 0)),
+                                                 gW)))
     out["acc"] = acc
     if div:
         out["drho"] = continuity_rate(m, v, x, box, F, i, j)

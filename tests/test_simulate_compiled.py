@@ -11,6 +11,7 @@ largest value (measured ≤ 2e-11: the lattice modes' velocities, 1e-5 of the pa
 scale; ≤ 1e-14 elsewhere).  One and two threads agree to RTOL.
 """
 import dataclasses
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -27,6 +28,8 @@ from simulate.terms import (
     EquationOfState,
     Momentum,
     SummationDensity,
+    TensorSource,
+    Term,
     VelocityGradient,
     Viscosity,
 )
@@ -70,7 +73,7 @@ def _compare_rates(model, state):
     a, b = model.rates(state), oracle.rates(state)
     assert a.i.size == b.i.size and {*zip(a.i.tolist(), a.j.tolist())} == \
         {*zip(b.i.tolist(), b.j.tolist())}
-    scale_v = _acc_scale(oracle, b)
+    scale_v = max(_acc_scale(oracle, b), float(np.max(np.abs(b.rates["v"]))))
     m = state.m
     vg = np.abs(b.vij_dot_gW)
     scale_rho = float(np.max(sph_oracle.scatter(b.i, b.j, m[b.j] * vg, m[b.i] * vg, m.size)))
@@ -158,3 +161,103 @@ def test_summation_density_and_periodic_3d_equal_the_oracle():
     model = Model(kernel="cubic_spline", dim=3, terms=(
         SummationDensity(), EquationOfState(), Momentum(eps=0.2), Viscosity()))
     _compare_rates(model, s)
+
+
+@pytest.mark.parametrize("dim,box", [(2, None), (2, (9.0, 8.0)), (3, (7.0, 7.0, 7.5))])
+def test_generic_primitives_equal_the_oracle(dim, box):
+    """The compiled primitives later families build on (tensor forces per pair and per
+    particle, ∇v, scatters, XSPH, summation density, work rates) against numpy."""
+    from simulate import ops
+    rng = np.random.default_rng(dim)
+    n = 250
+    L = np.array(box if box else (9.0,) * dim)
+    x = rng.random((n, dim)) * L
+    v = rng.normal(size=(n, dim))
+    m = 0.5 + rng.random(n)
+    rho = 0.9 + 0.2 * rng.random(n)
+    b = np.zeros(dim) if box is None else L
+    i, j = sph_oracle.find_pairs(x, 2.6, box=box)
+    from simulate.kernel_eval import PairKernel
+    pk = PairKernel("cubic_spline", dim=dim)
+    W, F, _ = sph_oracle.pair_geometry(pk, x, b, i, j, np.full(n, 1.3), True)
+    A, B = rng.normal(size=(2, n, dim, dim))
+    w = rng.random(i.size)
+    T = rng.normal(size=(dim, dim, i.size))
+    wi, wj = rng.normal(size=(2, dim, i.size))
+    cases = [
+        ("particle_tensor_acceleration", (m, A, x, b, F, i, j), dict(B=B, wB=w)),
+        ("particle_tensor_acceleration", (m, A, x, b, F, i, j), {}),
+        ("tensor_pair_acceleration", (m, T, x, b, F, i, j), {}),
+        ("pair_acceleration", (m, w, x, b, F, i, j), {}),
+        ("velocity_gradient", (m, rho, v, x, b, F, i, j), {}),
+        ("continuity_rate", (m, v, x, b, F, i, j), {}),
+        ("scatter_vec", (i, j, wi, wj, n), {}),
+        ("xsph_velocity", (v, m, rho, W, i, j), dict(eps_x=0.5)),
+        ("summation_density", (m, W, np.full(n, 0.3), i, j), {}),
+        ("pair_powers", (m, np.stack([w, 2 * w]), v, x, b, F, i, j), {}),
+    ]
+    for name, args, kw in cases:
+        got = np.asarray(getattr(ops, name)(*args, **kw))
+        want = np.asarray(getattr(sph_oracle, name)(*args, **kw))
+        scale = float(np.max(np.abs(want)))
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * scale, err_msg=name)
+
+
+@dataclass(frozen=True)
+class _Stress(Term):
+    """A tensor source with random symmetric per-particle A and B (or −P/ρ² I)."""
+
+    pressure_only: bool = False
+    with_B: bool = True
+    stage = "pair"
+    name = "stress_test"
+    needs = ("P",)
+    on_kind = "pairs"
+
+    def __call__(self, ctx):
+        s = ctx.state
+        d = s.dim
+        if self.pressure_only:
+            A = -(ctx.aux["P"] / ctx.rho**2)[:, None, None] * np.eye(d)[None]
+            B = None
+        else:
+            rng = np.random.default_rng(s.n)
+            A = rng.normal(size=(s.n, d, d))
+            A = A + A.transpose(0, 2, 1)
+            B = rng.normal(size=(s.n, d, d)) if self.with_B else None
+        ctx.add_source("tensor", TensorSource(A, B, W_dp=float(np.max(ctx.W)), n=4.0,
+                                              mask=ctx.kind_pair_matrix(self.on)))
+
+
+def test_tensor_source_of_minus_pressure_equals_the_pressure_force():
+    """(4.11) with σ = −P I through the tensor source is (2.1) through the scalar one."""
+    s = _stirred(_built("disk", dict(grid=20)).state)
+    base = (ContinuityDensity(), EquationOfState())
+    a = Model(kernel="cubic_spline", dim=2, terms=base + (Momentum(positive_term=False),)
+              ).rates(s).rates["v"]
+    b = Model(kernel="cubic_spline", dim=2, terms=base + (_Stress(pressure_only=True),)
+              ).rates(s).rates["v"]
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.max(np.abs(a)))
+
+
+@pytest.mark.parametrize("with_B,periodic,on", [(True, False, None), (False, True, None),
+                                                (True, False, (("fluid", "fluid"),))])
+def test_tensor_source_equals_the_oracle_and_its_work_is_the_kinetic_energy_rate(
+        with_B, periodic, on):
+    """Random stresses: compiled = oracle to RTOL; P_stress = Σ_a m_a v_a·a_a of the
+    tensor force alone (to 1e-12)."""
+    rng = np.random.default_rng(11)
+    n = 300
+    box = (9.0, 8.0) if periodic else None
+    x = rng.random((n, 2)) * 8.5
+    kind = (rng.random(n) < 0.3).astype(np.int64)
+    s = State({"x": x, "v": 0.1 * rng.normal(size=(n, 2)), "rho": 0.95 + 0.1 * rng.random(n),
+               "m": 0.9 + 0.2 * rng.random(n), "h": np.full(n, 1.3), "kind": kind}, box=box)
+    model = Model(kernel="cubic_spline", dim=2, kinds=("fluid", "solid"), terms=(
+        ContinuityDensity(), EquationOfState(), _Stress(with_B=with_B, on=on)))
+    a, _ = _compare_rates(model, s)
+    power = float(np.sum(s.m[:, None] * s.v * a.rates["v"]))
+    assert a.aux["P_stress"] == pytest.approx(power, rel=1e-12)
+    oracle = dataclasses.replace(model, ops=sph_oracle).rates(s)
+    for k in ("P_stress", "P_as"):
+        assert a.aux[k] == pytest.approx(oracle.aux[k], rel=1e-10, abs=1e-14)

@@ -25,12 +25,13 @@ import pkgutil
 from .base import MODEL_PROVIDES, STAGES, TERMS, Context, Term, check_num, producers, register
 from .fluid import EquationOfState, Momentum, Viscosity, internal_energy
 from .generic import XSPH, BodyForce, ContinuityDensity, SummationDensity, VelocityGradient
-from .pairpass import PressureSource, ViscositySource, pair_pass
+from .pairpass import PressureSource, TensorSource, ViscositySource, pair_pass
 from .pairsums import (
     continuity_rate,
     pair_acceleration,
     pair_power,
     pair_sum,
+    particle_tensor_acceleration,
     scatter,
     scatter_tensor,
     scatter_vec,
@@ -51,7 +52,9 @@ __all__ = ["STAGES", "MODEL_PROVIDES", "TERMS", "Context", "Term", "register", "
            "scatter", "scatter_vec", "scatter_tensor", "summation_density",
            "continuity_rate", "pair_acceleration", "tensor_pair_acceleration",
            "velocity_gradient", "xsph_velocity", "pair_sum", "pair_power",
-           "internal_energy", "pair_pass", "PressureSource", "ViscositySource"]
+           "particle_tensor_acceleration",
+           "internal_energy", "pair_pass", "PressureSource", "ViscositySource",
+           "TensorSource"]
 
 
 def get_term(name, **options) -> Term:

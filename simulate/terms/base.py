@@ -153,8 +153,8 @@ class Context:
         return M
 
     def add_source(self, name, source):
-        """Hand a fluid source (``"pressure"``, ``"viscosity"``) to the model's pair pass
-        (:func:`simulate.terms.pairpass.pair_pass`); one of each per model."""
+        """Hand a source (``"pressure"``, ``"viscosity"``, ``"tensor"``: the classes of
+        :mod:`simulate.terms.pairpass`) to the model's pair pass; one of each per model."""
         sources = self._masks.setdefault("sources", {})
         if name in sources:
             raise ValueError(f"two {name!r} sources in one model: the pair pass takes one")

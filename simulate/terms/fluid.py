@@ -42,29 +42,39 @@ def _u_fn(eos_name):
     return sp.lambdify((_rho_sym, rho0, c0, gamma), _u_expr(eos_name), "numpy")
 
 
-@functools.lru_cache(maxsize=64)
-def _eos_fns(eos_name, rho0_, c0_, gamma_):
-    """P(ρ), c²(ρ) = dP/dρ and u(ρ) − u(ρ0) of one EOS at given parameters, lambdified
-    from the expression in :mod:`dispersion.eos` with the parameters substituted (no
-    broadcasting of scalar parameters, and the Piecewise of u in γ resolved: 3x faster
-    than the generic functions, to round-off the same)."""
+@functools.cache
+def _generic_fns(eos_name):
+    """P(ρ; ρ0, c0, γ) and dP/dρ lambdified from the expression in :mod:`dispersion.eos`
+    with the parameters as arguments (the same operations as the engine's)."""
     from dispersion.eos import c0, gamma, rho0
     e = get_eos(eos_name)
-    sub = {rho0: sp.Float(rho0_), c0: sp.Float(c0_), gamma: sp.Float(gamma_)}
-    P = e.expr.subs(sub)
-    dP = sp.diff(e.expr, _rho_sym).subs(sub)
-    u = _u_expr(eos_name).subs(sub)
-    u = sp.piecewise_fold(u)
-    if isinstance(u, sp.Piecewise):
-        u = u.args[0][0] if u.args[0][1] == sp.true else u
-    fP, fc2, fu = (sp.lambdify(_rho_sym, ex, "numpy") for ex in (P, dP, u))
+    args = (_rho_sym, rho0, c0, gamma)
+    return (sp.lambdify(args, e.expr, "numpy"),
+            sp.lambdify(args, sp.diff(e.expr, _rho_sym), "numpy"))
+
+
+@functools.lru_cache(maxsize=64)
+def _eos_fns(eos_name, rho0_, c0_, gamma_):
+    """P(ρ), c²(ρ) = dP/dρ and u(ρ) − u(ρ0) of one EOS at given parameters, from the
+    expression in :mod:`dispersion.eos`: P and c² called with scalar parameters (no
+    broadcasting, 3x faster than the engine's wrappers, the same values); u with the
+    parameters substituted as exact rationals (the Piecewise of u in γ resolved, and no
+    15-digit constants)."""
+    from dispersion.eos import c0, gamma, rho0
+    fP, fc2 = _generic_fns(eos_name)
+    sub = {sym: sp.nsimplify(val, rational=True)
+           for sym, val in ((rho0, rho0_), (c0, c0_), (gamma, gamma_))}
+    u = sp.piecewise_fold(_u_expr(eos_name).subs(sub))
+    fu = sp.lambdify(_rho_sym, u, "numpy")
     u0 = float(fu(float(rho0_)))
 
     def pressure(r):
-        return np.asarray(fP(r), dtype=float) * np.ones_like(r)
+        out = fP(r, rho0_, c0_, gamma_)
+        return out if np.ndim(out) else np.full_like(r, out)
 
     def sound_speed2(r):
-        return np.asarray(fc2(r), dtype=float) * np.ones_like(r)
+        out = fc2(r, rho0_, c0_, gamma_)            # a constant for the linear EOS
+        return out if np.ndim(out) else np.full_like(r, out)
 
     def energy(r):
         return np.asarray(fu(r), dtype=float) - u0

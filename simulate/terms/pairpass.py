@@ -5,7 +5,8 @@ chunk per thread, each with its own buffer) that computes
 
 * the acceleration from the scalar channel (a per-pair coefficient array, and the fluid
   *sources* evaluated in the loop: pressure + artificial pressure (2.1)–(2.9) and
-  Monaghan's viscosity Π_ab) and from the tensor channel (4.11);
+  Monaghan's viscosity Π_ab) and from the tensor channel (a per-pair array, and the
+  *tensor source*: per-particle σ/ρ² and artificial stress R^ij with f^n, (4.11));
 * the continuity rate (3.2), if a continuity term asked for it;
 * the rates of work of the declared scalar-channel pair forces and of the sources, the
   artificial-pressure potential and max |μ_ab| (CFL), as sums.
@@ -29,7 +30,7 @@ from dispersion.artificial_pressure import POSITIVE_COEFF, pair_rule
 from ..parallel import chunks, jit, pjit
 from .pairsums import _finish, _pdx, ipow
 
-__all__ = ["pair_pass", "PressureSource", "ViscositySource"]
+__all__ = ["pair_pass", "PressureSource", "ViscositySource", "TensorSource"]
 
 _rule = jit(inline="always")(pair_rule)           # (2.7)/(2.9), compiled from dispersion
 assert POSITIVE_COEFF > 0                           # (the rule's constant comes with it)
@@ -62,24 +63,44 @@ class ViscositySource:
                                                             bool(always_on), mask)
 
 
+class TensorSource:
+    """Per-particle tensors summed per pair as a pair-pass source of the tensor channel:
+    T_ab = A_a + A_b + w_ab (B_a + B_b), w_ab = (W_ab/W(Δp))^n — the stress form of (4.11)
+    with A = σ/ρ² (σ = −P I + S), B = R^ij the artificial stress (4.12)–(4.13) and
+    w = f_ab^n (2.3); A, B (N, d, d); B None for no artificial stress.  The pass returns
+    the rate of work of the whole source (``P_stress``) and of its B part (``P_as``)."""
+
+    __slots__ = ("A", "B", "W_dp", "n", "mask")
+
+    def __init__(self, A, B=None, W_dp=1.0, n=4.0, mask=None):
+        self.A = np.ascontiguousarray(A, dtype=float)
+        self.B = None if B is None else np.ascontiguousarray(B, dtype=float)
+        self.W_dp, self.n, self.mask = np.atleast_1d(np.asarray(W_dp, float)), float(n), mask
+
+
 @functools.cache
-def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc):
+def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens):
     """pres: None or (n_int, with_ap, wdp_per_pair, masked); visc: None or (uniform,
-    always_on, masked) — compile-time constants (closures of plain values only)."""
+    always_on, masked); tens: None or (with_B, n_int, wdp_per_pair, masked) — compile-time
+    constants (closures of plain values only)."""
     w = d + 1 if has_div else d
     need_vr = has_div or n_work > 0 or visc is not None or pres is not None
     has_p = pres is not None
     has_v = visc is not None
+    has_t = tens is not None
+    need_vr = need_vr or has_t
     p_int, p_ap, p_wpp, p_mask = pres if has_p else (0, False, False, False)
     v_uni, v_on, v_mask = visc if has_v else (True, False, False)
+    t_B, t_int, t_wpp, t_mask = tens if has_t else (False, 0, False, False)
 
     @pjit
     def run(m, x, v, box, i, j, W, F, coef, T, works, kind, pdata, wdp, n_exp, pos_term,
-            pmask, vdata, alpha, beta, vmask, nchunk):
+            pmask, vdata, alpha, beta, vmask, tA, tB, twdp, tn_exp, tmask, nchunk):
         n = x.shape[0]
         npair = i.size
         buf = np.zeros((nchunk, n, w))
-        sums = np.zeros((nchunk, 4 + n_work))     # E_ap, P_ap, P_visc, mu_max, works
+        # E_ap, P_ap, P_visc, mu_max, P_stress, P_as, works
+        sums = np.zeros((nchunk, 6 + n_work))
         for c in numba.prange(nchunk):
             lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
             g = np.empty(d)
@@ -87,6 +108,8 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc):
             w_ap = 0.0
             w_visc = 0.0
             mu_max = 0.0
+            w_st = 0.0
+            w_as = 0.0
             wk = np.zeros(max(n_work, 1))
             for p in range(lo, hi):
                 f = F[p]
@@ -137,6 +160,24 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc):
                             tg += T[k, q, p] * g[q]
                         buf[c, a, k] += mb * tg
                         buf[c, b, k] -= ma * tg
+                if has_t and (not t_mask or tmask[kind[a], kind[b]]):
+                    wt = 0.0
+                    if t_B:
+                        fw = W[p] / (twdp[p] if t_wpp else twdp[0])
+                        wt = ipow(fw, t_int) if t_int >= 0 else fw**tn_exp
+                    for k in range(d):
+                        tg = 0.0
+                        bg = 0.0
+                        for q in range(d):
+                            tg += (tA[a, k, q] + tA[b, k, q]) * g[q]
+                            if t_B:
+                                bg += (tB[a, k, q] + tB[b, k, q]) * g[q]
+                        tg += wt * bg
+                        buf[c, a, k] += mb * tg
+                        buf[c, b, k] -= ma * tg
+                        dv = v[a, k] - v[b, k]
+                        w_st += ma * mb * dv * tg
+                        w_as += ma * mb * dv * wt * bg
                 if has_div:
                     buf[c, a, d] += mb * vg
                     buf[c, b, d] += ma * vg
@@ -146,10 +187,12 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc):
             sums[c, 1] = -w_ap
             sums[c, 2] = -w_visc
             sums[c, 3] = mu_max
+            sums[c, 4] = w_st
+            sums[c, 5] = w_as
             for q in range(n_work):
-                sums[c, 4 + q] = -wk[q]
-        tot = np.zeros(4 + n_work)
-        for q in range(4 + n_work):
+                sums[c, 6 + q] = -wk[q]
+        tot = np.zeros(6 + n_work)
+        for q in range(6 + n_work):
             for c in range(nchunk):
                 if q == 3:
                     tot[q] = max(tot[q], sums[c, q])
@@ -164,11 +207,12 @@ _E1 = np.zeros(0)
 _E2 = np.zeros((0, 0))
 _E3 = np.zeros((0, 0, 0))
 _EB = np.zeros((0, 0), np.bool_)
+_E3B = np.zeros((0, 0, 0))
 _EK = np.zeros(0, np.int8)
 
 
 def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
-              kind=None, pressure=None, viscosity=None):
+              kind=None, pressure=None, viscosity=None, tensor=None):
     """One loop over the pairs (see the module docstring).
 
     Parameters
@@ -189,11 +233,13 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         Particle kinds (for the sources' kind-pair masks).
     pressure : PressureSource, optional
     viscosity : ViscositySource, optional
+    tensor : TensorSource, optional
 
     Returns
     -------
     dict with ``acc`` (N, d), ``drho`` (N,) or None, ``works`` (k,), and per source
-    ``E_ap``, ``P_ap`` (pressure) and ``P_visc``, ``mu_max`` (viscosity).
+    ``E_ap``, ``P_ap`` (pressure), ``P_visc``, ``mu_max`` (viscosity) and ``P_stress``,
+    ``P_as`` (tensor).
 
     Examples
     --------
@@ -213,7 +259,7 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     k = 0 if works is None else len(works)
     out = {"acc": np.zeros((n, d)), "drho": None, "works": np.zeros(k)}
     if coef is None and T is None and not div and k == 0 and pressure is None \
-            and viscosity is None:
+            and viscosity is None and tensor is None:
         return out
     per = tuple(b > 0 for b in box.tolist())
     ps, vs = pressure, viscosity
@@ -221,7 +267,12 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         int(ps.n) if float(ps.n).is_integer() and 0 <= ps.n <= 16 else -1, ps.with_ap,
         ps.W_dp.size > 1, ps.mask is not None)
     visc = None if vs is None else (vs.uniform, vs.always_on, vs.mask is not None)
-    kern = _pass_kernel(d, per, coef is not None, T is not None, bool(div), k, pres, visc)
+    ts = tensor
+    tens = None if ts is None else (
+        ts.B is not None, int(ts.n) if float(ts.n).is_integer() and 0 <= ts.n <= 16 else -1,
+        ts.W_dp.size > 1, ts.mask is not None)
+    kern = _pass_kernel(d, per, coef is not None, T is not None, bool(div), k, pres, visc,
+                        tens)
     acc, tot = kern(
         m, x, v, box, i, j, W, F, _E1 if coef is None else coef,
         _E3 if T is None else np.ascontiguousarray(T, dtype=float),
@@ -232,15 +283,19 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         _EB if ps is None or ps.mask is None else ps.mask,
         _E2 if vs is None else vs.vdata, 0.0 if vs is None else vs.alpha,
         0.0 if vs is None else vs.beta, _EB if vs is None or vs.mask is None else vs.mask,
-        chunks(i.size))
+        _E3B if ts is None else ts.A, _E3B if ts is None or ts.B is None else ts.B,
+        _E1 if ts is None else ts.W_dp, 1.0 if ts is None else ts.n,
+        _EB if ts is None or ts.mask is None else ts.mask, chunks(i.size))
     if div:
         out["acc"], out["drho"] = acc[:, :d], acc[:, d].copy()
     else:
         out["acc"] = acc
-    out["works"] = tot[4:]
+    out["works"] = tot[6:]
     if ps is not None:
         out["E_ap"] = float(tot[0]) / (ps.n + 1)
         out["P_ap"] = float(tot[1])
     if vs is not None:
         out["P_visc"], out["mu_max"] = float(tot[2]), float(tot[3])
+    if ts is not None:
+        out["P_stress"], out["P_as"] = float(tot[4]), float(tot[5])
     return out

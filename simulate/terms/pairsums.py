@@ -30,7 +30,7 @@ from ..parallel import chunks, jit, pjit
 __all__ = ["kernels", "scatter", "scatter_vec", "scatter_tensor", "ipow", "summation_density",
            "continuity_rate", "pair_acceleration", "tensor_pair_acceleration",
            "velocity_gradient", "xsph_velocity", "pair_sum", "pair_power", "pair_powers",
-           "pair_dx"]
+           "particle_tensor_acceleration", "pair_dx"]
 
 
 @jit(inline="always")
@@ -280,7 +280,35 @@ def _kernels(d, per):
                 out[q] -= part[c, q]
         return out
 
-    return SimpleNamespace(scatter=scatter_, summation=summation, continuity=continuity,
+    @dec
+    def ptensor_acc(m, A, B, wB, x, box, F, i, j, nchunk):
+        n = x.shape[0]
+        npair = i.size
+        has_B = wB.size > 0
+        buf = np.zeros((nchunk, n, d))
+        for c in numba.prange(nchunk):
+            lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
+            g = np.empty(d)
+            for p in range(lo, hi):
+                f = F[p]
+                if f == 0.0:
+                    continue
+                a, b = i[p], j[p]
+                for k in range(d):
+                    g[k] = _pdx(x, box, a, b, k, per[k]) * f
+                wp = wB[p] if has_B else 0.0
+                for k in range(d):
+                    tg = 0.0
+                    for q in range(d):
+                        t = A[a, k, q] + A[b, k, q]
+                        if has_B:
+                            t += wp * (B[a, k, q] + B[b, k, q])
+                        tg += t * g[q]
+                    buf[c, a, k] += m[b] * tg
+                    buf[c, b, k] -= m[a] * tg
+        return _finish(buf, nchunk)
+
+    return SimpleNamespace(ptensor_acc=ptensor_acc, scatter=scatter_, summation=summation, continuity=continuity,
                            pair_acc=pair_acc, tensor_acc=tensor_acc, grad_v=grad_v, xsph=xsph,
                            psum=psum, ppower=ppower)
 
@@ -351,6 +379,36 @@ def tensor_pair_acceleration(m, T, x, box, F, i, j):
     """
     return _k(x, box).tensor_acc(m, np.ascontiguousarray(T, dtype=float), x, box, F, i, j,
                                  chunks(i.size))
+
+
+def particle_tensor_acceleration(m, A, x, box, F, i, j, *, B=None, wB=None):
+    """dv_a/dt = Σ_b m_b [(A_a + A_b) + w_ab (B_a + B_b)] · ∇_a W_ab for per-particle
+    tensors A, B (N, d, d) and a per-pair weight w (npair,) — the stress form of (4.11):
+    A = σ/ρ² (σ = −P I + S), B = R^ij the artificial stress (4.12), w = f_ab^n (2.3),
+    without building a (d, d, npair) array.
+
+    Examples
+    --------
+    With A = −(P/ρ²) I this is the pressure force of :func:`pair_acceleration`:
+
+    >>> x, box, F = np.array([[0.0, 0.0], [1.0, 0.0]]), np.zeros(2), np.array([-0.5])
+    >>> i, j = np.array([0]), np.array([1])
+    >>> A = -np.eye(2)[None].repeat(2, axis=0)
+    >>> bool(np.allclose(particle_tensor_acceleration(np.ones(2), A, x, box, F, i, j),
+    ...                  pair_acceleration(np.ones(2), np.array([2.0]), x, box, F, i, j)))
+    True
+    """
+    A = np.ascontiguousarray(A, dtype=float)
+    if B is None:
+        B3, w = _EMPTY3, _EMPTY1
+    else:
+        B3 = np.ascontiguousarray(B, dtype=float)
+        w = np.ascontiguousarray(wB, dtype=float)
+    return _k(x, box).ptensor_acc(m, A, B3, w, x, box, F, i, j, chunks(i.size))
+
+
+_EMPTY1 = np.zeros(0)
+_EMPTY3 = np.zeros((0, 0, 0))
 
 
 def velocity_gradient(m, rho, v, x, box, F, i, j):
