@@ -155,32 +155,37 @@ def _disk_params(N, h_over_dp=1.3):
 
 
 def _scaling_point(N, steps, threads):
+    """Per-step cost of the disk with about N particles: a run of ``steps`` steps minus a
+    run of none (the start-up: neighbour search, first evaluation, snapshots), both after
+    a warm-up run in this process; peak memory of the process."""
     import simulate
-    from simulate.parallel import threads as nthreads
-    kw = _disk_params(N)
-    simulate.run("disk", progress=False, threads=threads, steps=1, **kw)      # compile/load
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    mod = simulate.get_scene("disk")
-    built = mod.build(simulate.make_params(mod, steps=steps, snapshots=1, **kw))
     from simulate.solver import integrate
-    with nthreads(threads):
+    kw = _disk_params(N)
+    mod = simulate.get_scene("disk")
+    times = {}
+    for k in (0, steps, 0, steps):
+        built = mod.build(simulate.make_params(mod, steps=max(k, 1), snapshots=1, **kw))
+        run = {**built.run, "steps": k, "snapshot_times": None}
         t0, c0 = time.perf_counter(), time.process_time()
-        ds = integrate(built.model, built.state, progress=False, **built.run)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        ds = integrate(built.model, built.state, progress=False, threads=threads, **run)
+        w, c = time.perf_counter() - t0, time.process_time() - c0
+        times[k] = (min(w, times.get(k, (np.inf,))[0]), min(c, times.get(k, (0, np.inf))[1]))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    n = built.state.n
-    return {"N": n, "steps": steps, "wall": wall, "cpu": cpu, "peak_kb": peak,
-            "base_kb": base, "pairs": int(built.model._cache["verlet"]._pairs[0].size),
+    return {"N": built.state.n, "steps": steps, "wall": times[steps][0] - times[0][0],
+            "cpu": times[steps][1] - times[0][1], "startup": times[0][0], "peak_kb": peak,
+            "pairs": int(built.model._cache["verlet"]._pairs[0].size),
             "searches": int(ds.attrs["neighbour_searches"])}
 
 
 def scaling():
     print(f"\n## cost per particle-step, disk scaled up at the same dp (load average "
           f"{_load():.2f})")
+    print("(per step: a run of `steps` steps minus a run of none, so the start-up search is "
+          "left out; the disk's own runs search every ~25 steps)")
     print(f"{'N':>8s} {'steps':>5s} {'pairs/N':>7s} {'thr':>3s} {'us/p-step wall':>14s} "
-          f"{'us/p-step cpu':>13s} {'peak MB':>8s} {'bytes/particle':>14s}")
+          f"{'us/p-step cpu':>13s} {'start-up s':>10s} {'peak MB':>8s} {'bytes/particle':>14s}")
     rows = []
-    for N, steps in ((1_000, 400), (10_000, 100), (100_000, 12), (1_000_000, 3)):
+    for N, steps in ((1_000, 400), (10_000, 100), (100_000, 20), (1_000_000, 4)):
         for t in (1, 2):
             r = _sub({"kind": "scaling", "N": N, "steps": steps, "threads": t})
             ps = r["N"] * r["steps"]
@@ -189,7 +194,7 @@ def scaling():
             # peak above a 1000-particle run's peak
             print(f"{r['N']:8d} {r['steps']:5d} {r['pairs'] / r['N']:7.1f} {t:3d} "
                   f"{r['wall'] / ps * 1e6:14.3f} {r['cpu'] / ps * 1e6:13.3f} "
-                  f"{r['peak_kb'] / 1024:8.0f} "
+                  f"{r['startup']:10.2f} {r['peak_kb'] / 1024:8.0f} "
                   f"{(r['peak_kb'] - rows[0]['peak_kb']) * 1024 / max(r['N'] - rows[0]['N'], 1):14.0f}")
 
 

@@ -20,7 +20,7 @@ import sympy as sp
 
 from dispersion.kernels import get_kernel, q
 
-from .parallel import chunks, jit, pjit
+from .parallel import chunks, jit, variant
 
 __all__ = ["PairKernel", "kernel_table_eval", "pair_kernel_values", "pair_geometry"]
 
@@ -125,15 +125,18 @@ def _wdw(qq, breaks, uppers, C, dC):
 
 
 @functools.cache
-def _geometry_kernel(d, per, breaks, uppers, C, dC):
+def _geometry_kernel(d, per, breaks, uppers, C, dC, has_gv=False):
     """The compiled pair-geometry loop of one kernel table (tuples: compile-time constants),
     one dimension and one set of periodic axes (closures capture only these constants, so
-    the disk cache recognises the compiled code in the next process)."""
+    the disk cache recognises the compiled code in the next process); with ``has_gv`` it
+    also sums the SPH velocity gradient (4.10) into per-thread buffers."""
 
-    @pjit
-    def geometry(x, box, i, j, h, uniform, W, F, nchunk):
+    @variant(("geometry", d, per, breaks, uppers, C, dC, has_gv))
+    def geometry(x, box, i, j, h, uniform, W, F, V, v, nchunk):
         npair = i.size
+        n = x.shape[0]
         rmin = np.full(nchunk, np.inf)
+        buf = np.zeros((nchunk if has_gv else 0, n, d * d))
         h0 = h[0]
         hinv0 = 1.0 / h0
         hd0 = hinv0**d
@@ -141,6 +144,7 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC):
         for c in numba.prange(nchunk):
             lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
             rm = np.inf
+            dx = np.empty(d)
             for p in range(lo, hi):
                 a, b = i[p], j[p]
                 r2 = 0.0
@@ -148,6 +152,7 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC):
                     dxk = x[a, k] - x[b, k]
                     if per[k]:
                         dxk -= box[k] * np.round(dxk / box[k])
+                    dx[k] = dxk
                     r2 += dxk * dxk
                 r = np.sqrt(r2)
                 rm = min(rm, r)
@@ -159,14 +164,28 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC):
                     hd1 = hd * hinv
                 w, dw = _wdw(r * hinv, breaks, uppers, C, dC)
                 W[p] = w * hd
-                F[p] = dw * hd1 / r if r > 0 else 0.0
+                f = dw * hd1 / r if r > 0 else 0.0
+                F[p] = f
+                if has_gv and f != 0.0:
+                    Vb, Va = V[b], V[a]
+                    for k in range(d):
+                        dv = v[b, k] - v[a, k]
+                        for qq in range(d):
+                            o = dv * (dx[qq] * f)
+                            buf[c, a, k * d + qq] += Vb * o
+                            buf[c, b, k * d + qq] += Va * o
             rmin[c] = rm
-        return W, F, rmin.min()
+        G = np.zeros((n if has_gv else 0, d * d))
+        if has_gv:
+            G[:] = buf[0]
+            for c in range(1, nchunk):
+                G += buf[c]
+        return W, F, rmin.min(), G
 
     return geometry
 
 
-def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk, out=None):
+def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk, out=None, grad_v=None):
     """W_ij and F_ij = (dW/dr)/r per pair (i, j) (0 at r = 0) of a piecewise-polynomial
     ``kernel`` (:class:`PairKernel`), minimum image along the axes with box > 0,
     h_ij = h[0] if ``uniform`` else (h_i + h_j)/2; also min r.
@@ -176,8 +195,18 @@ def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk, out=None):
     """
     per = tuple(bool(b > 0) for b in box)
     W, F = (np.empty(i.size), np.empty(i.size)) if out is None else out
-    return _geometry_kernel(kernel.dim, per, *kernel.table_tuples)(x, box, i, j, h,
-                                                                  bool(uniform), W, F, nchunk)
+    gv = grad_v is not None
+    V, v = (grad_v[0] / grad_v[1], grad_v[2]) if gv else (_E1, _E2)    # V = m/ρ
+    W, F, rmin, G = _geometry_kernel(kernel.dim, per, *kernel.table_tuples, gv)(
+        x, box, i, j, h, bool(uniform), W, F, V, v, nchunk)
+    if gv:
+        d = kernel.dim
+        return W, F, rmin, G.reshape(-1, d, d)
+    return W, F, rmin
+
+
+_E1 = np.zeros(0)
+_E2 = np.zeros((0, 0))
 
 
 class PairKernel:
@@ -278,19 +307,26 @@ def _pair_distance(x, box, i, j):
     return r
 
 
-def pair_geometry(kernel, x, box, i, j, h, uniform, out=None):
+def pair_geometry(kernel, x, box, i, j, h, uniform, out=None, grad_v=None):
     """(W, F, r_min) of the pairs (i, j): W = W(r_ij, h_ij), F = (dW/dr)/r (0 at r = 0),
     h_ij = h[0] if ``uniform`` else (h_i + h_j)/2, minimum image along box > 0.
 
     Compiled from the kernel's piece table; a kernel without one (the Gaussian) gets r
     compiled and W, dW/dr from its lambdified expression.  ``out`` = (W, F) arrays of
-    length npair to write into (the model recycles them in large runs).
+    length npair to write into (the model recycles them in large runs).  With ``grad_v`` =
+    (m, ρ, v) the same loop also returns the SPH velocity gradient (4.10), (N, d, d).
     """
     if kernel.table is not None:
-        return pair_kernel_values(kernel, x, box, i, j, h, uniform, chunks(i.size), out)
+        return pair_kernel_values(kernel, x, box, i, j, h, uniform, chunks(i.size), out,
+                                  grad_v)
     r = _pair_distance(x, box, i, j)
     hp = h[0] if uniform else 0.5 * (h[i] + h[j])
     W, dW = kernel(r, hp)
     with np.errstate(invalid="ignore", divide="ignore"):
         F = np.where(r > 0, dW / r, 0.0)
+    if grad_v is not None:
+        from .terms.pairsums import velocity_gradient
+        m, rho, v = grad_v
+        return W, F, float(np.min(r, initial=np.inf)), velocity_gradient(m, rho, v, x, box,
+                                                                          F, i, j)
     return W, F, float(np.min(r, initial=np.inf))

@@ -152,6 +152,12 @@ class Model:
         order = {s: k for k, s in enumerate(STAGES)}
         self._cache["ordered"] = sorted(self.terms, key=lambda t: order[t.stage])
         _check_chain(self._cache["ordered"], rule)
+        # ∇v (4.10) can come out of the geometry loop when nothing changes ρ before the
+        # field stage (no summation density) and it is wanted over every pair
+        self._cache["geometry_grad_v"] = (
+            any(t.name == "velocity_gradient" and t.on is None for t in self.terms)
+            and not any(t.stage == "density" and t.name == "summation_density"
+                        for t in self.terms))
 
     def _check_kinds(self):
         if not self.kinds or not all(isinstance(k, str) and k for k in self.kinds) \
@@ -284,11 +290,15 @@ class Model:
                    else np.asarray(state.box, float))
             self._cache["box"] = box
         # pairs of the Verlet skin beyond the support stay: W = F = 0 there
-        W, F, r_min = ops.pair_geometry(pk, x, box[1], i, j, h, uniform,
-                                        out=self._pair_buffers(i.size))
+        gv = (state.m, state.rho, state.v) if self._cache["geometry_grad_v"] else None
+        geo = ops.pair_geometry(pk, x, box[1], i, j, h, uniform,
+                                out=self._pair_buffers(i.size), grad_v=gv)
+        W, F, r_min = geo[:3]
         ctx = Context(state=state, i=i, j=j, W=W, F=F, h=h, kernel=pk, rho=state.rho,
                       box=box[1], ops=ops, uniform_h=uniform, kind=kind, kinds=self.kinds)
         ctx.aux["r_min"] = float(r_min)
+        if gv is not None:
+            ctx.aux["grad_v"] = geo[3]                  # (4.10) from the geometry loop
         self.smoothing_rule.finish(ctx)
         applied = False
         for t in self._cache["ordered"]:
@@ -312,14 +322,18 @@ class Model:
         div = ctx._masks.pop("continuity", False)
         works = ctx._masks.pop("pair_works", {})
         src = ctx._masks.pop("sources", {})
+        eps_x = ctx._masks.pop("xsph", None)
         out = ops.pair_pass(s.m, s.x, s.v, ctx.box, ctx.i, ctx.j, ctx.W, ctx.F,
                             coef=ctx.pair_coef, T=ctx.pair_tensor, div=div,
                             works=np.stack(list(works.values())) if works else None,
                             kind=self._kind_codes(ctx.kind), pressure=src.get("pressure"),
-                            viscosity=src.get("viscosity"), tensor=src.get("tensor"))
+                            viscosity=src.get("viscosity"), tensor=src.get("tensor"),
+                            xsph=eps_x, rho=ctx.rho)
         ctx.add_rate("v", out["acc"])
         if div:
             ctx.add_rate("rho", out["drho"])
+        if eps_x is not None:
+            ctx.rates["x"] = out["xsph"]
         for name, value in zip(works, out["works"]):
             ctx.aux[name] = float(value)
         for key in ("E_ap", "P_ap", "P_visc", "mu_max", "P_stress", "P_as"):

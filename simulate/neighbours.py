@@ -20,7 +20,7 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .parallel import chunks, jit, pjit
+from .parallel import Variants, chunks, jit
 
 __all__ = ["find_pairs", "minimum_image", "VerletList", "BACKENDS", "DEFAULT_BACKEND"]
 
@@ -150,8 +150,7 @@ def _scan(a, x, box, radius2, ncell, flat, order, start, out_j, pos, count_only)
     return found
 
 
-@pjit
-def _cell_pairs(x, box, radius, lo, size, ncell):
+def _cell_pairs_body(x, box, radius, lo, size, ncell, nchunk):
     n = x.shape[0]
     flat, order, start = _bin(x, box, lo, size, ncell)
     r2 = radius * radius
@@ -170,6 +169,9 @@ def _cell_pairs(x, box, radius, lo, size, ncell):
     return i, j
 
 
+_cell_pairs = Variants(_cell_pairs_body, "cells")
+
+
 def _cells(x, radius, box):
     n, d = x.shape
     if box is not None:
@@ -184,9 +186,9 @@ def _cells(x, radius, box):
             else np.ones(d, np.int64)
         size = np.full(d, float(radius))
         boxa = np.zeros(d)
-    chunks(8 * n)                                   # threads of the prange over particles
+    nchunk = chunks(8 * n)                          # threads of the prange over particles
     return _cell_pairs(np.ascontiguousarray(x, dtype=float), boxa, float(radius), lo,
-                       size.astype(float), ncell)
+                       size.astype(float), ncell, nchunk)
 
 
 def find_pairs(x, radius, *, box=None, backend=DEFAULT_BACKEND):

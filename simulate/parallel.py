@@ -13,8 +13,9 @@ pair twice, gather only) needs no buffers but does twice the pair work, and was 
 twice as slow at one and at two threads.
 
 The thread count of a run is :func:`threads` (a context manager); the default is
-numba's, i.e. every core (``NUMBA_NUM_THREADS``); a loop over few pairs uses fewer
-(:func:`chunks`).
+:func:`default_threads` (``$SIMULATE_THREADS``, else every core); a loop over few pairs
+uses fewer (:func:`chunks`), and one chunk runs the serial form of the loop
+(:class:`Variants`).
 
 Waiting threads sleep (``OMP_WAIT_POLICY=PASSIVE`` unless set otherwise): with the
 OpenMP threading layer's default busy waiting, a 2-thread run on a machine whose other
@@ -25,15 +26,18 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import hashlib
 import os
 import threading
+import types
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")   # before numba loads its OpenMP layer
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["jit", "pjit", "threads", "n_threads", "chunks", "MIN_PAIRS_PER_THREAD"]
+__all__ = ["jit", "pjit", "variant", "Variants", "threads", "n_threads", "default_threads",
+           "chunks", "MIN_PAIRS_PER_THREAD"]
 
 #: Serial compiled function: cached, no GIL, numpy's error model (x/0 = inf, no raise).
 jit = functools.partial(numba.njit, cache=True, nogil=True, error_model="numpy")
@@ -50,9 +54,66 @@ MIN_PAIRS_PER_THREAD = 4096
 _local = threading.local()
 
 
+def default_threads() -> int:
+    """Threads of a run that does not say: ``$SIMULATE_THREADS`` if set (the test suite
+    sets 1), else every core numba was started with."""
+    env = os.environ.get("SIMULATE_THREADS")
+    if env:
+        try:
+            n = int(env)
+        except ValueError:
+            raise ValueError(f"SIMULATE_THREADS must be a positive integer, got {env!r}") \
+                from None
+        if n < 1:
+            raise ValueError(f"SIMULATE_THREADS must be a positive integer, got {env!r}")
+        return min(n, numba.config.NUMBA_NUM_THREADS)
+    return numba.config.NUMBA_NUM_THREADS
+
+
 def _requested():
     n = getattr(_local, "requested", None)
-    return numba.config.NUMBA_NUM_THREADS if n is None else n
+    return default_threads() if n is None else n
+
+
+class Variants:
+    """A loop compiled two ways from one Python function: serial (:data:`jit`) for one
+    chunk, parallel (:data:`pjit`) for several, chosen by the last argument ``nchunk``;
+    each compiled on first use.  The serial form needs no thread launch and compiles in
+    less than half the time."""
+
+    def __init__(self, fn, tag):
+        self.fn, self.tag = fn, tag
+        self._compiled = {}
+
+    def _get(self, parallel):
+        f = self._compiled.get(parallel)
+        if f is None:
+            fn = self.fn
+            suffix = f"{self.tag}_{'p' if parallel else 's'}"
+            g = types.FunctionType(fn.__code__, fn.__globals__, f"{fn.__name__}_{suffix}",
+                                   fn.__defaults__, fn.__closure__)
+            g.__qualname__ = f"{fn.__qualname__}_{suffix}"
+            g.__module__ = fn.__module__
+            f = self._compiled[parallel] = (pjit if parallel else jit)(g)
+        return f
+
+    def __call__(self, *args):
+        return self._get(args[-1] > 1)(*args)
+
+
+def variant(key):
+    """Decorator for a loop built by a factory over compile-time constants ``key``: a
+    :class:`Variants` whose functions carry a digest of ``key`` in their names.  Variants
+    of one closure otherwise share a name, and numba's cached code of two of them,
+    compiled in different processes, can carry the same internal environment name —
+    loading both into one process then broke the return of arrays
+    ("NRT_adapt_ndarray_to_python: descr is NULL")."""
+    tag = hashlib.sha1(repr(key).encode()).hexdigest()[:12]
+
+    def wrap(fn):
+        return Variants(fn, tag)
+
+    return wrap
 
 
 def n_threads() -> int:

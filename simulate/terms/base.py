@@ -160,6 +160,10 @@ class Context:
             raise ValueError(f"two {name!r} sources in one model: the pair pass takes one")
         sources[name] = source
 
+    def request_xsph(self, eps_x):
+        """Have the model's pair pass set the rate of x to the XSPH velocity (4.14)."""
+        self._masks["xsph"] = float(eps_x)
+
     def request_continuity(self):
         """Have the model's pair pass add the continuity rate (3.2) to the rate of rho."""
         self._masks["continuity"] = True

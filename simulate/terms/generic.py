@@ -80,10 +80,11 @@ class BodyForce(Term):
 @register
 @dataclass(frozen=True)
 class XSPH(Term):
-    """Move particles with the XSPH velocity (4.14)."""
+    """Move particles with the XSPH velocity (4.14), dx_a/dt = v_a + ε_X Σ_b m_b/ρ̄_ab
+    (v_b − v_a) W_ab, summed in the model's pair pass (no loop of its own)."""
 
     eps_x: float = 0.5          # XSPH coefficient (0.5 in eq. 4.14)
-    stage = "position"
+    stage = "pair"
     name = "xsph"
     rates = ("x",)
 
@@ -91,16 +92,15 @@ class XSPH(Term):
         check_num("eps_x", self.eps_x, low=0)
 
     def __call__(self, ctx):
-        s = ctx.state
-        ctx.rates["x"] = ctx.ops.xsph_velocity(s.v, s.m, ctx.rho, ctx.W, ctx.i, ctx.j,
-                                               eps_x=self.eps_x)
+        ctx.request_xsph(self.eps_x)
 
 
 @register
 @dataclass(frozen=True)
 class VelocityGradient(Term):
     """The SPH velocity gradient (4.10), provided as ``grad_v`` (N, d, d), [a, k, l] =
-    (∂v^k/∂x^l)_a, over the kind pairs ``on``."""
+    (∂v^k/∂x^l)_a, over the kind pairs ``on``.  Without ``on`` and without summation
+    density the model sums it in its geometry loop (no loop of its own)."""
 
     stage = "field"
     name = "velocity_gradient"
@@ -108,6 +108,8 @@ class VelocityGradient(Term):
     on_kind = "pairs"
 
     def __call__(self, ctx):
+        if "grad_v" in ctx.aux:                 # the model's geometry loop summed it
+            return
         s = ctx.state
         mask = ctx.pair_mask(self.on)
         F = ctx.F if mask is None else np.where(mask, ctx.F, 0.0)

@@ -7,7 +7,7 @@ chunk per thread, each with its own buffer) that computes
   *sources* evaluated in the loop: pressure + artificial pressure (2.1)–(2.9) and
   Monaghan's viscosity Π_ab) and from the tensor channel (a per-pair array, and the
   *tensor source*: per-particle σ/ρ² and artificial stress R^ij with f^n, (4.11));
-* the continuity rate (3.2), if a continuity term asked for it;
+* the continuity rate (3.2) and the XSPH velocity (4.14), if terms asked for them;
 * the rates of work of the declared scalar-channel pair forces and of the sources, the
   artificial-pressure potential and max |μ_ab| (CFL), as sums.
 
@@ -21,19 +21,29 @@ the loop (one compiled variant per combination that is used, cached on disk).
 from __future__ import annotations
 
 import functools
+import hashlib
+import inspect
 
 import numba
 import numpy as np
 
+import dispersion.artificial_pressure as _ap
 from dispersion.artificial_pressure import POSITIVE_COEFF, pair_rule
 
-from ..parallel import chunks, jit, pjit
+from ..parallel import chunks, jit, variant
+from . import pairsums as _pairsums
 from .pairsums import _finish, _pdx, ipow
 
 __all__ = ["pair_pass", "PressureSource", "ViscositySource", "TensorSource"]
 
 _rule = jit(inline="always")(pair_rule)           # (2.7)/(2.9), compiled from dispersion
 assert POSITIVE_COEFF > 0                           # (the rule's constant comes with it)
+
+#: numba's disk cache checks only the decorated function's own file: the pass inlines
+#: code from pairsums.py and dispersion/artificial_pressure.py, so a digest of those
+#: sources is a constant of the compiled loop (an edit there recompiles it).
+_DEPS = int(hashlib.sha1("".join(inspect.getsource(m) for m in (_pairsums, _ap)).encode()
+                         ).hexdigest()[:12], 16)
 
 
 class PressureSource:
@@ -79,11 +89,13 @@ class TensorSource:
 
 
 @functools.cache
-def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens):
+def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x):
     """pres: None or (n_int, with_ap, wdp_per_pair, masked); visc: None or (uniform,
     always_on, masked); tens: None or (with_B, n_int, wdp_per_pair, masked) — compile-time
     constants (closures of plain values only)."""
     w = d + 1 if has_div else d
+    xo = w                                    # XSPH sums in columns xo … xo + d − 1
+    w = w + d if has_x else w
     need_vr = has_div or n_work > 0 or visc is not None or pres is not None
     has_p = pres is not None
     has_v = visc is not None
@@ -92,12 +104,16 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens):
     p_int, p_ap, p_wpp, p_mask = pres if has_p else (0, False, False, False)
     v_uni, v_on, v_mask = visc if has_v else (True, False, False)
     t_B, t_int, t_wpp, t_mask = tens if has_t else (False, 0, False, False)
+    deps = _DEPS
 
-    @pjit
+    @variant(("pass", d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x, deps))
     def run(m, x, v, box, i, j, W, F, coef, T, works, kind, pdata, wdp, n_exp, pos_term,
-            pmask, vdata, alpha, beta, vmask, tA, tB, twdp, tn_exp, tmask, nchunk):
+            pmask, vdata, alpha, beta, vmask, tA, tB, twdp, tn_exp, tmask, rho, eps_x,
+            nchunk):
         n = x.shape[0]
         npair = i.size
+        if deps == 0:                             # never: puts the digest into the closure
+            nchunk = 1
         buf = np.zeros((nchunk, n, w))
         # E_ap, P_ap, P_visc, mu_max, P_stress, P_as, works
         sums = np.zeros((nchunk, 6 + n_work))
@@ -113,9 +129,16 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens):
             wk = np.zeros(max(n_work, 1))
             for p in range(lo, hi):
                 f = F[p]
+                a, b = i[p], j[p]
+                if has_x and W[p] != 0.0:                # XSPH (4.14): W > 0 even at r = 0
+                    ma, mb = m[a], m[b]
+                    sx = eps_x * W[p] / (0.5 * (rho[a] + rho[b]))
+                    for k in range(d):
+                        dvx = sx * (v[b, k] - v[a, k])
+                        buf[c, a, xo + k] += mb * dvx
+                        buf[c, b, xo + k] -= ma * dvx
                 if f == 0.0:
                     continue
-                a, b = i[p], j[p]
                 ma, mb = m[a], m[b]
                 vr = 0.0
                 r2 = 0.0
@@ -212,7 +235,7 @@ _EK = np.zeros(0, np.int8)
 
 
 def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
-              kind=None, pressure=None, viscosity=None, tensor=None):
+              kind=None, pressure=None, viscosity=None, tensor=None, xsph=None, rho=None):
     """One loop over the pairs (see the module docstring).
 
     Parameters
@@ -234,12 +257,15 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     pressure : PressureSource, optional
     viscosity : ViscositySource, optional
     tensor : TensorSource, optional
+    xsph, rho : float, (N,) array, optional
+        ε_X and the density: also the XSPH velocity (4.14),
+        v_a + ε_X Σ_b m_b/ρ̄_ab (v_b − v_a) W_ab, ρ̄_ab = (ρ_a + ρ_b)/2.
 
     Returns
     -------
     dict with ``acc`` (N, d), ``drho`` (N,) or None, ``works`` (k,), and per source
     ``E_ap``, ``P_ap`` (pressure), ``P_visc``, ``mu_max`` (viscosity) and ``P_stress``,
-    ``P_as`` (tensor).
+    ``P_as`` (tensor), ``xsph`` (N, d).
 
     Examples
     --------
@@ -259,7 +285,7 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     k = 0 if works is None else len(works)
     out = {"acc": np.zeros((n, d)), "drho": None, "works": np.zeros(k)}
     if coef is None and T is None and not div and k == 0 and pressure is None \
-            and viscosity is None and tensor is None:
+            and viscosity is None and tensor is None and xsph is None:
         return out
     per = tuple(b > 0 for b in box.tolist())
     ps, vs = pressure, viscosity
@@ -272,7 +298,7 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         ts.B is not None, int(ts.n) if float(ts.n).is_integer() and 0 <= ts.n <= 16 else -1,
         ts.W_dp.size > 1, ts.mask is not None)
     kern = _pass_kernel(d, per, coef is not None, T is not None, bool(div), k, pres, visc,
-                        tens)
+                        tens, xsph is not None)
     acc, tot = kern(
         m, x, v, box, i, j, W, F, _E1 if coef is None else coef,
         _E3 if T is None else np.ascontiguousarray(T, dtype=float),
@@ -285,11 +311,14 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         0.0 if vs is None else vs.beta, _EB if vs is None or vs.mask is None else vs.mask,
         _E3B if ts is None else ts.A, _E3B if ts is None or ts.B is None else ts.B,
         _E1 if ts is None else ts.W_dp, 1.0 if ts is None else ts.n,
-        _EB if ts is None or ts.mask is None else ts.mask, chunks(i.size))
+        _EB if ts is None or ts.mask is None else ts.mask, _E1 if xsph is None else rho,
+        0.0 if xsph is None else float(xsph), chunks(i.size))
+    out["acc"] = acc[:, :d] if (div or xsph is not None) else acc
     if div:
-        out["acc"], out["drho"] = acc[:, :d], acc[:, d].copy()
-    else:
-        out["acc"] = acc
+        out["drho"] = acc[:, d].copy()
+    if xsph is not None:
+        xo = d + 1 if div else d
+        out["xsph"] = v + acc[:, xo:xo + d]
     out["works"] = tot[6:]
     if ps is not None:
         out["E_ap"] = float(tot[0]) / (ps.n + 1)

@@ -25,7 +25,7 @@ from types import SimpleNamespace
 import numba
 import numpy as np
 
-from ..parallel import chunks, jit, pjit
+from ..parallel import chunks, jit, variant
 
 __all__ = ["kernels", "scatter", "scatter_vec", "scatter_tensor", "ipow", "summation_density",
            "continuity_rate", "pair_acceleration", "tensor_pair_acceleration",
@@ -104,7 +104,7 @@ def _finish(buf, nchunk):
 def _kernels(d, per):
     # closures capture plain constants only (d, per): functions are module globals, so
     # that the disk cache recognises the compiled code in the next process
-    dec = pjit
+    dec = variant(("pairsums", d, per))
 
     @dec
     def scatter_(i, j, w_i, w_j, n, nchunk):
@@ -198,7 +198,7 @@ def _kernels(d, per):
         return _finish(buf, nchunk)
 
     @dec
-    def grad_v(m, rho, v, x, box, F, i, j, nchunk):
+    def grad_v(V, v, x, box, F, i, j, nchunk):
         n = x.shape[0]
         npair = i.size
         buf = np.zeros((nchunk, n, d * d))
@@ -210,8 +210,7 @@ def _kernels(d, per):
                 if f == 0.0:
                     continue
                 a, b = i[p], j[p]
-                Vb = m[b] / rho[b]
-                Va = m[a] / rho[a]
+                Vb, Va = V[b], V[a]
                 for q in range(d):
                     g[q] = _pdx(x, box, a, b, q, per[q]) * f
                 for k in range(d):
@@ -419,7 +418,7 @@ def velocity_gradient(m, rho, v, x, box, F, i, j):
     lattice sum (≈ I in the interior of a well-resolved particle set).
     """
     n, d = x.shape
-    return _k(x, box).grad_v(m, rho, v, x, box, F, i, j, chunks(i.size)).reshape(n, d, d)
+    return _k(x, box).grad_v(m / rho, v, x, box, F, i, j, chunks(i.size)).reshape(n, d, d)
 
 
 def xsph_velocity(v, m, rho, W, i, j, *, eps_x=0.5):
