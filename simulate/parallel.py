@@ -17,10 +17,14 @@ The thread count of a run is :func:`threads` (a context manager); the default is
 uses fewer (:func:`chunks`), and one chunk runs the serial form of the loop
 (:class:`Variants`).
 
-Waiting threads sleep (``OMP_WAIT_POLICY=PASSIVE`` unless set otherwise): with the
-OpenMP threading layer's default busy waiting, a 2-thread run on a machine whose other
-core is busy spent most of its time spinning (disk, 300 steps: 4–6 s against 0.6–0.8 s
-on one thread; passive: 0.8–1.0 s).
+Waiting OpenMP threads spin for about 30 µs, then sleep (``GOMP_SPINCOUNT=30000`` unless
+``GOMP_SPINCOUNT`` or ``OMP_WAIT_POLICY`` is set): long enough to bridge the gaps between
+the loops of one evaluation, short enough not to burn a core between runs.  Measured on the
+disk with the second core free (1000 steps, ``benchmarks/bench_simulate.py``): one thread
+1.8 s; two threads 1.2–1.3 s spinning 30 000 times, 1.2 s always spinning (but then a
+one-thread run burns two cores), 2.7–3.0 s sleeping at once (``OMP_WAIT_POLICY=PASSIVE``:
+each loop waits for a thread to wake).  When another process holds the second core, any
+two-thread run is slower than one thread: use ``threads=1`` on a shared machine.
 """
 from __future__ import annotations
 
@@ -31,7 +35,8 @@ import os
 import threading
 import types
 
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")   # before numba loads its OpenMP layer
+if "OMP_WAIT_POLICY" not in os.environ:                 # before numba loads its OpenMP layer
+    os.environ.setdefault("GOMP_SPINCOUNT", "30000")
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
