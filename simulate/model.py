@@ -152,6 +152,8 @@ class Model:
         order = {s: k for k, s in enumerate(STAGES)}
         self._cache["ordered"] = sorted(self.terms, key=lambda t: order[t.stage])
         _check_chain(self._cache["ordered"], rule)
+        rule.check(self)
+        self._cache["solves_h"] = rule.solves(self)     # h solved with ρ (grad-h, ...)
         # ∇v (4.10) can come out of the geometry loop when nothing changes ρ before the
         # field stage (no summation density) and it is wanted over every pair
         self._cache["geometry_grad_v"] = (
@@ -281,7 +283,6 @@ class Model:
         h = self.smoothing_length(state)
         x = state.x
         kind = state.fields.get("kind")
-        uniform = bool(h.min() == h.max())
         radius = pk.radius * float(h.max())
         i, j = self.pairs(x, radius, state.box, kind)
         box = self._cache.get("box")
@@ -289,6 +290,13 @@ class Model:
             box = (state.box, np.zeros(self.dim) if state.box is None
                    else np.asarray(state.box, float))
             self._cache["box"] = box
+        solved = None
+        if self._cache["solves_h"]:                     # the rule converges h with ρ
+            solved = self.smoothing_rule.solve(
+                self, state, h, i, j, box[1],
+                lambda hh: self.pairs(x, pk.radius * float(hh.max()), state.box, kind), ops)
+            h, i, j = solved.h, solved.i, solved.j
+        uniform = bool(h.min() == h.max())
         # pairs of the Verlet skin beyond the support stay: W = F = 0 there
         gv = (state.m, state.rho, state.v) if self._cache["geometry_grad_v"] else None
         geo = ops.pair_geometry(pk, x, box[1], i, j, h, uniform,
@@ -299,6 +307,9 @@ class Model:
         ctx.aux["r_min"] = float(r_min)
         if gv is not None:
             ctx.aux["grad_v"] = geo[3]                  # (4.10) from the geometry loop
+        if solved is not None:
+            ctx.aux.update(solved.aux)
+            ctx.aux["h_iterations"] = solved.iterations
         self.smoothing_rule.finish(ctx)
         applied = False
         for t in self._cache["ordered"]:

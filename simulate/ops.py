@@ -7,6 +7,7 @@ here (or calls them directly if it needs no oracle).
 """
 from .kernel_eval import pair_geometry
 from .neighbours import find_pairs
+from .terms.gradh import gradh_density, gradh_momentum
 from .terms.pairpass import pair_pass
 from .terms.pairsums import (
     continuity_rate,
@@ -24,7 +25,7 @@ from .terms.pairsums import (
     xsph_velocity,
 )
 
-__all__ = ["pair_geometry", "find_pairs", "pair_pass",
+__all__ = ["pair_geometry", "find_pairs", "pair_pass", "gradh_density", "gradh_momentum",
            "continuity_rate", "pair_acceleration", "pair_power", "pair_powers", "pair_sum",
            "particle_tensor_acceleration", "scatter",
            "scatter_tensor", "scatter_vec", "summation_density", "tensor_pair_acceleration",

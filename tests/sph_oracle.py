@@ -16,7 +16,8 @@ __all__ = ["find_pairs", "pair_geometry", "summation_density", "continuity_rate"
            "pair_pass", "pair_acceleration", "tensor_pair_acceleration", "velocity_gradient",
            "particle_tensor_acceleration",
            "xsph_velocity", "pair_sum", "pair_power", "pair_powers", "pressure_coefficient",
-           "viscosity_Pi", "scatter", "scatter_vec", "scatter_tensor"]
+           "viscosity_Pi", "scatter", "scatter_vec", "scatter_tensor", "gradh_density",
+           "gradh_momentum"]
 
 
 # --------------------------------------------------------------------------- neighbours
@@ -314,3 +315,53 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     out["works"] = np.array([pair_power(m, w, v, x, box, F, i, j)
                              for w in (works if works is not None else [])])
     return out
+
+
+# --------------------------------------------------------------------------- grad-h
+def gradh_density(kernel, m, x, box, i, j, h):
+    """ρ_a = Σ_{all b} m_b W(r_ab, h_a) and ∂ρ_a/∂h_a = Σ m_b ∂_hW, ∂_hW = −(dW + rW′)/h."""
+    dx = _dx(x, box, i, j)
+    r = np.sqrt(np.einsum("kp,kp->p", dx, dx))
+    d, n = kernel.dim, m.size
+    hi, hj = np.take(h, i), np.take(h, j)
+    Wi, dWi = kernel_values(kernel, r, hi)           # at the first particle's h
+    Wj, dWj = kernel_values(kernel, r, hj)
+    W0 = kernel_values(kernel, np.zeros(n), h)[0]
+    rho = m * W0 + scatter(i, j, m[j] * Wi, m[i] * Wj, n)
+    drho = -d * m * W0 / h + scatter(i, j, -m[j] * (d * Wi + r * dWi) / hi,
+                                     -m[i] * (d * Wj + r * dWj) / hj, n)
+    return rho, drho
+
+
+def gradh_momentum(kernel, m, x, v, box, i, j, h, *, pdata, omega, wdp, n, positive_term,
+                   with_ap, mask=None, kind=None):
+    """−Σ_b m_b [(A_a/Ω_a + ½R f_a^n) ∇_aW(h_a) + (A_b/Ω_b + ½R f_b^n) ∇_aW(h_b)]."""
+    dx = _dx(x, box, i, j)
+    r = np.sqrt(np.einsum("kp,kp->p", dx, dx))
+    hi, hj = np.take(h, i), np.take(h, j)
+    Wi, dWi = kernel_values(kernel, r, hi)
+    Wj, dWj = kernel_values(kernel, r, hj)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        Fi = np.where(r > 0, dWi / r, 0.0)
+        Fj = np.where(r > 0, dWj / r, 0.0)
+    A, Rp, AR, pos = pdata.T
+    ci = np.take(A / omega, i)
+    cj = np.take(A / omega, j)
+    ri = rj = np.zeros_like(r)
+    if with_ap:
+        R = _pair_rule(np.take(Rp, i), np.take(Rp, j),
+                       (np.take(pos, i) > 0) & (np.take(pos, j) > 0),
+                       lambda: np.take(AR, i) + np.take(AR, j), positive_term)
+        ri = 0.5 * R * _ipow(Wi / np.take(wdp, i), n)
+        rj = 0.5 * R * _ipow(Wj / np.take(wdp, j), n)
+    mk = _kind_mask(mask, kind, i, j)
+    if mk is not None:
+        ci, cj, ri, rj = (np.where(mk, q, 0.0) for q in (ci, cj, ri, rj))
+    s = (ci + ri) * Fi + (cj + rj) * Fj
+    g = dx * s
+    acc = scatter_vec(i, j, -m[j] * g, m[i] * g, m.size)
+    vt = np.ascontiguousarray(v.T)
+    vr = np.einsum("kp,kp->p", np.take(vt, i, axis=1) - np.take(vt, j, axis=1), dx)
+    mm = m[i] * m[j]
+    return {"acc": acc, "E_ap": float(np.sum(mm * (ri * Wi + rj * Wj))) / (float(n) + 1.0),
+            "P_ap": float(-np.sum(mm * (ri * Fi + rj * Fj) * vr))}

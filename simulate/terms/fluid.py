@@ -98,6 +98,14 @@ def internal_energy(rho, *, eos, rho0, c0, gamma):
 
 
 @functools.lru_cache(maxsize=64)
+def _kernel_at(kernel, r, h):
+    """W(r, h) as a read-only 1-element array (uniform h, fixed Δp of f)."""
+    out = kernel(np.array([r]), np.array([h]))[0]
+    out.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
 def _kernel_at_dp(kernel, h, h_over_dp):
     """W(Δp, h), Δp = h/h_over_dp, as a read-only 1-element array (uniform h: the same
     every evaluation)."""
@@ -152,11 +160,19 @@ class Momentum(Term):
     """Pressure and artificial-pressure part of the pair coefficient (2.1), (2.4).
 
     Adds P_a/ρ_a² + P_b/ρ_b² + R_ab f_ab^n, f_ab = W(r_ab, h_ab)/W(Δp_ab, h_ab),
-    Δp_ab = h_ab / ``h_over_dp``.  ``R_from="frozen"`` evaluates R_ab from the
+    Δp_ab = h_ab / ``h_over_dp`` (``dp_follows_h=True``: Δp of f follows h) or the fixed
+    ``dp`` (``dp_follows_h=False``).  ``R_from="frozen"`` evaluates R_ab from the
     state fields ``P_R`` and ``rho_R`` (e.g. the unperturbed lattice) instead of
     the local pressures — the linearisation with R frozen.  Energy: the frozen-R
     potential Σ m_a m_b R_ab W_ab f_ab^n/(n + 1) of the artificial pressure (``E_ap``)
     and the rate of work of its forces (``P_ap``, integrated as ``W_ap``).
+
+    With the grad-h smoothing rule (:class:`simulate.smoothing.GradH`, which provides
+    Ω_a) it is the grad-h momentum equation instead (Springel & Hernquist 2002;
+    Price 2012; ``docs/variable_h.md``): −Σ_b m_b [(A_a/Ω_a + ½R_ab f_a^n) ∇_aW(r_ab, h_a)
+    + (A_b/Ω_b + ½R_ab f_b^n) ∇_aW(r_ab, h_b)], f_a = W(r_ab, h_a)/W(Δp_a, h_a) with
+    Δp_a = h_a/``h_over_dp`` or ``dp``, in its own compiled pass
+    (:func:`simulate.terms.gradh.gradh_momentum`).
     """
 
     eps: float = 0.0            # artificial-pressure coefficient ε (2.8); 0 = off
@@ -164,6 +180,8 @@ class Momentum(Term):
     h_over_dp: float = 1.3      # h/Δp, gives the Δp of f = W(r)/W(Δp) (2.3)
     positive_term: bool = True  # the 0.01 positive-pressure term (2.9)
     R_from: str = "local"       # "local" (the algorithm, 2.8) or "frozen" (state P_R, rho_R)
+    dp_follows_h: bool = True   # Δp of f = h/h_over_dp (True) or the fixed dp (False)
+    dp: float | None = None     # the fixed Δp of f (dp_follows_h=False only)
     stage = "pair"
     name = "momentum"
     needs = ("P",)
@@ -177,21 +195,44 @@ class Momentum(Term):
         check_num("h_over_dp", self.h_over_dp, low=0, strict=True)
         if self.R_from not in ("local", "frozen"):
             raise ValueError(f"R_from must be 'local' or 'frozen', got {self.R_from!r}")
+        if not isinstance(self.dp_follows_h, (bool, np.bool_)):
+            raise ValueError(f"dp_follows_h must be True or False, got {self.dp_follows_h!r}")
+        if self.dp_follows_h:
+            if self.dp is not None:
+                raise ValueError(f"dp={self.dp!r} is the fixed Δp of f: it needs "
+                                 "dp_follows_h=False (with True Δp = h/h_over_dp)")
+        else:
+            if self.dp is None:
+                raise ValueError("dp_follows_h=False needs dp, the fixed Δp of f (2.3)")
+            check_num("dp", self.dp, low=0, strict=True)
 
     @property
     def reads(self):
         return ("P_R", "rho_R") if self.R_from == "frozen" else ()
 
+    def _W_dp(self, ctx):
+        """W(Δp, h) of f per pair (or one value for uniform h)."""
+        if self.dp_follows_h:
+            if ctx.uniform_h:
+                return _kernel_at_dp(ctx.kernel, float(ctx.h[0]), float(self.h_over_dp))
+            hp = ctx.h_pair
+            return ctx.kernel(hp / self.h_over_dp, hp)[0]
+        if ctx.uniform_h:
+            W_dp = _kernel_at(ctx.kernel, float(self.dp), float(ctx.h[0]))
+        else:
+            W_dp = ctx.kernel(float(self.dp), ctx.h_pair)[0]
+        if not np.all(W_dp > 0):
+            raise ValueError(f"dp={self.dp!r} is beyond the kernel support of some pair "
+                             f"(h down to {float(np.min(ctx.h)):.4g}): W(dp, h) = 0, f undefined")
+        return W_dp
+
     def __call__(self, ctx):
         P, rho, s = ctx.aux["P"], ctx.rho, ctx.state
         with_ap = self.eps > 0 or self.positive_term
+        grad_h = "omega" in ctx.aux               # the grad-h rule solved h, ρ and Ω
         W_dp = np.ones(1)
-        if with_ap:
-            if ctx.uniform_h:
-                W_dp = _kernel_at_dp(ctx.kernel, float(ctx.h[0]), float(self.h_over_dp))
-            else:
-                hp = ctx.h_pair
-                W_dp = ctx.kernel(hp / self.h_over_dp, hp)[0]
+        if with_ap and not grad_h:
+            W_dp = self._W_dp(ctx)
         A = P / rho**2
         if self.R_from == "frozen":
             PR, rR = s.P_R, s.rho_R
@@ -204,10 +245,30 @@ class Momentum(Term):
         pdata[:, 1] = particle_R(PR, rR, self.eps)
         pdata[:, 2] = AR
         pdata[:, 3] = PR > 0
+        if grad_h:
+            self._grad_h(ctx, pdata, with_ap)
+            return
         # E_ap (frozen-R potential R W^{n+1}/((n+1) W(Δp)^n)) and P_ap (rate of work of the
         # AP forces, exact budget for local R) come out of the pair pass
         ctx.add_source("pressure", PressureSource(pdata, W_dp, self.n, self.positive_term,
                                                   with_ap, ctx.kind_pair_matrix(self.on)))
+
+    def _grad_h(self, ctx, pdata, with_ap):
+        """The grad-h momentum equation (its own pass; E_ap, P_ap from it)."""
+        s, h = ctx.state, ctx.h
+        wdp = np.ones_like(h)
+        if with_ap:
+            dpa = h / self.h_over_dp if self.dp_follows_h else np.full_like(h, self.dp)
+            wdp = ctx.kernel(dpa, h)[0]
+            if not np.all(wdp > 0):
+                raise ValueError(f"Δp of f is beyond the kernel support at h down to "
+                                 f"{float(np.min(h)):.4g}: W(dp, h) = 0, f undefined")
+        out = ctx.ops.gradh_momentum(ctx.kernel, s.m, s.x, s.v, ctx.box, ctx.i, ctx.j, h,
+                                     pdata=pdata, omega=ctx.aux["omega"], wdp=wdp, n=self.n,
+                                     positive_term=self.positive_term, with_ap=with_ap,
+                                     mask=ctx.kind_pair_matrix(self.on), kind=ctx.kind)
+        ctx.add_rate("v", out["acc"])
+        ctx.aux["E_ap"], ctx.aux["P_ap"] = out["E_ap"], out["P_ap"]
 
 
 @register

@@ -18,14 +18,19 @@ __all__ = ["SummationDensity", "ContinuityDensity", "BodyForce", "XSPH", "Veloci
 @register
 @dataclass(frozen=True)
 class SummationDensity(Term):
-    """ρ_a from the kernel sum (replaces the state's density; nothing integrated)."""
+    """ρ_a from the kernel sum (replaces the state's density; nothing integrated).
+
+    Where the smoothing rule solved the summation density together with h at each
+    particle's own h (grad-h: ``rho_solved``), that is the density."""
 
     stage = "density"
     name = "summation_density"
 
     def __call__(self, ctx):
         s = ctx.state
-        rho = ctx.ops.summation_density(s.m, ctx.W, ctx.kernel.W0(ctx.h), ctx.i, ctx.j)
+        rho = ctx.aux.get("rho_solved")
+        if rho is None:
+            rho = ctx.ops.summation_density(s.m, ctx.W, ctx.kernel.W0(ctx.h), ctx.i, ctx.j)
         ctx.rho = rho
         ctx.derived["rho"] = rho
 
