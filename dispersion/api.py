@@ -15,8 +15,9 @@ from .checks import check_flag as _flag
 from .checks import check_param as _param
 from .eos import get_eos
 from .kernels import get_kernel
-from .lattice_sums import lattice_sums, radial_tables
+from .lattice_sums import lattice_sums
 from .lattices import direction_vector, get_lattice
+from .models import build_model, check_dp_f, physics
 
 __all__ = ["omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass",
            "polarised_omega2", "MODELS", "Setup", "prepare"]
@@ -42,13 +43,20 @@ class Setup:
     params: dict                # name -> 1-D array
     scalar: dict                # name -> bool (input was scalar)
     sums: object                # LatticeSums reshaped (ndir, nk, nh, nn, ...)
-    mass: np.ndarray            # broadcast over rho_ratio
+    mass: np.ndarray            # (nr,) or, for the h modes, (nh, nr)
     positive_term: bool
     xsph: float
+    model: object = None        # the operator model (dispersion.models.build_model)
+    tables: dict = None         # the radial tables the sums were contracted from
+    offsets: np.ndarray = None
 
     @property
     def dim(self):
         return self.lattice.dim
+
+    @property
+    def phys(self):
+        return self.model.phys
 
 
 def summation_mass(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, rho_ratio=1.0):
@@ -73,9 +81,16 @@ def summation_mass(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, rh
     return float(rho_ratio) / float(total)
 
 
+#: The physics options every entry point takes (:func:`dispersion.models.physics`).
+PHYSICS_OPTIONS = ("h_mode", "density", "dp_follows_h", "dp_f", "mu", "stress",
+                   "stress_rule", "trace_factor", "switch_slope")
+
+
 def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, eps=0.2,
-            rho_ratio=0.95, direction=0.0, gamma=7.0, eos="tait", positive_term=True,
-            xsph=0.0, mass=None) -> Setup:
+            rho_ratio=0.95, direction=0.0, gamma=7.0, eos="tait", positive_term=None,
+            xsph=0.0, mass=None, h_mode="fixed", density=None, dp_follows_h=True, dp_f=1.0,
+            mu=0.0, stress=None, stress_rule=None, trace_factor=1 / 3,
+            switch_slope=0.0) -> Setup:
     """Validate every input (before any work) and compute the lattice sums."""
     ker = get_kernel(kernel)
     lat = get_lattice(lattice)
@@ -98,44 +113,49 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
         raise ValueError(f"h_over_dp={bad!r} is too small for kernel {ker.name!r}: W(Δp) = 0 "
                          f"unless h/Δp > {hmin:.6g} (support {ker.radius:g}h), so f = W/W(Δp) "
                          "is undefined")
-    xs = float(xsph)
-    if not np.isfinite(xs) or xs < 0:
-        raise ValueError(f"xsph must be a finite number >= 0, got {xsph!r}")
+    phys = physics(dim=lat.dim, h_mode=h_mode, density=density, dp_follows_h=dp_follows_h,
+                   dp_f=dp_f, mu=mu, stress=stress, stress_rule=stress_rule,
+                   trace_factor=trace_factor, switch_slope=switch_slope,
+                   positive_term=positive_term, xsph=xsph)
+    check_dp_f(ker, lat.dim, params["h_over_dp"], phys.dp_f)
     if mass is not None:
-        marr = np.asarray(mass, dtype=float)
+        marr = np.asarray(mass, dtype=float) if not isinstance(
+            mass, (str, bytes, bool, np.bool_)) else np.asarray(np.nan)
         if marr.ndim != 0 or not np.isfinite(marr) or marr <= 0:
             raise ValueError(f"mass must be a positive number (units ρ₀Δp^d) or None, got {mass!r}")
     if direction is None:
         raise ValueError("direction must be an angle (2D), a vector (3D) or 0 (1D), got None")
     khat, scalar["direction"] = direction_vector(direction, lat.dim)
+    model = build_model(phys)
+    m = model.mass(ker, lat, params, mass)           # checks a summation mass (cheap)
     # --- work starts here -------------------------------------------------------------
     kv = (khat[:, None, :] * np.atleast_1d(karr)[None, :, None]).reshape(-1, lat.dim)
     hh, nn = np.meshgrid(params["h_over_dp"], params["n"], indexing="ij")
     offsets = lat.offsets(ker.radius * params["h_over_dp"].max())
-    tables = radial_tables(ker, lat.dim, offsets, hh.ravel(), nn.ravel())
-    s = lattice_sums(kv, offsets, tables)
+    tables = model.tables(ker, lat.dim, offsets, hh.ravel(), nn.ravel())
+    s = lattice_sums(kv, offsets, tables, model.spec)
     shp = (khat.shape[0], karr.size, hh.shape[0], hh.shape[1])
     sums = s.map(lambda a: a.reshape(shp + a.shape[2:]))
-    m = params["rho_ratio"] * lat.volume if mass is None else np.full_like(
-        params["rho_ratio"], float(mass))
     return Setup(ker, lat, eo, np.atleast_1d(karr), khat,
                  np.asarray(direction, dtype=float), params, scalar, sums, m,
-                 _flag("positive_term", positive_term), xs)
+                 phys.positive_term, phys.xsph, model, tables, offsets)
 
 
-def coefficients(st: Setup, local_R: bool) -> op.FluidCoefficients:
-    """The operator's coefficients on the (eps, rho_ratio, gamma) grid of ``st``."""
-    return op.fluid_coefficients(st.params, st.eos, st.mass, positive_term=st.positive_term,
-                                 local_R=local_R)
+def coefficients(st: Setup, local_R: bool):
+    """The operator's coefficients on the (eps, rho_ratio, gamma) grid of ``st`` (the h
+    modes: on the (h_over_dp, eps, rho_ratio, gamma) grid)."""
+    return st.model.coefficients(st.params, st.eos, st.mass, st.tables, local_R=local_R)
 
 
-def _matrix(st: Setup, local_R: bool):
-    """D on the full grid: (ndir, nk, nh, nn, ne, nr, ng, d, d)."""
-    return op.assemble(st.sums, coefficients(st, local_R), op.fluid_terms(local_R))
+def _matrix(st: Setup, local_R: bool, *, xsph=True):
+    """D on the full grid: (ndir, nk, nh, nn, ne, nr, ng, d, d), with XSPH unless told."""
+    return st.model.matrix(st.sums, coefficients(st, local_R), local_R, xsph=xsph)
 
 
 def _xsph_factor(st: Setup):
-    return op.xsph_factor(st.sums, coefficients(st, False), st.params["rho_ratio"], st.xsph)
+    c = coefficients(st, False)
+    chi = st.model.chi(st.sums, c)
+    return 1.0 if chi is None else chi
 
 
 def _coords(st: Setup):
@@ -150,7 +170,9 @@ def _coords(st: Setup):
         coords["direction"] = ("direction", ang, {"units": "rad"})
     for name in _PARAM_DIMS:
         coords[name] = (name, st.params[name])
-    cs2 = coefficients(st, False).cs2
+    rho, gam = st.params["rho_ratio"][None, :, None], st.params["gamma"][None, None, :]
+    cs2 = st.eos.sound_speed2(rho, gamma=gam)
+    cs2 = np.broadcast_to(cs2, np.broadcast_shapes(rho.shape, gam.shape))
     coords["c_s"] = (("rho_ratio", "gamma"), np.sqrt(cs2[0]),
                      {"units": "c0", "long_name": "sound speed at rho_ratio (eq. 3.10)"})
     return coords
@@ -167,16 +189,30 @@ def _finish(st, data, dims, attrs, name):
 
 
 def _attrs(st, model, local_R):
-    return {
+    phys = st.phys
+    if phys.h_mode != "fixed" and phys.density == "summation":
+        mass = "rho_ratio/sum_b W(r_b, h)"
+    elif np.allclose(st.mass, st.params["rho_ratio"] * st.lattice.volume):
+        mass = "rho_ratio*V"
+    else:
+        mass = float(np.ravel(st.mass)[0])
+    out = {
         "kernel": st.kernel.name, "lattice": st.lattice.name, "dim": st.dim,
         "model": model, "local_R": int(bool(local_R)) if model == "full" else 0,
         "eos": st.eos.name, "positive_term": int(st.positive_term), "xsph": st.xsph,
-        "mass": "rho_ratio*V" if np.allclose(st.mass, st.params["rho_ratio"] * st.lattice.volume)
-        else float(st.mass[0]),
-        "particle_volume": st.lattice.volume,
+        "mass": mass, "particle_volume": st.lattice.volume,
         "units": "omega2 in (c0/dp)^2, k in 1/dp, rho0 = c0 = dp = 1",
         "reference": "Monaghan 2000, J. Comput. Phys. 159, eqs. 3.12-3.15 (paper); DESIGN.md (D(k))",
     }
+    extra = st.model.attrs()
+    if extra.get("h_mode") != "fixed":
+        out["reference"] += "; docs/variable_h.md (h modes)"
+    out["operator"] = "solid" if phys.solid else "fluid"
+    if phys.solid:
+        out["units"] += "; stress and mu in rho0*c0^2"
+        out["reference"] += "; (4.6)-(4.14), docs/elastic_dispersion.md (solids)"
+    out.update(extra)
+    return out
 
 
 _DIMS7 = ("direction", "k") + _PARAM_DIMS
@@ -184,7 +220,9 @@ _DIMS7 = ("direction", "k") + _PARAM_DIMS
 
 def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, eps=0.2,
            rho_ratio=0.95, direction=0.0, model="full", local_R=True, gamma=7.0,
-           eos="tait", positive_term=True, xsph=0.0, mass=None) -> xr.DataArray:
+           eos="tait", positive_term=None, xsph=0.0, mass=None, h_mode="fixed",
+           density=None, dp_follows_h=True, dp_f=1.0, mu=0.0, stress=None, stress_rule=None,
+           trace_factor=1 / 3, switch_slope=0.0) -> xr.DataArray:
     """ω²(k) of small oscillations of a perfect SPH lattice with artificial pressure.
 
     Parameters
@@ -197,24 +235,53 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
         ``chain``, ``square``, ``hexagonal``, ``cubic``, ``bcc``, ``fcc``.
     h_over_dp, n, eps, rho_ratio, gamma : float or 1-D array
         Smoothing length h/Δp, artificial-pressure exponent n ≥ 0 and coefficient
-        ε ≥ 0 (eqs. 2.3–2.8), ρ̄/ρ₀, Tait exponent γ.  An array gives a dim of that name.
+        ε ≥ 0 (eqs. 2.3–2.8; (4.13) for a solid), ρ̄/ρ₀, Tait exponent γ.  An array gives
+        a dim of that name.
     direction : float, 1-D array, 3-vector or (N, 3) array
         Propagation angle in radians from the x axis (2D; 0 or π in 1D) or vector (3D).
     model : {"paper", "longitudinal", "full"}
         ``paper``: eq. (3.12) as printed, i.e. the trace (Laplacian) sums S1, S2 and the
         longitudinal S3, R frozen.  ``longitudinal``: k̂·D·k̂ with R frozen.  ``full``:
-        every eigenvalue of D (dim ``branch``, ordered by increasing real part).
+        every eigenvalue of D (dim ``branch``, ordered by increasing real part).  The
+        one-branch models are defined for the fixed-h fluid only.
     local_R : bool
-        ``full`` only: R linearised from the local pressure, as the algorithm
-        computes it (adds m²κ t_f tᵀ; D is then non-symmetric and ω² complex dtype).
+        ``full`` only: R linearised from the local pressure (stress), as the algorithm
+        computes it (D is then non-symmetric and ω² complex dtype).
     eos : {"tait", "linear"}
-    positive_term : bool
-        Include the 0.01 positive-pressure term (2.9).
+    positive_term : None or bool
+        The 0.01 positive-pressure term (2.9) (None: on for a fluid; a solid's
+        artificial-stress rules have no such term, so True is refused there).
     xsph : float
-        XSPH coefficient ε_X of (4.14); multiplies ω² by 1 − ε_X Σ(m/ρ̄)(1 − cos)W.
+        XSPH coefficient ε_X of (4.14).  χ = 1 − ε_X Σ(m/ρ̄)(1 − cos)W multiplies the terms
+        driven by the positions (with summation density every term, so ω²: the fixed-h
+        fluid's default), not those driven by the density of continuity (3.2) or by the
+        stress (docs/elastic_dispersion.md, sec. 2).
     mass : float, optional
-        Particle mass in ρ₀Δp^d; default ρ̄V.  Use :func:`summation_mass` to match
-        a solver with summation density.
+        Particle mass in ρ₀Δp^d; default ρ̄V (the summation mass ρ̄/ΣW(h̄) for the h modes
+        with summation density).  Use :func:`summation_mass` to match a solver with
+        summation density at fixed h.
+    h_mode : {"fixed", "variable", "grad_h"}
+        Fixed h; h_a = η(m/ρ_a)^{1/d} with the pair mean h_ab = (h_a + h_b)/2; or grad-h
+        (h and ρ solved together, Ω_a terms; docs/variable_h.md).
+    density : {None, "continuity", "summation"}
+        None: ``summation`` for the fixed-h fluid and grad-h, ``continuity`` for
+        ``variable`` and solids (:func:`dispersion.models.physics`).
+    dp_follows_h, dp_f : bool, float
+        Δp of f = W/W(Δp) (2.3) follows h (h modes), and its value at the unperturbed
+        lattice in lattice spacings (default 1).
+    mu : float
+        Shear modulus in ρ₀c₀² (0: the fluid).  ``mu > 0``, a non-zero ``stress`` or a
+        ``stress_rule`` make the operator a solid's, (4.6)–(4.14).
+    stress : (d, d) array, optional
+        Deviatoric prestress S̄ in ρ₀c₀² (symmetric; default zero); σ̄ = −P̄I + S̄ with P̄
+        from ``rho_ratio`` and the EOS.  :func:`dispersion.elastic.stress_state` converts
+        principal total stresses (σ₁, σ₂, angle) into (ρ̄, S̄).
+    stress_rule : {None, "component", "principal"}
+        Artificial stress of a solid: (4.13) as printed (default) or principal axes.
+    trace_factor : float
+        t_f of (4.8): 1/3 as printed, 1/2 for a strictly 2D deviator.
+    switch_slope : float in [0, 1]
+        Slope of the stress rule where a component (principal stress) is exactly 0.
 
     Returns
     -------
@@ -231,31 +298,48 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
     True
     >>> bool((w2.real.isel(branch=0) < 0).all())    # transverse branch under tension: not
     True
+    >>> w = omega2(0.01, eps=0.0, mu=0.22, h_over_dp=1.5, rho_ratio=1.0, eos="linear")
+    >>> [round(float(x), 4) for x in w.real / 0.01**2]   # μ/ρ̄ and 1 + (4/3)μ, × lattice
+    [0.223, 1.3107]
     """
-    if model not in MODELS:
+    if not isinstance(model, str) or model not in MODELS:
         raise ValueError(f"unknown model {model!r}; choose one of {MODELS}")
     _flag("local_R", local_R)
+    if model != "full":                       # the one-branch models: the fixed-h fluid only
+        ph = physics(dim=get_lattice(lattice).dim, h_mode=h_mode, mu=mu, stress=stress,
+                     stress_rule=stress_rule)
+        if ph.solid or ph.h_mode != "fixed":
+            raise ValueError(f"model={model!r} is defined for the fixed-h fluid only; use "
+                             f"model='full' with h_mode={ph.h_mode!r}"
+                             + (" and a solid" if ph.solid else ""))
     st = prepare(k, kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, eps=eps,
                  rho_ratio=rho_ratio, direction=direction, gamma=gamma, eos=eos,
-                 positive_term=positive_term, xsph=xsph, mass=mass)
+                 positive_term=positive_term, xsph=xsph, mass=mass, h_mode=h_mode,
+                 density=density, dp_follows_h=dp_follows_h, dp_f=dp_f, mu=mu, stress=stress,
+                 stress_rule=stress_rule, trace_factor=trace_factor, switch_slope=switch_slope)
     return _omega2(st, model, local_R)
 
 
 def _omega2(st: Setup, model: str, local_R: bool):
     attrs = _attrs(st, model, local_R)
-    chi = _xsph_factor(st)
     if model == "full":
-        D = _matrix(st, local_R)
-        w2 = op.eigvals(D, symmetric=not local_R)
-        if not np.isscalar(chi):
-            w2 = w2 * chi[..., None]
+        if st.phys.uniform_xsph:               # χ multiplies D: ω² = χ × eig(D without it)
+            w2 = op.eigvals(_matrix(st, local_R, xsph=False),
+                            symmetric=st.model.symmetric(local_R))
+            chi = _xsph_factor(st)
+            if not np.isscalar(chi):
+                w2 = w2 * chi[..., None]
+        else:
+            w2 = op.eigvals(_matrix(st, local_R), symmetric=st.model.symmetric(local_R))
         return _finish(st, w2, _DIMS7 + ("branch",), attrs, "omega2")
+    chi = _xsph_factor(st)
     w2 = op.projected_omega2(st.sums, coefficients(st, False), st.khat, model)
     return _finish(st, w2 * chi, _DIMS7, attrs, "omega2")
 
 
 def dynamical_matrix(k, *, local_R=True, **kwargs) -> xr.DataArray:
-    """D(k) itself (dims ``…, i, j``), so that ``ξ̈ = −D ξ``; same options as :func:`omega2`.
+    """D(k) itself (dims ``…, i, j``), so that ``ξ̈ = −D ξ``; same options as :func:`omega2`
+    (for a solid, and with XSPH, ξ is ξ̃ = ∫δv dt: docs/elastic_dispersion.md).
 
     Examples
     --------
@@ -265,7 +349,7 @@ def dynamical_matrix(k, *, local_R=True, **kwargs) -> xr.DataArray:
     """
     _flag("local_R", local_R)
     st = prepare(k, **kwargs)
-    D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
+    D = _matrix(st, local_R)
     attrs = _attrs(st, "full", local_R)
     return _finish(st, D, _DIMS7 + ("i", "j"), attrs, "D")
 
@@ -284,8 +368,8 @@ def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
     """
     _flag("local_R", local_R)
     st = prepare(k, **kwargs)
-    D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
-    w, v = op.eig(D, symmetric=not local_R)
+    D = _matrix(st, local_R)
+    w, v = op.eig(D, symmetric=st.model.symmetric(local_R))
     v = np.swapaxes(v, -1, -2)                     # (..., branch, dim)
     attrs = _attrs(st, "full", local_R)
     da_w = _finish(st, w, _DIMS7 + ("branch",), attrs, "omega2")
@@ -312,8 +396,8 @@ def polarised_omega2(k, *, local_R=True, **kwargs) -> xr.DataArray:
     from .eps_window import polarisation_labels
     _flag("local_R", local_R)
     st = prepare(k, **kwargs)
-    D = _matrix(st, local_R) * np.asarray(_xsph_factor(st))[..., None, None]
-    w, v = op.eig(D, symmetric=not local_R)
+    D = _matrix(st, local_R)
+    w, v = op.eig(D, symmetric=st.model.symmetric(local_R))
     w, v = np.asarray(w, complex), np.asarray(v, complex)         # columns: eigenvectors
     d = st.dim
     kh = _expand_khat(st)                                        # (ndir, 1, ..., d)

@@ -26,13 +26,11 @@ Units: Δp = ρ₀ = c₀ = 1, k in 1/Δp, growth rates in c₀/Δp.
 """
 from __future__ import annotations
 
-from numbers import Integral
-
 import numpy as np
 import xarray as xr
 
-from . import api
-from .checks import check_param
+from .checks import check_flag
+from .critical_args import check_critical_args
 from .critical_modes import (
     K_LONG,
     critical_polarisation,
@@ -47,8 +45,7 @@ from .eps_window import (
     polarisation_labels,
     stable_window,
 )
-from .kernels import get_kernel
-from .lattices import direction_vector, get_lattice
+from .lattices import get_lattice
 from .search import search
 from .zone import Sampler, ZoneGrid
 
@@ -150,16 +147,19 @@ def _search_one(sampler, grid, eps_user, refine_iters):
 
 
 def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direction,
-           local_R, eos, positive_term, k_points, n_directions, refine_iters):
+           local_R, eos, positive_term, k_points, n_directions, refine_iters, options=None,
+           growth_tol=0.0):
     """All outputs for one (kernel, lattice, model) over the parameter arrays."""
     params = dict(h_over_dp=h_over_dp, n=n, rho_ratio=rho_ratio, gamma=gamma)
     sampler = Sampler(kernel, lattice, model, local_R, params, eos=eos,
-                      positive_term=positive_term)
+                      positive_term=positive_term, options=options, growth_tol=growth_tol)
     eps_user = np.atleast_1d(np.asarray(eps, dtype=float))
     lat = sampler.lattice
     scan = direction is None
+    # a prestress (or the component rule's frame) breaks the point symmetry: the whole zone
+    whole = not sampler.op.invariant(lat, sampler.coef)
     if scan:
-        grid = ZoneGrid.build(lat, k_points=k_points, n_directions=n_directions)
+        grid = ZoneGrid.build(lat, k_points=k_points, n_directions=n_directions, whole=whole)
         outs = [_search_one(sampler, grid, eps_user, refine_iters)]
         dirs = None
     else:
@@ -169,6 +169,10 @@ def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direc
                                                     if lat.dim == 3 else np.array([d])),
                             eps_user, refine_iters) for d in dirs]
     ds = _dataset(sampler, outs, eps_user, dirs, model)
+    ds.attrs["zone"] = "whole" if whole else "wedge"
+    st = sampler.setup
+    ds.attrs["physics"] = {**st.model.attrs(), "positive_term": int(st.positive_term),
+                           "xsph": st.xsph, "operator": "solid" if st.phys.solid else "fluid"}
     ds.attrs["search_stats"] = "; ".join(
         f"{k}={sum(o['stats'].get(k, 0) for o in outs)}" for k in outs[0]["stats"])
     return ds
@@ -315,94 +319,12 @@ def _dataset(sampler, outs, eps_user, dirs, model):
     return ds
 
 
-def _check_names(name, value, valid):
-    vals = [value] if isinstance(value, str) else list(value) if isinstance(
-        value, (list, tuple, np.ndarray)) else None
-    if vals is None or len(vals) == 0:
-        raise ValueError(f"{name} must be a name or a non-empty list of names, got {value!r}")
-    for v in vals:
-        if not isinstance(v, str):
-            raise ValueError(f"{name} entries must be names (str), got {v!r}")
-        if v not in valid:
-            raise ValueError(f"unknown {name} {v!r}; choose one of {sorted(valid)}")
-    return vals, isinstance(value, str)
-
-
-def _check_kernels(kernel):
-    """Kernel names, :class:`~dispersion.kernels.Kernel` objects (``make_kernel``,
-    ``gaussian(5)``) or sympy expressions, one or a list: the Kernel objects and whether a
-    single one was given."""
-    from .kernels import Kernel
-    single = not isinstance(kernel, (list, tuple, np.ndarray))
-    vals = [kernel] if single else list(kernel)
-    if len(vals) == 0:
-        raise ValueError("kernel must be a kernel or a non-empty list of kernels, got []")
-    kers = []
-    for v in vals:
-        if isinstance(v, (bool, np.bool_)) or v is None:
-            raise ValueError(f"kernel must be a name, a Kernel or a sympy expression, got {v!r}")
-        kers.append(v if isinstance(v, Kernel) else get_kernel(v))
-    names = [k.name for k in kers]
-    if len(set(names)) != len(names):
-        raise ValueError(f"kernels must have distinct names (the 'kernel' coordinate), got "
-                         f"{names}")
-    return kers, single
-
-
-def check_critical_args(*, kernel, lattice, h_over_dp, n, rho_ratio, model, direction,
-                        gamma, eps, eos, positive_term, k_points, n_directions, refine_iters):
-    """Validate every input of :func:`critical_eps` (cheaply, before any work).
-
-    Raises ValueError naming the offending value; returns the normalised lists/arrays.
-
-    Examples
-    --------
-    >>> check_critical_args(kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
-    ...     rho_ratio=0.95, model="nope", direction=None, gamma=7.0, eps=0.2, eos="tait",
-    ...     positive_term=True, k_points=8, n_directions=2, refine_iters=0)
-    Traceback (most recent call last):
-    ...
-    ValueError: unknown model 'nope'; choose one of ['full', 'longitudinal', 'paper']
-    """
-    from . import MODELS
-    from .lattices import LATTICES
-
-    kernels, k_scalar = _check_kernels(kernel)
-    lattices, l_scalar = _check_names("lattice", lattice, LATTICES)
-    models, m_scalar = _check_names("model", model, MODELS)
-    for name, v, lo in (("k_points", k_points, 2), ("n_directions", n_directions, 1),
-                        ("refine_iters", refine_iters, 0)):
-        if name == "n_directions" and v is None:
-            continue
-        if isinstance(v, bool) or not isinstance(v, Integral) or v < lo:
-            raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
-    arrays = {}
-    for name, val in (("h_over_dp", h_over_dp), ("n", n), ("rho_ratio", rho_ratio),
-                      ("gamma", gamma), ("eps", eps)):
-        arr, scalar = check_param(name, val, low=0.0, strict=name not in ("n", "eps"))
-        arrays[name] = (arr, scalar)
-    if direction is not None:
-        darr = np.asarray(direction, dtype=float)
-        if darr.size == 0:
-            raise ValueError(f"direction is empty: {direction!r}")
-    # validate every (kernel, lattice) combination before any work (prepare checks it all)
-    for ker in kernels:
-        for lat in lattices:
-            lt = get_lattice(lat)
-            if direction is not None:
-                direction_vector(direction, lt.dim)
-            api.prepare(1.0, kernel=ker, lattice=lat, h_over_dp=arrays["h_over_dp"][0],
-                        n=arrays["n"][0], eps=arrays["eps"][0],
-                        rho_ratio=arrays["rho_ratio"][0], gamma=arrays["gamma"][0],
-                        eos=eos, positive_term=positive_term,
-                        direction=0.0 if lt.dim < 3 else [1.0, 0.0, 0.0])
-    return kernels, lattices, models, arrays, (k_scalar, l_scalar, m_scalar)
-
-
 def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
                  rho_ratio=0.95, model="full", direction=None, local_R=True, gamma=7.0,
-                 eps=0.2, eos="tait", positive_term=True, k_points=64, n_directions=None,
-                 refine_iters=20) -> xr.Dataset:
+                 eps=0.2, eos="tait", positive_term=None, k_points=64, n_directions=None,
+                 refine_iters=20, xsph=0.0, growth_tol=0.0, h_mode="fixed", density=None,
+                 dp_follows_h=True, dp_f=1.0, mu=0.0, stress=None, stress_rule=None,
+                 trace_factor=1 / 3, switch_slope=0.0) -> xr.Dataset:
     """Every stable ε of every polarisation of a perfect SPH lattice, over parameter maps.
 
     Parameters
@@ -415,16 +337,31 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
     h_over_dp, n, rho_ratio, gamma : float or 1-D array
         h/Δp, artificial-pressure exponent, ρ̄/ρ₀, Tait exponent; an array gives a dim.
     direction : None, float, 1-D array (2D angles in rad) or (N, 3) array (3D)
-        ``None`` searches the whole irreducible Brillouin zone (2D: an area, 3D: a volume);
-        otherwise each given direction separately (an array gives a dim).
+        ``None`` searches the whole irreducible Brillouin zone (2D: an area, 3D: a volume)
+        — every direction modulo inversion when the operator lacks the lattice's point
+        symmetry (a prestressed solid, attr ``zone`` = "whole"); otherwise each given
+        direction separately (an array gives a dim).
     local_R : bool
         ``full`` only: R from the local pressure (D non-symmetric, complex ω² possible).
     eps : float or 1-D array
         The ε ≥ 0 at which growth rates, the most unstable mode and the long-wavelength
         sound-speed error are reported (an array gives a dim ``eps``).
     eos : {"tait", "linear"}
-    positive_term : bool
-        Include the 0.01 positive-pressure term (2.9).
+    positive_term : None or bool
+        Include the 0.01 positive-pressure term (2.9) (None: yes for a fluid; a solid has
+        none).
+    xsph : float
+        XSPH coefficient (4.14) (:func:`dispersion.omega2`).
+    growth_tol : float
+        Growth-rate floor γ in c₀/Δp: a real ω² ≥ −γ² counts as stable (0: strict).
+        D + γ²I = (D₀ + γ²I) + εD₁ is still affine in ε, so the search stays exact; growth
+        rates below it are reported as 0.  A solid's zone boundary has modes whose
+        ω² → 0⁻ for every ε; γ = 1e-3 (less than one e-folding in 850 Δp/c₀) keeps them
+        from making ε_c infinite (docs/elastic_dispersion.md, sec. 6).
+    h_mode, density, dp_follows_h, dp_f, mu, stress, stress_rule, trace_factor, switch_slope
+        The physics options of :func:`dispersion.omega2`: variable h, grad-h, or a solid
+        (shear modulus ``mu``, deviatoric prestress ``stress`` S̄ (d×d, ρ₀c₀²) with P̄ from
+        ``rho_ratio``, artificial-stress rule).  Only ``model="full"`` for those.
     k_points : int
         Radial grid levels, |k| = k_BZ(k̂) j/k_points (j = 1 … k_points, plus the k → 0
         level :data:`dispersion.zone.S0`).
@@ -460,17 +397,21 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
     """
     from . import __version__
 
+    options = dict(xsph=xsph, h_mode=h_mode, density=density, dp_follows_h=dp_follows_h,
+                   dp_f=dp_f, mu=mu, stress=stress, stress_rule=stress_rule,
+                   trace_factor=trace_factor, switch_slope=switch_slope)
     kernels, lattices, models, arrays, flags = check_critical_args(
         kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, rho_ratio=rho_ratio,
         model=model, direction=direction, gamma=gamma, eps=eps, eos=eos,
         positive_term=positive_term, k_points=k_points, n_directions=n_directions,
-        refine_iters=refine_iters)
-    api._flag("local_R", local_R)
+        refine_iters=refine_iters, growth_tol=growth_tol, **options)
+    check_flag("local_R", local_R)
     k_scalar, l_scalar, m_scalar = flags
     # --- work ----------------------------------------------------------------------------
     dir_scalar = direction is not None and np.ndim(direction) == (1 if any(
         get_lattice(lt).dim == 3 for lt in lattices) else 0)
     stats = {}
+    zones, physics_attrs = set(), None
     blocks = []
     for ker in kernels:
         for lat in lattices:
@@ -480,8 +421,12 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
                             gamma=arrays["gamma"][0], eps=arrays["eps"][0],
                             direction=direction, local_R=local_R, eos=eos,
                             positive_term=positive_term, k_points=k_points,
-                            n_directions=n_directions, refine_iters=refine_iters)
+                            n_directions=n_directions, refine_iters=refine_iters,
+                            options=options, growth_tol=growth_tol)
                 stats[f"{ker.name}/{lat}/{mod}"] = ds.attrs.pop("search_stats")
+                zones.add(ds.attrs.pop("zone"))
+                if physics_attrs is None:
+                    physics_attrs = ds.attrs.pop("physics")
                 blocks.append(ds)
     labels = [b for b in _CANON if any(b in ds.branch.values for ds in blocks)]
     blocks = [ds.reindex(branch=labels) for ds in blocks]
@@ -509,12 +454,18 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
         "title": "critical artificial-pressure coefficient (Monaghan 2000, sec. 3)",
         "software": "tensile dispersion", "version": __version__,
         "kernel": ",".join(names), "lattice": ",".join(lattices), "model": ",".join(models),
-        "local_R": int(bool(local_R)), "eos": str(eos), "positive_term": int(positive_term),
-        "direction": ("whole irreducible Brillouin zone" if direction is None
+        "local_R": int(bool(local_R)), "eos": str(eos),
+        "positive_term": int(physics_attrs.pop("positive_term")),
+        "direction": (("whole Brillouin zone (every direction modulo inversion: the operator "
+                       "lacks the lattice's point symmetry)" if "whole" in zones else
+                       "whole irreducible Brillouin zone") if direction is None
                       else repr(np.asarray(direction).tolist())),
         "k_points": int(k_points),
         "n_directions": "auto" if n_directions is None else int(n_directions),
         "refine_iters": int(refine_iters), "k_long": K_LONG, "eps_cap": EPS_CAP,
+        **physics_attrs, "growth_tol": float(growth_tol),
+        "growth_tol_meaning": "a real omega2 >= -growth_tol^2 counts as stable; growth rates "
+                              "below growth_tol are reported as 0",
         "eps_tolerance": EPS_TOL,
         "eps_tolerance_meaning": "every end of a stable interval is within eps_tolerance x "
                                  "max(1, eps); narrower stable windows are not reported",

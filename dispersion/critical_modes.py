@@ -54,19 +54,22 @@ def labelled_eig(D0, D1, khat, eps, symmetric):
     return np.take_along_axis(w, pos, -1), np.take_along_axis(v, pos[..., None], -2)
 
 
-def _growth_of(w, D):
-    """|Im √ω²| (0 within the stable tolerance)."""
+def _growth_of(w, D, shift=0.0):
+    """|Im √ω²| (0 within the stable tolerance) of the eigenvalues w of D; with a growth
+    floor D is D + γ²I (``shift`` = γ²): stable as the search classifies it, the growth
+    rate that of ω² = w − γ²."""
     scale = np.max(np.abs(D), axis=(-2, -1))[..., None]
-    g = np.abs(np.sqrt(w.astype(complex)).imag)
+    g = np.abs(np.sqrt((w - shift).astype(complex)).imag)
     stable = (w.real >= -STABLE_TOL * scale) & (np.abs(w.imag) <= STABLE_TOL * scale)
     return np.where(stable, 0.0, g)
 
 
-def _label_growth(D0, D1, khat, eps, symmetric, iv=None, exact=True):
+def _label_growth(D0, D1, khat, eps, symmetric, iv=None, exact=True, shift=0.0):
     """Growth rate of each polarisation (..., nb) at ε (``iv``: the classification of
     D₀, D₁, if already known)."""
     w = labelled_eigvals(D0, D1, khat, eps, symmetric=symmetric, iv=iv, exact_labels=exact)
-    return _growth_of(w, np.asarray(D0) + np.asarray(eps)[..., None, None] * np.asarray(D1))
+    return _growth_of(w, np.asarray(D0) + np.asarray(eps)[..., None, None] * np.asarray(D1),
+                      shift)
 
 
 def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
@@ -93,8 +96,9 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
     E = eps.shape[1]
     kvg = grid.kvec
     kh = kvg / np.maximum(np.linalg.norm(kvg, axis=1), 1e-300)[:, None]
-    gg = np.stack([_label_growth(D0, D1, kh[None], eps[:, e, None], sampler.symmetric, iv=iv)
-                   for e in range(E)], axis=1)                          # (P, E, K, nb)
+    sh = sampler.shift
+    gg = np.stack([_label_growth(D0, D1, kh[None], eps[:, e, None], sampler.symmetric, iv=iv,
+                                 shift=sh) for e in range(E)], axis=1)       # (P, E, K, nb)
     nb = gg.shape[-1]
     j = np.argmax(gg, axis=2)                                         # (P, E, nb)
     g = np.take_along_axis(gg, j[:, :, None, :], 2)[:, :, 0]
@@ -110,8 +114,8 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
         def f(k, pp=pp, ee=ee, bb=bb, exact=False):
             a, b = sampler.points(k, pp)
             khk = k / np.maximum(np.linalg.norm(k, axis=1), 1e-300)[:, None]
-            return _label_growth(a, b, khk, eps[pp, ee], sampler.symmetric, exact=exact)[
-                np.arange(pp.size), bb]
+            return _label_growth(a, b, khk, eps[pp, ee], sampler.symmetric, exact=exact,
+                                 shift=sh)[np.arange(pp.size), bb]
         kr, _ = refine(grid, f, kvg[cols], iters=iters, value=gk[rows, cols],
                        sweeps=(1.0, 0.5, 0.25) if grid.scan else (1.0,))
         vr = f(kr, exact=True)                          # the labels exactly, at the end
@@ -126,7 +130,7 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
         a, b = sampler.points(ks, ps)
         khs = ks / np.maximum(np.linalg.norm(ks, axis=1), 1e-300)[:, None]
         gs = _label_growth(a[:, None], b[:, None], khs[:, None], eps[ps],
-                           sampler.symmetric)                             # (S, E, nb)
+                           sampler.symmetric, shift=sh)                   # (S, E, nb)
         for e in range(E):
             for b_ in range(nb):
                 v = gs[:, e, b_]
@@ -146,7 +150,8 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
 
 def sound_speed_error(sampler, eps):
     """ω²_L/(k²c_s²) − 1 at k = K_LONG along x for ε (P, E), and its artificial-pressure
-    part (ω²_L(ε) − ω²_L(0))/(k²c_s²): (P, E) each."""
+    part (ω²_L(ε) − ω²_L(0))/(k²c_s²): (P, E) each (for a solid c_s² is replaced by the
+    continuum longitudinal c_s² + 2μ(1 − t_f)/ρ̄: ``sampler.cs2``)."""
     d = sampler.dim
     kx = np.zeros((1, d))
     kx[0, 0] = K_LONG
@@ -156,9 +161,8 @@ def sound_speed_error(sampler, eps):
     kh[0] = 1.0
     ee = np.concatenate([np.zeros((eps.shape[0], 1)), eps], axis=1)
     w = labelled_eigvals(D0[:, None], D1[:, None], kh, ee, symmetric=sampler.symmetric)
-    wl = w[..., -1].real                                              # (P, E + 1)
-    ir, ig = sampler.irg
-    cs2 = sampler.coef.cs2[0][ir, ig][:, None]
+    wl = w[..., -1].real - sampler.shift                              # (P, E + 1)
+    cs2 = sampler.cs2[:, None]
     return wl[:, 1:] / (K_LONG**2 * cs2) - 1, (wl[:, 1:] - wl[:, :1]) / (K_LONG**2 * cs2)
 
 

@@ -161,6 +161,65 @@ class Lattice:
         v = np.array(pts)
         return v / np.linalg.norm(v, axis=1)[:, None]
 
+    @functools.cached_property
+    def _point_group(self):
+        shell = self.offsets(1.0 + 1e-6)                     # the nearest neighbours
+        if self.dim == 1:
+            cands = [np.array([[1.0]]), np.array([[-1.0]])]
+        elif self.dim == 2:
+            cands = []
+            for a in np.arange(12) * np.pi / 6:                # multiples of 30°
+                c, s_ = np.cos(a), np.sin(a)
+                R = np.array([[c, -s_], [s_, c]])
+                cands += [R, R @ np.diag([1.0, -1.0])]
+        else:
+            import itertools
+            cands = []
+            for perm in itertools.permutations(range(3)):
+                for signs in itertools.product((1.0, -1.0), repeat=3):
+                    g = np.zeros((3, 3))
+                    g[np.arange(3), perm] = signs
+                    cands.append(g)
+        keep = []
+        for g in cands:
+            img = shell @ g.T
+            dist = np.linalg.norm(img[:, None, :] - shell[None, :, :], axis=-1)
+            if np.all(dist.min(axis=1) < 1e-9):
+                keep.append(g)
+        return np.array(keep)
+
+    def point_group(self) -> np.ndarray:
+        """The lattice's point group: orthogonal (G, d, d) matrices that map the lattice onto
+        itself (chain 2, square 8, hexagonal 12, cubic lattices 48).
+
+        Examples
+        --------
+        >>> [len(get_lattice(n).point_group()) for n in ("chain", "square", "hexagonal", "fcc")]
+        [2, 8, 12, 48]
+        """
+        return self._point_group
+
+    def zone_directions(self, n_directions, *, whole=False) -> np.ndarray:
+        """Directions over the irreducible wedge (:meth:`wedge_directions`) or, with
+        ``whole``, over every direction modulo inversion (D(−k) = D(k)): 2D angles over
+        [0, π]; 3D the irreducible triangle's grid rotated by each proper rotation of the
+        point group ((24·n_tri, 3) unit vectors); 1D: 0.
+
+        Examples
+        --------
+        >>> np.degrees(get_lattice("square").zone_directions(3, whole=True)).tolist()
+        [0.0, 90.0, 180.0]
+        >>> get_lattice("cubic").zone_directions(2, whole=True).shape
+        (72, 3)
+        """
+        if not whole or self.dim == 1:
+            return self.wedge_directions(n_directions)
+        if self.dim == 2:
+            return np.linspace(0.0, np.pi, max(int(n_directions), 2))
+        tri = self.wedge_directions(n_directions)
+        rot = [g for g in self.point_group() if np.linalg.det(g) > 0]
+        return np.concatenate([tri @ g.T for g in rot])
+
     def unit_vectors(self, direction) -> np.ndarray:
         """Unit vectors (N, dim) of directions given as angles (1D: 0 or π; 2D: radians
         from x) or vectors (3D), without validation (see :func:`direction_vector`).

@@ -53,8 +53,14 @@ import numpy as np
 from .artificial_pressure import linearised_R
 
 __all__ = ["FluidCoefficients", "fluid_coefficients", "Term", "MatrixTerm", "OuterTerm",
-           "FLUID_TERMS", "fluid_terms", "assemble", "projected_omega2", "xsph_factor",
-           "eigvals", "eig", "PROJECTED_MODELS", "Layout", "GRID", "POINTS", "take_points"]
+           "FLUID_TERMS", "fluid_terms", "assemble", "assemble_xsph", "projected_omega2",
+           "xsph_factor", "eigvals", "eig", "PROJECTED_MODELS", "DRIVES", "Layout", "GRID",
+           "GRID_H", "POINTS", "take_points", "take_points_h"]
+
+#: What drives a term, for XSPH (4.14): the positions X = χ ξ̃ (``position``), the density
+#: (``density``: δρ from the velocity with continuity density (3.2), from X with summation
+#: density), or the deviatoric stress (``stress``: δS from the velocity gradient, (4.8)).
+DRIVES = ("position", "density", "stress")
 
 #: The one-branch models: a projection of the same sums on k̂ (R frozen).
 PROJECTED_MODELS = ("paper", "longitudinal")
@@ -68,7 +74,7 @@ class FluidCoefficients:
     """Coefficients of the fluid operator on the (ε, ρ̄, γ) grid, each of shape (ne, nr, ng).
 
     ``A`` = P̄/ρ̄², ``R`` = R̄ (2.7)–(2.9), ``B`` = d(P/ρ²)/dρ (3.9), ``kappa`` = ∂R_ab/∂ρ_b
-    (0 when R is frozen), ``m`` the particle mass, ``cs2`` = c_s² (3.10).
+    (0 when R is frozen), ``m`` the particle mass, ``cs2`` = c_s² (3.10), ``rho`` = ρ̄.
     """
 
     A: np.ndarray
@@ -77,6 +83,7 @@ class FluidCoefficients:
     kappa: np.ndarray
     m: np.ndarray
     cs2: np.ndarray
+    rho: np.ndarray
 
 
 def fluid_coefficients(params, eos, mass, *, positive_term, local_R) -> FluidCoefficients:
@@ -116,7 +123,8 @@ def fluid_coefficients(params, eos, mass, *, positive_term, local_R) -> FluidCoe
         kappa = np.zeros(shape)
     m = np.broadcast_to(np.asarray(mass)[None, :, None], shape)
     return FluidCoefficients(A, np.broadcast_to(Rbar, shape), np.broadcast_to(B, shape),
-                             np.broadcast_to(kappa, shape), m, np.broadcast_to(cs2, shape))
+                             np.broadcast_to(kappa, shape), m, np.broadcast_to(cs2, shape),
+                             np.broadcast_to(rho, shape))
 
 
 # --------------------------------------------------------------------------------------
@@ -132,6 +140,21 @@ def _coef(c, ntrail):
     return c.reshape((1, 1, 1, 1) + c.shape + (1,) * ntrail)
 
 
+def _tensor(c):
+    """(ne, nr, ng, *t) -> (1, 1, 1, 1, ne, nr, ng, *t): a tensor-valued coefficient."""
+    return c.reshape((1, 1, 1, 1) + c.shape)
+
+
+def _coef_h(c, ntrail):
+    """(nh, ne, nr, ng) -> (1, 1, nh, 1, ne, nr, ng, 1 × ntrail): a coefficient that also
+    depends on h (the variable-h operators: λ = h̄/(dρ̄), a summation mass)."""
+    return c.reshape((1, 1, c.shape[0], 1) + c.shape[1:4] + (1,) * ntrail)
+
+
+def _tensor_h(c):
+    return c.reshape((1, 1, c.shape[0], 1) + c.shape[1:])
+
+
 def _expand_points(a, ntrail):
     """(M, *trail) -> (M, 1, *trail)."""
     return a.reshape(a.shape[:1] + (1,) + a.shape[1:1 + ntrail])
@@ -142,19 +165,28 @@ def _coef_points(c, ntrail):
     return np.swapaxes(c, 0, 1).reshape(c.shape[::-1] + (1,) * ntrail)
 
 
+def _tensor_points(c):
+    """(ne, M, *t) -> (M, ne, *t)."""
+    return np.swapaxes(c, 0, 1)
+
+
 class Layout(NamedTuple):
-    """How lattice sums (``sums``) and coefficients (``coef``) broadcast into D."""
+    """How lattice sums (``sums``), scalar coefficients (``coef``) and tensor-valued
+    coefficients (``tensor``: trailing d×d… axes kept as they are) broadcast into D."""
 
     sums: Callable
     coef: Callable
+    tensor: Callable = _tensor
 
 
 #: Sums on the (direction, k, h, n) grid, coefficients on the (ε, ρ̄, γ) grid: D is
 #: (ndir, nk, nh, nn, ne, nr, ng, d, d).
-GRID = Layout(_expand, _coef)
+GRID = Layout(_expand, _coef, _tensor)
+#: As :data:`GRID`, with coefficients on the (h, ε, ρ̄, γ) grid (variable-h operators).
+GRID_H = Layout(_expand, _coef_h, _tensor_h)
 #: One wavevector and one (h, n, ρ̄, γ) per point: sums (M, …), coefficients (ne, M),
 #: D is (M, ne, d, d) (see :func:`take_points`).
-POINTS = Layout(_expand_points, _coef_points)
+POINTS = Layout(_expand_points, _coef_points, _tensor_points)
 
 
 def take_points(coef, ir, ig):
@@ -172,6 +204,13 @@ def take_points(coef, ir, ig):
     """
     return type(coef)(**{f.name: np.asarray(getattr(coef, f.name))[:, ir, ig]
                          for f in dataclasses.fields(coef)})
+
+
+def take_points_h(coef, ih, ir, ig):
+    """Coefficients (nh, ne, nr, ng, …) → (ne, M, …) at the (h, ρ̄, γ) indices of M points
+    (coefficients on the :data:`GRID_H` grid), for the :data:`POINTS` layout."""
+    return type(coef)(**{f.name: np.moveaxis(np.asarray(getattr(coef, f.name))[ih, :, ir, ig],
+                                             0, 1) for f in dataclasses.fields(coef)})
 
 
 # --------------------------------------------------------------------------------------
@@ -202,6 +241,7 @@ class MatrixTerm:
     sum: str
     coefficient: Callable
     equation: str = ""
+    drive: str = "position"
 
     @property
     def needs(self):
@@ -228,6 +268,7 @@ class OuterTerm:
     right: str
     coefficient: Callable
     equation: str = ""
+    drive: str = "density"
 
     @property
     def needs(self):
@@ -313,6 +354,35 @@ def assemble(sums, coef, terms, layout=None) -> np.ndarray:
     return D
 
 
+def assemble_xsph(sums, coef, terms, layout=None, *, chi=None, summation=True) -> np.ndarray:
+    """D with XSPH (4.14): χ = 1 − ε_X Σ(m/ρ̄)(1 − cos k·r)W multiplies the terms driven by
+    the positions; the density-driven ones too with summation density (then χ simply
+    multiplies D), not with continuity density (3.2), whose δρ follows the velocity; the
+    stress-driven ones (δS from the velocity gradient, (4.8)) never (``chi`` None: no XSPH).
+
+    The positions follow X = χ ξ̃ with ξ̃ = ∫δv dt, and D acts on ξ̃
+    (docs/elastic_dispersion.md, sec. 2): the XSPH factor is not a factor on ω² in general.
+    """
+    if chi is None:
+        return assemble(sums, coef, terms, layout)
+    chi = np.asarray(chi)[..., None, None]
+    scaled = ("position", "density") if summation else ("position",)
+    if all(getattr(t, "drive", "position") in scaled for t in terms):
+        return assemble(sums, coef, terms, layout) * chi
+    D = None
+    for group, factor in ((tuple(t for t in terms if getattr(t, "drive", "position") in scaled),
+                           chi),
+                          (tuple(t for t in terms if getattr(t, "drive", "position")
+                                 not in scaled), None)):
+        if not group:
+            continue
+        part = assemble(sums, coef, group, layout)
+        if factor is not None:
+            part = part * factor
+        D = part if D is None else D + part
+    return D
+
+
 def projected_omega2(sums, coef, khat, model, layout=None) -> np.ndarray:
     """ω² of a one-branch model: (ndir, nk, nh, nn, ne, nr, ng) in the :data:`GRID` layout
     (``khat`` (ndir, d)), (M, ne) in the :data:`POINTS` layout (``khat`` (M, d)).
@@ -347,12 +417,18 @@ def projected_omega2(sums, coef, khat, model, layout=None) -> np.ndarray:
             + lay.coef(coef.m**2 * coef.B, 0) * tl**2)
 
 
-def xsph_factor(sums, coef, rho_ratio, xsph):
-    """XSPH factor 1 − ε_X Σ_b (m/ρ̄)(1 − cos k·r_b) W(r_b) of ω² (4.14); 1.0 when ε_X = 0."""
+def xsph_factor(sums, coef, xsph, layout=None):
+    """XSPH factor χ = 1 − ε_X Σ_b (m/ρ̄)(1 − cos k·r_b) W(r_b) (4.14); 1.0 when ε_X = 0.
+
+    With summation density (and for the fixed-h fluid by default, as before) χ multiplies
+    D, so ω²; in general it multiplies the position-driven terms only
+    (:func:`assemble_xsph`).  ``coef`` needs ``m`` and ``rho`` (ρ̄) in the layout's
+    coefficient form.
+    """
     if xsph == 0.0:
         return 1.0
-    rho = np.asarray(rho_ratio)[None, :, None]
-    return 1.0 - xsph * _coef(coef.m / rho, 0) * _expand(sums.SW, 0)
+    lay = layout or GRID
+    return 1.0 - xsph * lay.coef(coef.m / coef.rho, 0) * lay.sums(sums.SW, 0)
 
 
 # --------------------------------------------------------------------------------------

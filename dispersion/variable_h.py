@@ -1,17 +1,16 @@
 """D(k) of SPH with a density-dependent smoothing length: ``variable`` and ``grad_h`` (issue 10).
 
-Prototype of the research lane (derivation: ``docs/variable_h.md``).  The engine of
-:mod:`dispersion.api` holds h fixed; here every particle's h follows its density,
-h_a = η (m/ρ_a)^{1/d}, so that δh_a = −λ δρ_a with λ = h̄/(d ρ̄), and every pair term
-responds through ∂/∂h of ∇W and of f^n.  With the lattice sums of
-:mod:`dispersion.lattice_sums` (G_W, G_R, t, t_f) and the h-sums of this module
+Derivation and proof: ``docs/variable_h.md``.  With h_a = η (m/ρ_a)^{1/d} every particle's
+h follows its density, δh_a = −λ δρ_a with λ = h̄/(d ρ̄), and every pair term responds
+through ∂/∂h of ∇W and of f^n.  With the lattice sums of :mod:`dispersion.lattice_sums`
+(G_W, G_R, t, t_f) and the h-sums of this module
 
     u_W = Σ_b sin(k·r_b) ∂_h∇W(r_b),         u_R = Σ_b sin(k·r_b) ∂_h(f^n ∇W)(r_b),
     C_h = Σ_b (1 − cos k·r_b) ∂_hW(r_b),      S_h = Σ_{all b} ∂_hW,   S_hh = Σ_{all b} ∂²_hW
 
 (S_h, S_hh include the particle itself, r = 0), the dynamical matrix is
 
-* ``fixed``:    D = m[2Ā G_W + R̄ G_R] + m² (B t + κ t_f) tᵀ                    (today's);
+* ``fixed``:    D = m[2Ā G_W + R̄ G_R] + m² (B t + κ t_f) tᵀ;
 * ``variable``: D = m[2Ā G_W + R̄ G_R] + m² (B t + κ t_f − ½λ(2Ā u_W + R̄ u_R)) tᵀ / Z,
   Z = 1 for continuity density (3.2), Z = 1 + λ m (S_h − ½ C_h) for summation density
   solved together with h (the limit the solver's lagged h reaches as dt → 0);
@@ -24,43 +23,30 @@ The pair h is (h_a + h_b)/2 (``variable``) or each particle's own (``grad_h``: p
 terms P_a/(Ω_a ρ_a²) ∇W(h_a) + P_b/(Ω_b ρ_b²) ∇W(h_b), artificial pressure
 ½R_ab[f^n(h_a)∇W(h_a) + f^n(h_b)∇W(h_b)], Springel & Hernquist 2002; Price 2012).  The Δp
 of f = W(r, h)/W(Δp, h) (2.3) follows h (``dp_follows_h=True``: Δp = h/η_f, η_f = h̄/Δp̄)
-or is fixed; ``dp_f`` is Δp̄ in units of the lattice spacing (1: f̄ as in today's engine).
+or is fixed; ``dp_f`` is Δp̄ in units of the lattice spacing (1: f̄ of the fixed-h engine).
 
-Every coefficient enters linearly except Ω and Z, which do not depend on ε: D is
-D₀ + εD₁ for R frozen and for R local, so the exact critical-ε machinery of
-:mod:`dispersion.critical` applies unchanged (:func:`critical_eps_hmode`).
-
-Integration point: :func:`omega2_hmode`, :func:`dynamical_matrix_hmode` and
-:func:`critical_eps_hmode` are thin prototypes on :func:`dispersion.api.prepare` /
-``api._matrix``; the integration lane replaces them by an ``h_mode`` option of
-``omega2``, ``dynamical_matrix``, ``modes`` and ``critical_eps`` that calls
-:func:`h_tables`, :func:`h_sums` and :func:`hmode_matrix` (``docs/variable_h.md``).
+In the engine these are operator terms (:class:`HModeModel`: the fluid terms plus outer
+terms on the new odd sums u_W, u_R and the summation screening 1/Z), selected by the
+``h_mode`` option of :func:`dispersion.omega2`, ``dynamical_matrix``, ``modes``,
+``polarised_omega2`` and :func:`dispersion.critical_eps`.  :func:`hmode_matrix` is the same
+D written once more as a closed-form pure function (the reference the terms are tested
+against).  Every coefficient enters linearly except Ω and Z, which do not depend on ε: D
+is D₀ + εD₁ for R frozen and for R local.
 
 Units: Δp = ρ₀ = c₀ = 1 (Δp the lattice's nearest-neighbour spacing), ω² in (c₀/Δp)².
 """
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass
 
 import numpy as np
-import xarray as xr
 
-from . import api
 from . import operator as op
-from .critical import brillouin_kmax, stable_window, wedge_directions
-from .kernels import get_kernel
-from .lattices import get_lattice
+from .lattice_sums import LATTICE_SUMS, radial_tables
+from .models import DENSITIES, H_MODES, OperatorModel
 
 __all__ = ["H_MODES", "DENSITIES", "HSums", "h_tables", "h_sums", "hmode_matrix", "delta_D",
-           "eta_of", "hmode_mass", "prepare_hmode", "dynamical_matrix_hmode", "omega2_hmode",
-           "critical_eps_hmode"]
-
-#: Smoothing-length rules: fixed h (today), h_a = η(m/ρ_a)^{1/d} with the pair mean
-#: (``variable``), or h and ρ solved together with the Ω_a terms (``grad_h``).
-H_MODES = ("fixed", "variable", "grad_h")
-#: Density rules: continuity (3.2) or summation (solved together with h).
-DENSITIES = ("continuity", "summation")
+           "eta_of", "hmode_mass", "HCoefficients", "HModeModel", "HMODE_SUMS"]
 
 
 # --------------------------------------------------------------------------- radial tables
@@ -297,287 +283,172 @@ def hmode_mass(kernel, lattice, h, rho):
     return np.asarray(rho, float) / total
 
 
-# --------------------------------------------------------------------------- prototype API
+
+# --------------------------------------------------------------------------- the operator
+#: The lattice sums of the h modes: the fluid's and u_W, u_R (odd), C_h (even).
+HMODE_SUMS = {**LATTICE_SUMS, "uW": ("gWh", "odd"), "uR": ("gWfh", "odd"),
+              "Ch": ("Wh", "even")}
+
+
 @dataclass(frozen=True)
-class HSetup:
-    """A :class:`dispersion.api.Setup` plus the h-sums on its grid."""
+class HCoefficients:
+    """Coefficients of an h-mode D on the (h, ε, ρ̄, γ) grid, each (nh, ne, nr, ng).
 
-    st: object
-    hs: HSums                   # (ndir, nk, nh, nn, ...)
-    h_mode: str
-    density: str
-    dp_follows_h: bool
-    dp_f: float
-    mass: np.ndarray            # (nh, nr)
-
-
-def _needs_summation_mass(h_mode, density):
-    return h_mode != "fixed" and density == "summation"
-
-
-def prepare_hmode(k, *, h_mode="variable", density=None, dp_follows_h=True, dp_f=1.0,
-                  mass=None, **kwargs) -> HSetup:
-    """Validate (before any work), then :func:`dispersion.api.prepare` and the h-sums.
-
-    ``density`` defaults to ``continuity`` (``summation`` for ``grad_h``).  With summation
-    density and h following it, the unperturbed lattice must be a summation state: ``mass``
-    None gives m = ρ̄/ΣW(h̄) per (h̄, ρ̄); an explicit mass must satisfy it (1e-9).
+    The fluid's ``A`` = P̄/ρ̄², ``R`` = R̄, ``B``, ``kappa``, ``cs2``, ``rho`` = ρ̄, the mass
+    ``m`` (ρ̄V, or ρ̄/Σ_all W(h̄) with summation density), ``lam`` = λ = h̄/(dρ̄), ``Om`` =
+    1 + λ m S_h (Ω of grad-h; the k-independent part of Z) and ``cw`` = (λ(1 + 1/d) m S_h/ρ̄
+    + λ² m S_hh)/Ω (the t-part of w).
     """
-    if not isinstance(h_mode, str) or h_mode not in H_MODES:
-        raise ValueError(f"unknown h_mode {h_mode!r}; choose one of {H_MODES}")
-    if density is None:
-        density = "summation" if h_mode == "grad_h" else "continuity"
-    if not isinstance(density, str) or density not in DENSITIES:
-        raise ValueError(f"unknown density {density!r}; choose one of {DENSITIES}")
-    if h_mode == "grad_h" and density != "summation":
-        raise ValueError(f"h_mode='grad_h' needs density='summation', got {density!r}")
-    follows = api._flag("dp_follows_h", dp_follows_h)
-    if isinstance(dp_f, (bool, np.bool_, str, bytes)) or not np.isscalar(dp_f) \
-            or not np.isfinite(dp_f) or dp_f <= 0:
-        raise ValueError(f"dp_f must be a positive number (Δp of f in lattice spacings), "
-                         f"got {dp_f!r}")
-    # the remaining checks need the kernel, lattice, h and ρ̄ (api.prepare's defaults)
-    defaults = {p.name: p.default for p in inspect.signature(api.prepare).parameters.values()}
-    ker = get_kernel(kwargs.get("kernel", defaults["kernel"]))
-    lat = get_lattice(kwargs.get("lattice", defaults["lattice"]))
-    h, _ = api._param("h_over_dp", kwargs.get("h_over_dp", defaults["h_over_dp"]), low=0.0)
-    rho, _ = api._param("rho_ratio", kwargs.get("rho_ratio", defaults["rho_ratio"]), low=0.0)
-    if lat.dim in ker.dims and np.any(h > 1.0 / ker.radius):
-        wdp = ker.W(float(dp_f), h, dim=lat.dim)
-        if np.any((wdp <= 0) & (h > 1.0 / ker.radius)):
-            bad = float(h[(wdp <= 0) & (h > 1.0 / ker.radius)][0])
-            raise ValueError(f"dp_f={dp_f!r} is beyond the kernel support at h_over_dp="
-                             f"{bad!r}: W(Δp) = 0, f undefined")
-    summ = _needs_summation_mass(h_mode, density)
-    if summ:
-        if mass is not None and (isinstance(mass, (bool, np.bool_, str, bytes))
-                                 or not np.isscalar(mass)):
-            raise ValueError(f"mass must be a number or None, got {mass!r}")
-        m = hmode_mass(ker, lat, h[:, None], rho[None, :])    # offsets only: cheap
-        if mass is not None:
-            bad = np.abs(float(mass) / m - 1) > 1e-9
-            if np.any(bad):
-                raise ValueError(f"mass={mass!r} is not the summation mass of the lattice "
-                                 f"(ρ̄/ΣW = {float(m[bad][0])!r}): with summation density "
-                                 "and variable h the unperturbed density must be ρ̄")
-    st = api.prepare(k, mass=None if summ else mass, **kwargs)   # validates the rest
-    if not summ:
-        m = np.broadcast_to(st.mass[None, :], (h.size, rho.size))
-    ker, lat = st.kernel, st.lattice
-    hh, nn = np.meshgrid(h, st.params["n"], indexing="ij")
-    offsets = lat.offsets(ker.radius * h.max())
-    kv = (st.khat[:, None, :] * st.k[None, :, None]).reshape(-1, lat.dim)
-    tab = h_tables(ker, lat.dim, offsets, hh.ravel(), nn.ravel(), dp_f=float(dp_f),
-                   dp_follows_h=follows)
-    s = h_sums(kv, offsets, tab)
-    shp = (st.khat.shape[0], st.k.size, hh.shape[0], hh.shape[1])
-    hs = HSums(**{f: np.ascontiguousarray(getattr(s, f)).reshape(
-        shp + getattr(s, f).shape[2:]) for f in HSums.__dataclass_fields__})
-    return HSetup(st, hs, h_mode, density, follows, float(dp_f), np.asarray(m))
+
+    A: np.ndarray
+    R: np.ndarray
+    B: np.ndarray
+    kappa: np.ndarray
+    m: np.ndarray
+    cs2: np.ndarray
+    rho: np.ndarray
+    lam: np.ndarray
+    Om: np.ndarray
+    cw: np.ndarray
 
 
-def _hmatrix(hst: HSetup, local_R):
-    """D on the api grid (ndir, nk, nh, nn, ne, nr, ng, d, d)."""
-    st, hs = hst.st, hst.hs
-    if hst.h_mode == "fixed" and hst.dp_f == 1.0:
-        return api._matrix(st, local_R)              # today's engine, bit for bit
-    _c = api.coefficients(st, local_R)
-    A, Rb, B, kap = _c.A, _c.R, _c.B, _c.kappa
-    E = op._expand
+@dataclass(frozen=True)
+class Screened:
+    """Density-driven outer terms divided by Z(k) = 1 + λ m (S_h − ½ C_h(k)): summation
+    density solved together with h (the h response of the summation itself, docs (V2))."""
 
-    def C(c):
-        return op._coef(c, 0)
+    name: str
+    terms: tuple
+    equation: str = "(V2): (...) tᵀ / Z, Z = 1 + λ m (S_h − ½ C_h)"
+    drive: str = "density"
 
-    sh = (1, 1, hst.mass.shape[0], 1, 1, hst.mass.shape[1], 1)
-    coef = dict(A=C(A), Rb=C(Rb), B=C(B), kappa=C(kap), m=hst.mass.reshape(sh),
-                rho=st.params["rho_ratio"].reshape(1, 1, 1, 1, 1, -1, 1),
-                h=st.params["h_over_dp"].reshape(1, 1, -1, 1, 1, 1, 1))
-    hsx = HSums(uW=E(hs.uW, 1), uR=E(hs.uR, 1), Ch=E(hs.Ch, 0), Sh=E(hs.Sh, 0),
-                Shh=E(hs.Shh, 0), GR=None, tf=None)
-    return hmode_matrix(E(st.sums.GW, 2), E(hs.GR, 2), E(st.sums.t, 1), E(hs.tf, 1), hsx,
-                        dim=st.dim, h_mode=hst.h_mode, density=hst.density, **coef)
+    @property
+    def needs(self):
+        return tuple(s for t in self.terms for s in t.needs) + ("Ch",)
 
-
-def _chi(hst: HSetup):
-    st = hst.st
-    if st.xsph == 0.0:
-        return np.ones(1)
-    m = hst.mass.reshape(1, 1, hst.mass.shape[0], 1, 1, hst.mass.shape[1], 1)
-    rho = st.params["rho_ratio"].reshape(1, 1, 1, 1, 1, -1, 1)
-    return 1.0 - st.xsph * (m / rho) * op._expand(st.sums.SW, 0)
+    def contribution(self, sums, coef, layout=None):
+        lay = layout or op.GRID_H
+        u = None
+        for t in self.terms:
+            part = lay.coef(t.coefficient(coef), 1) * lay.sums(sums.get(t.left), 1)
+            u = part if u is None else u + part
+        Z = lay.coef(coef.Om, 0) - lay.coef(0.5 * coef.lam * coef.m, 0) * lay.sums(
+            sums.get("Ch"), 0)
+        u = u / Z[..., None]
+        return u[..., :, None] * lay.sums(sums.get("t"), 1)[..., None, :]
 
 
-def _attrs(hst: HSetup, local_R):
-    a = api._attrs(hst.st, "full", local_R)
-    a.update({"h_mode": hst.h_mode, "density": hst.density,
-              "dp_follows_h": int(hst.dp_follows_h), "dp_f": hst.dp_f,
-              "reference": a["reference"] + "; docs/variable_h.md (h modes)"})
-    if _needs_summation_mass(hst.h_mode, hst.density):
-        a["mass"] = "rho_ratio/sum_b W(r_b, h)"
-    return a
+def _terms(h_mode, density, local_R):
+    """The terms of D for an h mode (docs/variable_h.md (V1), (V2), (G4))."""
+    Mt, Ot = op.MatrixTerm, op.OuterTerm
+    if h_mode == "variable":
+        out = (Ot("density", "t", "t", lambda c: c.m**2 * c.B, "(3.2), (3.8): m²B t tᵀ"),)
+        if local_R:
+            out += (Ot("local_R", "tf", "t", lambda c: c.m**2 * c.kappa,
+                      "(2.8) linearised: m²κ t_f tᵀ"),)
+        out += (Ot("h_pressure", "uW", "t", lambda c: -c.lam * c.m**2 * c.A,
+                  "(V1): −½λm² 2Ā u_W tᵀ, δh = −λδρ through ∂_h∇W"),
+                Ot("h_artificial_pressure", "uR", "t", lambda c: -0.5 * c.lam * c.m**2 * c.R,
+                  "(V1): −½λm² R̄ u_R tᵀ, through ∂_h(f^n ∇W)"))
+        if density == "summation":
+            out = (Screened("summation_screening", out),)
+        return (Mt("pressure", "GW", lambda c: 2 * c.m * c.A, "(2.1)"),
+                Mt("artificial_pressure", "GR", lambda c: c.m * c.R, "(2.4)")) + out
+    # grad-h (G4): every pressure term carries 1/Ω; the AP term keeps R_ab whole, no Ω
+    out = (Mt("pressure", "GW", lambda c: 2 * c.m * c.A / c.Om, "(G3): 2m(Ā/Ω) G_W"),
+           Mt("artificial_pressure", "GR", lambda c: c.m * c.R, "(G3): m R̄ G_R"),
+           Ot("density", "t", "t", lambda c: c.m**2 * (c.B + c.A * c.cw) / c.Om**2,
+             "(G4): (m²/Ω²)(B + Ā c_w) t tᵀ"),
+           Ot("h_pressure", "uW", "t", lambda c: -c.lam * c.m**2 * c.A / c.Om**2,
+             "(G4): −(λm²Ā/Ω²) u_W tᵀ"),
+           Ot("h_pressure_transpose", "t", "uW", lambda c: -c.lam * c.m**2 * c.A / c.Om**2,
+             "(G4): −(λm²Ā/Ω²) t u_Wᵀ (δΩ through ∂_h∇W)"),
+           Ot("h_artificial_pressure", "uR", "t", lambda c: -0.5 * c.lam * c.m**2 * c.R / c.Om,
+             "(G4): −(λm²/(2Ω)) R̄ u_R tᵀ"))
+    if local_R:
+        out += (Ot("local_R", "tf", "t", lambda c: c.m**2 * c.kappa / c.Om,
+                  "(G4): (m²κ/Ω) t_f tᵀ"),)
+    return out
 
 
-def dynamical_matrix_hmode(k, *, h_mode="variable", local_R=True, **kwargs) -> xr.DataArray:
-    """D(k) of an h mode (dims ``…, i, j``), ξ̈ = −Dξ (INTEGRATION POINT: becomes the
-    ``h_mode`` option of :func:`dispersion.dynamical_matrix`).
-
-    Options as :func:`dispersion.dynamical_matrix` plus ``h_mode``, ``density``,
-    ``dp_follows_h``, ``dp_f`` (:func:`prepare_hmode`).
+class HModeModel(OperatorModel):
+    """The ``variable`` and ``grad_h`` operators (:mod:`dispersion.models`): the fluid's
+    sums plus u_W, u_R, C_h; coefficients on the (h, ε, ρ̄, γ) grid (:data:`op.GRID_H`).
 
     Examples
     --------
-    >>> import dispersion
-    >>> kw = dict(lattice="chain", h_over_dp=1.5, eos="linear", rho_ratio=0.5, eps=0.2)
-    >>> D = dynamical_matrix_hmode(np.pi / 2, h_mode="fixed", **kw)
-    >>> bool(np.array_equal(D.values, dispersion.dynamical_matrix(np.pi / 2, **kw).values))
-    True
+    >>> from dispersion.models import build_model, physics
+    >>> m = build_model(physics(dim=1, h_mode="variable"))
+    >>> [t.name for t in m.terms(local_R=False)]
+    ['pressure', 'artificial_pressure', 'density', 'h_pressure', 'h_artificial_pressure']
     """
-    api._flag("local_R", local_R)
-    hst = prepare_hmode(k, h_mode=h_mode, **kwargs)
-    D = _hmatrix(hst, local_R) * _chi(hst)[..., None, None]
-    return api._finish(hst.st, D, api._DIMS7 + ("i", "j"), _attrs(hst, local_R), "D")
 
+    layout = op.GRID_H
+    spec = HMODE_SUMS
 
-def omega2_hmode(k, *, h_mode="variable", dp_follows_h=True, local_R=True,
-                 **kwargs) -> xr.DataArray:
-    """ω²(k), every branch of D(k), for an h mode (the ``full`` model; INTEGRATION POINT:
-    becomes the ``h_mode`` option of :func:`dispersion.omega2`).
+    def __init__(self, phys):
+        super().__init__(phys)
+        self.name = phys.h_mode
 
-    Parameters
-    ----------
-    k : float or 1-D array
-        Wavenumber in 1/Δp.
-    h_mode : {"fixed", "variable", "grad_h"}
-    dp_follows_h : bool
-        Δp of f follows h (Δp = h/η_f) or stays at ``dp_f``.
-    local_R : bool
-        R from the local pressure (2.8) or frozen.
-    **kwargs
-        ``density``, ``dp_f``, ``mass`` and every option of :func:`dispersion.omega2`
-        except ``model`` (always ``full``).
+    def tables(self, kernel, dim, offsets, h, n):
+        tab = radial_tables(kernel, dim, offsets, h, n)
+        ht = h_tables(kernel, dim, offsets, h, n, dp_f=self.phys.dp_f,
+                      dp_follows_h=self.phys.dp_follows_h)
+        if self.phys.dp_f != 1.0:
+            tab["HR"], tab["gWf"] = ht["HR"], ht["gWf"]
+        tab.update(Wh=ht["Wh"], gWh=ht["gWh"], gWfh=ht["gWfh"])
+        tab["Sh"] = ht["W0h"] + ht["Wh"].sum(axis=1)            # (Np,): Σ_all ∂_hW
+        tab["Shh"] = ht["W0hh"] + ht["Whh"].sum(axis=1)
+        return tab
 
-    Returns
-    -------
-    xarray.DataArray
-        ω² in (c₀/Δp)², complex dtype (variable-h D is not symmetric), dims as
-        :func:`dispersion.omega2` with ``branch``; attrs record the h mode.
+    def mass(self, kernel, lattice, params, mass):
+        """(nh, nr) masses: the summation mass ρ̄/Σ_all W(h̄) with summation density (an
+        explicit ``mass`` must equal it to 1e-9), else ρ̄V or the given one."""
+        h, rho = params["h_over_dp"], params["rho_ratio"]
+        if self.phys.density == "summation":
+            m = hmode_mass(kernel, lattice, h[:, None], rho[None, :])
+            if mass is not None:
+                bad = np.abs(float(mass) / m - 1) > 1e-9
+                if np.any(bad):
+                    raise ValueError(
+                        f"mass={mass!r} is not the summation mass of the lattice (ρ̄/ΣW = "
+                        f"{float(m[bad][0])!r}): with summation density and variable h the "
+                        "unperturbed density must be ρ̄")
+            return m
+        m = rho * lattice.volume if mass is None else np.full_like(rho, float(mass))
+        return np.broadcast_to(m[None, :], (h.size, rho.size))
 
-    Examples
-    --------
-    The static chain of issue 10 (h = 1.5 m/ρ_a, ε = 0.2, ρ̄ = 0.5ρ₀, k = π/2):
+    def coefficients(self, params, eos, mass, tables, *, local_R):
+        fc = op.fluid_coefficients(params, eos, params["rho_ratio"],
+                                   positive_term=self.phys.positive_term, local_R=local_R)
+        nh, nn = params["h_over_dp"].size, params["n"].size
+        d = self.phys.dim
+        shape = (nh,) + fc.A.shape
+        h = params["h_over_dp"][:, None, None, None]
+        rho = params["rho_ratio"][None, None, :, None]
+        m = np.asarray(mass, float)[:, None, :, None]
+        Sh = tables["Sh"].reshape(nh, nn)[:, 0][:, None, None, None]
+        Shh = tables["Shh"].reshape(nh, nn)[:, 0][:, None, None, None]
+        lam = h / (d * rho)
+        Om = 1.0 + lam * m * Sh
+        cw = (lam * (1 + 1 / d) * m * Sh / rho + lam**2 * m * Shh) / Om
 
-    >>> kw = dict(lattice="chain", h_over_dp=1.5, n=4, eps=0.2, eos="linear", rho_ratio=0.5)
-    >>> bool(omega2_hmode(np.pi / 2, h_mode="fixed", **kw).real > 0)       # stable
-    True
-    >>> bool(omega2_hmode(np.pi / 2, h_mode="variable", **kw).real < 0)    # grows
-    True
-    """
-    if "model" in kwargs:
-        raise ValueError("omega2_hmode is the full model only (no 'model' option)")
-    api._flag("local_R", local_R)
-    hst = prepare_hmode(k, h_mode=h_mode, dp_follows_h=dp_follows_h, **kwargs)
-    D = _hmatrix(hst, local_R)
-    w2 = op.eigvals(D, symmetric=False) * _chi(hst)[..., None]
-    return api._finish(hst.st, w2, api._DIMS7 + ("branch",), _attrs(hst, local_R), "omega2")
+        def full(a):
+            return np.broadcast_to(a, shape)
+        return HCoefficients(A=full(fc.A[None]), R=full(fc.R[None]), B=full(fc.B[None]),
+                             kappa=full(fc.kappa[None]), m=full(m), cs2=full(fc.cs2[None]),
+                             rho=full(rho), lam=full(lam), Om=full(Om), cw=full(cw))
 
+    def terms(self, local_R):
+        return _terms(self.phys.h_mode, self.phys.density, local_R)
 
-def critical_eps_hmode(*, lattice="chain", h_over_dp=1.5, rho_ratio=0.5, h_mode="variable",
-                       local_R=True, k_points=128, n_directions=7, refine=32,
-                       **kwargs) -> xr.Dataset:
-    """Critical ε of an h mode on a k grid (prototype; INTEGRATION POINT: becomes the
-    ``h_mode`` option of :func:`dispersion.critical_eps`, whose golden refinement in k it
-    does not have).
+    def take(self, coef, ih, ir, ig):
+        return op.take_points_h(coef, ih, ir, ig)
 
-    D(ε) = D₀ + εD₁ exactly (checked here to 1e-12 relative: D(2) − 2D(1) + D(0) = 0), and
-    :func:`dispersion.critical.stable_window` gives the exact stable window over the grid
-    k = k_BZ j/k_points (j = 1…k_points) on ``n_directions`` wedge directions (2D), then
-    over ``refine`` points in the two grid cells beside the binding k.
+    def cs2_ref(self, coef):
+        return coef.cs2[0, 0]
 
-    Returns
-    -------
-    xarray.Dataset with ``eps_crit`` (all branches; inf: no ε stabilises), ``eps_max`` (the
-    end of the stable window [ε_c, ε_max] on the k grid: a variable-h chain turns unstable
-    again at large ε), ``k_crit`` and ``direction_crit`` (rad) over ``rho_ratio`` (and
-    ``h_over_dp`` if arrays).
-
-    Examples
-    --------
-    >>> ds = critical_eps_hmode(lattice="chain", h_over_dp=1.5, rho_ratio=0.5, n=4,
-    ...                         eos="linear", h_mode="fixed", k_points=64)
-    >>> import dispersion
-    >>> ref = dispersion.critical_eps(lattice="chain", h_over_dp=1.5, n=4, eos="linear",
-    ...                               rho_ratio=0.5)
-    >>> bool(abs(float(ds.eps_crit) - float(ref.eps_crit)) < 1e-6)
-    True
-    """
-    for bad in ("eps", "direction", "k"):
-        if bad in kwargs:
-            raise ValueError(f"critical_eps_hmode sets {bad!r} itself")
-    api._flag("local_R", local_R)
-    for name, val, low in (("k_points", k_points, 1), ("n_directions", n_directions, 1),
-                           ("refine", refine, 0)):
-        if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {val!r}")
-    lat = get_lattice(lattice)
-    dirs = wedge_directions(lat, n_directions)
-    khat = np.atleast_2d(np.stack([np.cos(dirs), np.sin(dirs)], -1)) if lat.dim == 2 \
-        else (np.ones((1, 1)) if lat.dim == 1 else dirs)
-    kmax = brillouin_kmax(lat, khat)
-    s = np.arange(1, k_points + 1) / k_points
-    h_arr, h_sc = api._param("h_over_dp", h_over_dp, low=0.0)
-    r_arr, r_sc = api._param("rho_ratio", rho_ratio, low=0.0)
-
-    def D01(sgrid, hv=h_arr, rv=r_arr):
-        """D₀, D₁ on (ndir, ns) fractions of k_BZ: (nh, nr, ndir, ns, d, d)."""
-        out = []
-        for i in range(khat.shape[0]):                  # few directions, k vectorised
-            kk = kmax[i] * sgrid[i] if sgrid.ndim == 2 else kmax[i] * sgrid
-            direc = (float(dirs[i]) if lat.dim == 2 else (0.0 if lat.dim == 1 else khat[i]))
-            hst = prepare_hmode(kk, lattice=lattice, h_over_dp=hv, rho_ratio=rv,
-                                h_mode=h_mode, eps=[0.0, 1.0, 2.0], direction=direc,
-                                **kwargs)
-            D = _hmatrix(hst, local_R)[0, :, :, 0, :, :, 0]   # (nk, nh, ne, nr, d, d)
-            lin = D[:, :, 2] - 2 * D[:, :, 1] + D[:, :, 0]
-            if np.max(np.abs(lin)) > 1e-12 * max(np.max(np.abs(D)), 1e-300):
-                raise RuntimeError("D is not linear in eps")    # pragma: no cover
-            out.append((D[:, :, 0], D[:, :, 1] - D[:, :, 0]))
-        D0 = np.stack([np.moveaxis(o[0], 0, -3) for o in out], axis=-4)
-        D1 = np.stack([np.moveaxis(o[1], 0, -3) for o in out], axis=-4)
-        return D0, D1                                        # (nh, nr, ndir, nk, d, d)
-
-    D0, D1 = D01(s)
-    nd, nk = D0.shape[-4], D0.shape[-3]
-    flat = D0.shape[:2] + (nd * nk,) + D0.shape[-2:]
-    win = stable_window(D0.reshape(flat), D1.reshape(flat), symmetric=False)
-    e = win["eps_crit"][..., -1]                              # (nh, nr)
-    e_max = win["eps_max"][..., -1]
-    i = win["i_crit"][..., -1]
-    idir, ik = i // nk, i % nk
-    # refine: `refine` + 1 points over the two grid cells beside the binding k (grid
-    # point j is k_BZ (j + 1)/k_points), per parameter point
-    e_ref, k_ref = e.copy(), s[ik] * kmax[idir]
-    d_ref = dirs[idir] if lat.dim == 2 else np.zeros(e.shape)
-    if refine > 0:
-        frac = np.clip((ik[..., None] + 2.0 * np.arange(refine + 1) / refine) / k_points,
-                       1e-6, 1.0)
-        for p in np.ndindex(e.shape):                   # parameter points, not k
-            Dr0, Dr1 = D01(np.broadcast_to(frac[p], (nd, refine + 1)), h_arr[p[0]:p[0] + 1],
-                           r_arr[p[1]:p[1] + 1])                 # this point only
-            w2 = stable_window(Dr0[0, 0, idir[p]][None], Dr1[0, 0, idir[p]][None],
-                               symmetric=False)
-            e2 = float(w2["eps_crit"][0, -1])
-            if e2 > e[p]:
-                e_ref[p] = e2
-                k_ref[p] = frac[p][int(w2["i_crit"][0, -1])] * kmax[idir[p]]
-    e_ref = np.where(np.isfinite(e), e_ref, np.inf)
-    coords = {"h_over_dp": h_arr, "rho_ratio": r_arr}
-    ds = xr.Dataset({"eps_crit": (("h_over_dp", "rho_ratio"), e_ref),
-                     "eps_max": (("h_over_dp", "rho_ratio"), e_max,
-                                 {"long_name": "end of the stable window (k grid only)"}),
-                     "k_crit": (("h_over_dp", "rho_ratio"), k_ref, {"units": "1/dp"}),
-                     "direction_crit": (("h_over_dp", "rho_ratio"), d_ref, {"units": "rad"})},
-                    coords=coords,
-                    attrs={"h_mode": h_mode, "local_R": int(local_R), "lattice": lattice,
-                           "k_points": k_points, "refine": refine,
-                           "n_directions": n_directions if lat.dim == 2 else 1})
-    return ds.squeeze([d for d, sc in (("h_over_dp", h_sc), ("rho_ratio", r_sc)) if sc])
+    def attrs(self):
+        p = self.phys
+        return {"h_mode": p.h_mode, "density": p.density,
+                "dp_follows_h": int(p.dp_follows_h), "dp_f": p.dp_f}

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import api
 from . import operator as op
-from .lattice_sums import LatticeSums, lattice_sums, radial_tables
+from .lattice_sums import LatticeSums, lattice_sums
 from .lattices import get_lattice
 
 __all__ = ["Sampler", "ZoneGrid", "golden", "refine", "S0"]
@@ -34,7 +34,12 @@ class Sampler:
     """D₀(k) and D₁(k) of one model, kernel and lattice at P parameter points.
 
     The parameter points are the flattened (h/Δp, n, ρ̄, γ) grid of ``params`` (in that
-    order), ``P = nh·nn·nr·ng``.
+    order), ``P = nh·nn·nr·ng``.  ``options`` are the physics options of
+    :func:`dispersion.models.physics` (h mode, solid, XSPH, …): the operator model of
+    :mod:`dispersion.models` is assembled the same way as by :func:`dispersion.omega2`.
+    ``growth_tol`` γ shifts D₀ by γ²I, so that a real ω² ≥ −γ² counts as stable (D + γ²I =
+    (D₀ + γ²I) + εD₁ is still affine in ε); :attr:`shift` = γ² is what the growth rates
+    subtract again.
 
     Examples
     --------
@@ -46,52 +51,64 @@ class Sampler:
     """
 
     def __init__(self, kernel, lattice, model, local_R, params, *, eos="tait",
-                 positive_term=True):
+                 positive_term=None, options=None, growth_tol=0.0):
+        opts = dict(options or {})
+        if positive_term is not None:
+            opts["positive_term"] = positive_term
         st = api.prepare(1.0, kernel=kernel, lattice=lattice, h_over_dp=params["h_over_dp"],
                          n=params["n"], eps=[0.0, 1.0], rho_ratio=params["rho_ratio"],
-                         gamma=params["gamma"], eos=eos, positive_term=positive_term,
-                         direction=0.0 if get_lattice(lattice).dim < 3 else [1.0, 0, 0])
+                         gamma=params["gamma"], eos=eos,
+                         direction=0.0 if get_lattice(lattice).dim < 3 else [1.0, 0, 0],
+                         **opts)
         self.setup = st
         self.model = model
+        self.op = st.model
         self.local_R = bool(local_R) and model == "full"
-        self.symmetric = not self.local_R
+        self.symmetric = self.op.symmetric(self.local_R) if model == "full" else True
         self.lattice, self.kernel = st.lattice, st.kernel
         self.dim = st.lattice.dim
         self.nb = self.dim if model == "full" else 1
         p = st.params
         self.pshape = (p["h_over_dp"].size, p["n"].size, p["rho_ratio"].size, p["gamma"].size)
         self.P = int(np.prod(self.pshape))
-        hh, nn = np.meshgrid(p["h_over_dp"], p["n"], indexing="ij")
-        self.offsets = st.lattice.offsets(st.kernel.radius * p["h_over_dp"].max())
-        self.tables = radial_tables(st.kernel, self.dim, self.offsets, hh.ravel(), nn.ravel())
-        self.coef = op.fluid_coefficients(p, st.eos, st.mass, positive_term=st.positive_term,
-                                          local_R=self.local_R)
-        self.terms = op.fluid_terms(self.local_R)
+        self.offsets = st.offsets
+        self.tables = st.tables
+        self.coef = api.coefficients(st, self.local_R)
+        self.terms = self.op.terms(self.local_R)
         ih, in_, ir, ig = np.unravel_index(np.arange(self.P), self.pshape)
         self.ihn = ih * self.pshape[1] + in_
+        self.ih = ih
         self.irg = (ir, ig)
-        self.cs2 = self.coef.cs2[0].reshape(-1)           # per (ρ̄, γ)
+        self.cs2 = self.op.cs2_ref(self.coef)[ir, ig]          # per point
+        self.shift = float(growth_tol) ** 2
         self._cache = {}
         self.h = p["h_over_dp"][ih]                        # per point
 
-    def _split(self, D):
-        return D[..., 0, :, :], D[..., 1, :, :] - D[..., 0, :, :]
+    def _shifted(self, D0):
+        if self.shift:
+            D0 = D0 + self.shift * np.eye(self.dim)
+        return D0
+
+    def _projected(self, s, coef, kvec, layout=None):
+        kh = kvec / np.maximum(np.linalg.norm(kvec, axis=1), 1e-300)[:, None]
+        D = op.projected_omega2(s, coef, kh, self.model, layout)[..., None, None]
+        chi = self.op.chi(s, coef, layout)
+        return D if chi is None else D * np.asarray(chi)[..., None, None]
 
     def grid(self, kvec):
         """D₀, D₁ at wavevectors ``kvec`` (K, d) for every parameter point: (P, K, d, d)."""
         kvec = np.atleast_2d(np.asarray(kvec, dtype=float))
         K = kvec.shape[0]
         nh, nn, nr, ng = self.pshape
-        s = lattice_sums(kvec, self.offsets, self.tables)
+        s = lattice_sums(kvec, self.offsets, self.tables, self.op.spec)
         s = s.map(lambda a: a.reshape((K, 1, nh, nn) + a.shape[2:]))
         if self.model == "full":
-            D = op.assemble(s, self.coef, self.terms)          # (K, 1, nh, nn, 2, nr, ng, d, d)
+            D = self.op.matrix(s, self.coef, self.local_R)      # (K, 1, nh, nn, 2, nr, ng, d, d)
         else:
-            kh = kvec / np.maximum(np.linalg.norm(kvec, axis=1), 1e-300)[:, None]
-            D = op.projected_omega2(s, self.coef, kh, self.model)[..., None, None]
+            D = self._projected(s, self.coef, kvec)
         D = D[:, 0].transpose(1, 2, 4, 5, 3, 0, 6, 7)          # (nh, nn, nr, ng, 2, K, d, d)
         D = D.reshape((self.P, 2, K) + D.shape[-2:])
-        return D[:, 0], D[:, 1] - D[:, 0]
+        return self._shifted(D[:, 0]), D[:, 1] - D[:, 0]
 
     def _tables_at(self, p):
         """The radial tables and coefficients of the parameter points p, stacked by parity
@@ -102,13 +119,18 @@ class Sampler:
             return hit[1:]
         if not hasattr(self, "_even"):
             Np, Mo = self.tables["W"].shape
-            self._even = np.concatenate([self.tables[n].reshape(Np, Mo, -1)
-                                         for n in ("HW", "HR", "W")], axis=-1)
-            self._odd = np.concatenate([self.tables[n].reshape(Np, Mo, -1)
-                                        for n in ("gW", "gWf")], axis=-1)
+            # the sums of the spec by parity, in its order; (name, width, trailing shape)
+            self._layout = {"even": [], "odd": []}
+            parts = {"even": [], "odd": []}
+            for name, (table, kind) in self.op.spec.items():
+                tab = self.tables[table]
+                parts[kind].append(tab.reshape(Np, Mo, -1))
+                self._layout[kind].append((name, parts[kind][-1].shape[-1], tab.shape[2:]))
+            self._even = np.concatenate(parts["even"], axis=-1)
+            self._odd = np.concatenate(parts["odd"], axis=-1)
         hn = self.ihn[p]
         val = (np.take(self._even, hn, axis=0), np.take(self._odd, hn, axis=0),
-               op.take_points(self.coef, self.irg[0][p], self.irg[1][p]))
+               self.op.take(self.coef, self.ih[p], self.irg[0][p], self.irg[1][p]))
         if len(self._cache) > 8:
             self._cache.pop(next(iter(self._cache)))
         self._cache[key] = (p,) + val
@@ -118,7 +140,6 @@ class Sampler:
         """D₀, D₁ at one wavevector ``kvec[m]`` (M, d) for parameter point ``p[m]``: (M, d, d)."""
         kvec = np.atleast_2d(np.asarray(kvec, dtype=float))
         p = np.asarray(p, dtype=int)
-        d = self.dim
         phase = kvec @ self.offsets.T                             # (M, Mo)
         even, odd, coef = self._tables_at(p)
         # einsum's in-order sum (not BLAS): offsets beyond a point's support are zeros at
@@ -126,15 +147,19 @@ class Sampler:
         se = np.einsum("pm,pmf->pf", 2.0 * np.sin(0.5 * phase) ** 2, even)
         so = np.einsum("pm,pmf->pf", np.sin(phase), odd)
         M = kvec.shape[0]
-        s = LatticeSums(GW=se[:, :d * d].reshape(M, d, d),
-                        GR=se[:, d * d:2 * d * d].reshape(M, d, d), SW=se[:, 2 * d * d],
-                        t=so[:, :d], tf=so[:, d:])
+        out = {}
+        for kind, arr in (("even", se), ("odd", so)):
+            i = 0
+            for name, width, trail in self._layout[kind]:
+                out[name] = arr[:, i:i + width].reshape((M,) + trail)
+                i += width
+        base = {f: out.pop(f) for f in ("GW", "GR", "t", "tf", "SW")}
+        s = LatticeSums(**base, extra=out)
         if self.model == "full":
-            D = op.assemble(s, coef, self.terms, op.POINTS)     # (M, 2, d, d)
+            D = self.op.matrix(s, coef, self.local_R, op.POINTS)     # (M, 2, d, d)
         else:
-            kh = kvec / np.maximum(np.linalg.norm(kvec, axis=1), 1e-300)[:, None]
-            D = op.projected_omega2(s, coef, kh, self.model, op.POINTS)[..., None, None]
-        return D[:, 0], D[:, 1] - D[:, 0]
+            D = self._projected(s, coef, kvec, op.POINTS)
+        return self._shifted(D[:, 0]), D[:, 1] - D[:, 0]
 
 
 @dataclass
@@ -194,18 +219,20 @@ class ZoneGrid:
         return (i == 0) | (i == self.ndir - 1)
 
     @classmethod
-    def build(cls, lattice, *, k_points, n_directions=None, direction=None):
+    def build(cls, lattice, *, k_points, n_directions=None, direction=None, whole=False):
         """The grid: ``k_points`` radial levels (plus the k → 0 level S0) and, when
         ``direction`` is None, ``n_directions`` over the wedge (2D: angles; 3D: points per
         edge of the spherical triangle); default such that the angular spacing at the zone
-        boundary matches the radial one."""
+        boundary matches the radial one.  ``whole``: every direction modulo inversion
+        instead of the irreducible wedge (:meth:`Lattice.zone_directions`), for operators
+        without the lattice's point symmetry (a prestressed solid)."""
         lat = get_lattice(lattice)
         dim = lat.dim
         scan = direction is None
         if scan:
             if n_directions is None:
-                n_directions = _auto_directions(lat, k_points)
-            dirs = lat.wedge_directions(n_directions)
+                n_directions = _auto_directions(lat, k_points, whole)
+            dirs = lat.zone_directions(n_directions, whole=whole)
         else:
             dirs = np.asarray(direction, dtype=float)
             dirs = np.atleast_2d(dirs) if dim == 3 else np.atleast_1d(dirs)
@@ -247,6 +274,10 @@ class ZoneGrid:
             ecells = [np.full((er.shape[0], 2), -1)]
             if scan and dim == 3:
                 adj = _triangle_adjacency(lat, n_directions, u)
+                if adj.shape[0] < nd:                # the whole sphere: rotated triangles
+                    n_tri = adj.shape[0]
+                    adj = np.concatenate([np.where(adj >= 0, adj + b * n_tri, -1)
+                                          for b in range(nd // n_tri)])
                 for col in range(adj.shape[1]):
                     for dl in (-1, 0, 1):
                         nb = np.full((nd, ns), -1)
@@ -273,9 +304,9 @@ class ZoneGrid:
         return u * (np.asarray(s) * self.lattice.brillouin_kmax(u))[:, None]
 
 
-def _auto_directions(lat, k_points):
+def _auto_directions(lat, k_points, whole=False):
     if lat.dim == 2:
-        width = float(lat.wedge[1] - lat.wedge[0])
+        width = np.pi if whole else float(lat.wedge[1] - lat.wedge[0])
         return max(7, int(np.ceil(k_points * width)) + 1)
     return max(5, int(np.ceil(k_points * 0.35)) + 1)
 

@@ -104,7 +104,15 @@ def test_validation_happens_before_work(monkeypatch):
     def boom(*a, **k):
         raise AssertionError("work started before validation")
 
-    monkeypatch.setattr(api, "radial_tables", boom)
-    for bad in (dict(rho_ratio=-1.0), dict(model="fancy"), dict(direction=[[1.0, 0.0, 0.0]])):
+    import dispersion.models as models
+    import dispersion.variable_h as variable_h
+
+    monkeypatch.setattr(api, "lattice_sums", boom)
+    for mod in (models, variable_h):
+        monkeypatch.setattr(mod, "radial_tables", boom)
+    for bad in (dict(rho_ratio=-1.0), dict(model="fancy"), dict(direction=[[1.0, 0.0, 0.0]]),
+                dict(h_mode="adaptive"), dict(h_mode="variable", dp_f=5.0),
+                dict(h_mode="grad_h", mass=0.5), dict(mu=-0.1), dict(stress=[[1.0, 2.0]]),
+                dict(mu=0.2, h_mode="variable"), dict(mu=0.2, model="paper")):
         with pytest.raises(ValueError):
             omega2(1.0, **bad)

@@ -1,40 +1,81 @@
-"""Elastic critical ε: the exact interval search against brute force.
+"""Critical ε of a prestressed solid: the engine's whole-zone search against brute force.
 
-Brute force = the public prototype ω² (``elastic_omega2(kvec=...)``) on a k set, with a
-scan of ε and a bisection at the first stable value; "stable" = every ω² real (|Im| ≤
-1e-10 max|ω²|) and ≥ −γ² (γ the growth-rate floor).  On the same k set (the zone grid,
-no refinement) the two agree to 1e-6; the refined search on the default grid agrees with
-brute force on a 3x denser grid to the stated tolerance.
+``dispersion.critical_eps`` with the solid's options (``mu``, ``stress``, ``stress_rule``,
+``growth_tol``) runs the same exact search as for fluids, over every direction modulo
+inversion (a prestress breaks the lattice's point symmetry).  The brute force knows nothing
+of the search: D₀ and D₁ from the public ``dispersion.dynamical_matrix`` on a dense polar
+grid of the half zone (|k| up to the zone boundary, directions over [0, π]) plus a dense
+window around every wavevector the search says binds an end; eigenvalues in closed form;
+"stable" = every ω² real and ≥ −γ² within τ max|D + γ²I| (τ = 1e-10, γ the growth floor).
+Asserted: each end e of the reported stable set is bracketed — unstable on one side and
+stable on the other at e ± 2 EPS_TOL max(1, e).
 """
 import numpy as np
 import pytest
 
-from dispersion.elastic import elastic_omega2, stress_state
-from dispersion.elastic_critical import elastic_critical_eps, zone_grid
-from dispersion.lattices import get_lattice
+import dispersion
+from dispersion.elastic import stress_state
+from dispersion.eps_window import EPS_TOL
 
 GT = 1e-3
+TAU = 1e-10
+MAT = dict(mu=0.22, h_over_dp=1.5, n=4, eos="linear")
 
 
-def _brute(kv, *, eps_hi=1.0, n_scan=101, growth_tol=GT, **kw):
-    def stable(e):
-        w = elastic_omega2(kvec=kv, eps=e, **kw).values
-        scale = np.abs(w).max(axis=-1, keepdims=True)
-        return bool(np.all((np.abs(w.imag) <= 1e-10 * scale)
-                           & (w.real >= -growth_tol**2 - 1e-10 * scale)))
+def _polar(lattice, nk, nth, windows=()):
+    lat = dispersion.get_lattice(lattice)
+    th = np.linspace(0.0, np.pi, nth)
+    kb = lat.brillouin_kmax(np.stack([np.cos(th), np.sin(th)], -1)).max()
+    grids = [(np.linspace(1e-3 * kb, kb, nk), th)]
+    for kv in windows:
+        if not np.all(np.isfinite(kv[:2])):
+            continue
+        k, t = float(np.hypot(kv[0], kv[1])), float(np.arctan2(kv[1], kv[0]))
+        dk = max(0.01, 0.03 * k)
+        grids.append((np.linspace(max(k - dk, 1e-3), k + dk, 81),
+                      np.linspace(t - np.radians(2), t + np.radians(2), 81)))
+    return grids
 
-    grid = np.linspace(0.0, eps_hi, n_scan)
-    ok = [stable(e) for e in grid]
-    if not any(ok):
-        return np.inf
-    i = ok.index(True)
-    if i == 0:
-        return 0.0
-    lo, hi = grid[i - 1], grid[i]
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if stable(mid) else (mid, hi)
-    return hi
+
+class Brute:
+    """D₀, D₁ of the public engine on the grids (zone points only), and stability at ε."""
+
+    def __init__(self, grids, lattice, **kw):
+        lat = dispersion.get_lattice(lattice)
+        self.D0, self.D1 = [], []
+        for k, th in grids:
+            D = dispersion.dynamical_matrix(k, direction=th, eps=[0.0, 1.0], lattice=lattice,
+                                            **kw).transpose("k", "direction", "eps", ...).values
+            kb = lat.brillouin_kmax(np.stack([np.cos(th), np.sin(th)], -1))
+            zone = k[:, None] <= kb[None, :] * (1 + 1e-12)
+            self.D0.append(D[:, :, 0][zone])
+            self.D1.append((D[:, :, 1] - D[:, :, 0])[zone])
+        self.D0, self.D1 = np.concatenate(self.D0), np.concatenate(self.D1)
+
+    def stable(self, eps, growth_tol=GT):
+        D = self.D0 + eps * self.D1 + growth_tol**2 * np.eye(2)
+        a, b, c, d = D[:, 0, 0], D[:, 0, 1], D[:, 1, 0], D[:, 1, 1]
+        root = np.sqrt((0.25 * (a - d) ** 2 + b * c).astype(complex))
+        lam = np.stack([0.5 * (a + d) - root, 0.5 * (a + d) + root], -1)
+        scale = np.abs(D).max(axis=(-2, -1))[:, None]
+        return bool(np.all((lam.real >= -TAU * scale) & (np.abs(lam.imag) <= TAU * scale)))
+
+
+def _check(ds, lattice, nk, nth, **kw):
+    kv = np.concatenate([ds[v].values.reshape(-1, 3) for v in
+                         ("kvec_start_branch", "kvec_end_branch", "kvec_crit", "kvec_max")])
+    brute = Brute(_polar(lattice, nk, nth, kv), lattice, **kw)
+    st, en = ds.stable_start.values, ds.stable_end.values
+    ends = sorted({float(x) for x in np.concatenate([st, en]) if np.isfinite(x) and x > 0})
+    assert ends, "a finite stable interval is expected in these cases"
+
+    def inside(e):
+        return any(a <= e <= b for a, b in zip(st, en) if np.isfinite(a))
+    for e in ends:
+        tol = 2 * EPS_TOL * max(1.0, e)
+        for x in (e - tol, e + tol):
+            assert brute.stable(x) == inside(x), (e, x, list(zip(st, en)))
+    return ends
 
 
 CASES = [  # lattice, principal stresses, angle, rule, local_R
@@ -45,64 +86,50 @@ CASES = [  # lattice, principal stresses, angle, rule, local_R
 ]
 
 
-@pytest.mark.parametrize("lattice,principal,angle,rule,local", CASES)
-def test_critical_eps_equals_brute_force_on_the_grid(lattice, principal, angle, rule, local):
-    kw = dict(lattice=lattice, stress_rule=rule, local_R=local, mu=0.22)
-    ds = elastic_critical_eps(principal=principal, angle=angle, k_grid=32, refine_iters=0,
-                              **kw)
+@pytest.mark.parametrize("lattice,principal,angle,rule,local", CASES[:2])
+def test_solid_critical_eps_against_brute_force(lattice, principal, angle, rule, local):
+    """Two cheap cases by default (k_points 24); the search's ε_c with R frozen matches the
+    prototype's 0.1589 (square, 45°) and 0.0551 (hexagonal, along x) from the 48-grid."""
     rho, S = stress_state(principal, angle, mu=0.22)
-    kv = zone_grid(get_lattice(lattice), 32)
-    e_b = _brute(kv, rho_ratio=rho[0], stress=S[0], **kw)
-    assert np.isfinite(e_b) and e_b > 0.01
-    assert abs(float(ds.eps_crit) - e_b) < 1e-6 * max(1.0, e_b), (float(ds.eps_crit), e_b)
+    kw = dict(rho_ratio=rho[0], stress=S[0], stress_rule=rule, local_R=local, **MAT)
+    ds = dispersion.critical_eps(lattice=lattice, growth_tol=GT, k_points=24, **kw)
+    assert ds.attrs["direction"].startswith("whole Brillouin zone (every direction")
+    _check(ds, lattice, 160, 241, **kw)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case,tol", list(zip(CASES, (5e-3, 5e-3, 4e-2, 5e-3))))
-def test_refined_search_against_dense_brute_force(case, tol):
-    """Refined search from the default 48-grid vs brute force on a 144-grid.  Measured:
-    0.15889 / 0.15873, 0.05515 / 0.05506, 0.07934 / 0.08135, 0.02154 / 0.02149.  The third
-    (uniaxial, component rule, R local) is set by a narrow flutter band: at
-    k ≈ (−0.785, −2.821) ω² is complex for ε ∈ [0.034, 0.081] (growth ≤ 0.0027 c₀/Δp),
-    and only grids that sample that sliver of the zone see it (96-grid refined: 0.07889)."""
-    lattice, principal, angle, rule, local = case
-    kw = dict(lattice=lattice, stress_rule=rule, local_R=local, mu=0.22)
-    ds = elastic_critical_eps(principal=principal, angle=angle, **kw)
+@pytest.mark.parametrize("lattice,principal,angle,rule,local", CASES)
+def test_solid_critical_eps_against_dense_brute_force(lattice, principal, angle, rule, local):
     rho, S = stress_state(principal, angle, mu=0.22)
-    e_b = _brute(zone_grid(get_lattice(lattice), 144), rho_ratio=rho[0], stress=S[0], **kw)
-    assert abs(float(ds.eps_crit) - e_b) < tol * e_b, (float(ds.eps_crit), e_b)
+    kw = dict(rho_ratio=rho[0], stress=S[0], stress_rule=rule, local_R=local, xsph=0.5, **MAT)
+    ds = dispersion.critical_eps(lattice=lattice, growth_tol=GT, **kw)
+    _check(ds, lattice, 400, 721, **kw)
 
 
 def test_growth_rates_and_never_stable_mode():
     """Uniaxial tension along a square-lattice axis: no ε stabilises (the mode k ⊥ σ₁ at
     the zone boundary, where the SPH gradient sum t vanishes and μ cannot act, polarised
     along σ₁, is made *more* unstable by the artificial stress); the growth rate reported
-    equals |Im √ω²| of that mode from the public ω²; ``eps_opt`` is a minimum of the
-    growth rate over ε."""
-    ds = elastic_critical_eps(principal=[0.03, 0.0], angle=0.0, local_R=False,
-                              eps=[0.0, 0.2, 1.0], k_grid=24, refine_iters=1)
+    equals |Im √ω²| of that mode from the public ω²."""
+    rho, S = stress_state([0.03, 0.0], 0.0, mu=0.22)
+    kw = dict(rho_ratio=rho[0], stress=S[0], local_R=False, **MAT)
+    ds = dispersion.critical_eps(eps=[0.0, 0.2, 1.0], k_points=24, growth_tol=GT, **kw)
     assert np.isinf(float(ds.eps_crit))
     g = ds.growth_max.values
     assert g[2] > g[1] > 0
-    k = ds.kvec_unstable.sel(eps=1.0).values
-    rho, S = stress_state([0.03, 0.0], 0.0, mu=0.22)
-    w = elastic_omega2(kvec=k[None], eps=1.0, rho_ratio=rho[0], stress=S[0],
-                       local_R=False).values[0]
-    assert abs(np.abs(np.sqrt(w.astype(complex)).imag).max() - g[2]) < 1e-12
-    assert abs(k[0]) < 1e-12 and abs(abs(k[1]) - np.pi) < 1e-12       # k ⊥ σ₁, zone edge
-    eo = float(ds.eps_opt)
-    for e in (eo - 0.02, eo + 0.02):
-        w = elastic_omega2(kvec=zone_grid(get_lattice("square"), 24), eps=max(e, 0.0),
-                           rho_ratio=rho[0], stress=S[0], local_R=False).values
-        assert np.abs(np.sqrt(w.astype(complex)).imag).max() >= float(ds.growth_opt) - 1e-9
+    k = ds.kvec_unstable_branch.sel(eps=1.0, branch="transverse").values[:2]
+    w = dispersion.omega2(float(np.hypot(*k)), direction=float(np.arctan2(k[1], k[0])),
+                          eps=1.0, **kw).values
+    assert abs(np.abs(np.sqrt(w.astype(complex)).imag).max() - g[2]) < 1e-9
+    assert abs(k[0]) < 1e-6 and abs(abs(k[1]) - np.pi) < 1e-6       # k ⊥ σ₁, zone edge
 
 
-def test_critical_eps_input_checks():
-    with pytest.raises(ValueError, match="not both"):
-        elastic_critical_eps(principal=[0.03, 0.0], stress=np.zeros((2, 2)))
-    with pytest.raises(ValueError, match="k_grid"):
-        elastic_critical_eps(principal=[0.03, 0.0], k_grid=7)
-    with pytest.raises(ValueError, match="refine_iters"):
-        elastic_critical_eps(principal=[0.03, 0.0], refine_iters=True)
-    with pytest.raises(ValueError, match="growth_tol"):
-        elastic_critical_eps(principal=[0.03, 0.0], growth_tol=-1.0)
+def test_unstressed_solid_keeps_the_wedge():
+    """Without prestress the principal rule keeps the lattice's symmetry (the irreducible
+    wedge suffices); the component rule with R local on the hexagonal lattice does not
+    (its frame is not one of the lattice's)."""
+    base = dict(rho_ratio=0.98, k_points=8, refine_iters=2, **MAT)
+    ds = dispersion.critical_eps(lattice="square", stress_rule="principal", **base)
+    assert ds.attrs["direction"] == "whole irreducible Brillouin zone"
+    ds = dispersion.critical_eps(lattice="hexagonal", stress_rule="component", **base)
+    assert ds.attrs["direction"].startswith("whole Brillouin zone (every direction")

@@ -1,8 +1,12 @@
-"""Elastic D(k): limits, closed forms, symbolic mode, the artificial-stress rules, input checks.
+"""Elastic D(k) of the public engine: limits, closed forms, symbolic mode, the rules, inputs.
 
-* μ = 0, S̄ = 0: equal to the fluid engine (``dispersion.dynamical_matrix`` with
-  ``positive_term=False``) to round-off, R frozen and local, chain to cubic; with XSPH
-  through summation density (where the fluid engine's multiplicative XSPH factor is right).
+* ``mu=0`` and zero ``stress``: every result is the fluid's, bit for bit (omega2, D, modes,
+  critical_eps); the solid operator itself (forced by a ``stress_rule``) at μ = 0, S̄ = 0
+  equals the fluid engine with ``positive_term=False`` to round-off, R frozen and local,
+  chain to cubic, in tension and compression (the artificial-stress rules have no (2.9)
+  term: with it on the two differ in compression only); with XSPH through summation
+  density (the fluid's multiplicative XSPH factor) and through continuity density (the
+  position-driven terms only, for the fluid too).
 * Long waves: D(k)/k² tends to the closed form derived in docs/elastic_dispersion.md,
   written here by hand in terms of four lattice moments (α, 𝒩_W, α_R, 𝒩_R computed here
   from the kernel), with the error falling as k² (fitted order); at h = 3Δp, where the
@@ -19,13 +23,7 @@ import sympy as sp
 
 import dispersion
 from dispersion.artificial_stress import linearised_R_stress, particle_R_stress
-from dispersion.elastic import (
-    elastic_D01,
-    elastic_dynamical_matrix,
-    elastic_omega2,
-    prepare_elastic,
-    stress_state,
-)
+from dispersion.elastic import stress_state
 from dispersion.kernels import get_kernel
 from dispersion.lattices import get_lattice
 
@@ -36,36 +34,70 @@ def _rot(S, ang):
     return Q @ np.asarray(S, float) @ Q.T
 
 
+def _D(kvec, *, eps, **kw):
+    """The public solid D at one wavevector (d,), the rings' defaults h = 1.5Δp, n = 4,
+    linear EOS."""
+    kvec = np.asarray(kvec, float)
+    k = float(np.linalg.norm(kvec))
+    d = kvec.size
+    kw = {"h_over_dp": 1.5, "n": 4, "eos": "linear", **kw}
+    direction = 0.0 if d == 1 else (float(np.arctan2(kvec[1], kvec[0])) if d == 2
+                                    else kvec / k)
+    return dispersion.dynamical_matrix(k, direction=direction, eps=eps, **kw).values
+
+
 # ------------------------------------------------------------------------- fluid limit
+def test_mu_zero_and_zero_stress_is_the_fluid_bit_for_bit():
+    kw = dict(lattice="hexagonal", h_over_dp=[1.2, 1.5], eps=[0.0, 0.2], rho_ratio=[0.95, 1.02],
+              direction=[0.0, 0.4], xsph=0.5)
+    k = np.linspace(0.1, 3.0, 5)
+    z = dict(mu=0.0, stress=np.zeros((2, 2)))
+    for f in (dispersion.omega2, dispersion.dynamical_matrix, dispersion.polarised_omega2):
+        assert np.array_equal(f(k, **kw, **z).values, f(k, **kw).values)
+    a, b = dispersion.modes(k, **kw, **z), dispersion.modes(k, **kw)
+    assert np.array_equal(a.polarisation.values, b.polarisation.values)
+    c = dict(lattice="square", h_over_dp=1.3, rho_ratio=0.95, k_points=8, refine_iters=4)
+    a, b = dispersion.critical_eps(**c, **z), dispersion.critical_eps(**c)
+    for v in ("eps_crit_branch", "stable_start", "growth_max", "kvec_crit_branch"):
+        assert np.array_equal(a[v].values, b[v].values, equal_nan=True), v
+
+
 @pytest.mark.parametrize("lattice,direction", [("chain", 0.0), ("square", 0.3),
                                                ("hexagonal", 1.1), ("cubic", [1.0, 2.0, 0.5])])
 @pytest.mark.parametrize("rho", [0.95, 1.03])
 @pytest.mark.parametrize("local", [False, True])
 def test_fluid_limit_equals_fluid_engine(lattice, direction, rho, local):
+    """The solid operator (forced by a stress_rule) at μ = 0, S̄ = 0 is the fluid's without
+    the positive-pressure term (2.9); in compression (ρ̄ = 1.03) that term is what differs."""
     k = np.array([0.3, 1.7, 3.0])
     for eos in ("tait", "linear"):
-        De = elastic_dynamical_matrix(k, direction=direction, eps=0.25, lattice=lattice,
-                                      h_over_dp=1.3, rho_ratio=rho, mu=0.0, eos=eos,
-                                      local_R=local).values
-        Df = dispersion.dynamical_matrix(k, direction=direction, eps=0.25, lattice=lattice,
-                                         h_over_dp=1.3, rho_ratio=rho, eos=eos,
-                                         local_R=local, positive_term=False).values
-        np.testing.assert_allclose(De, Df, rtol=0, atol=1e-13 * np.abs(Df).max())
+        kw = dict(direction=direction, eps=0.25, lattice=lattice, h_over_dp=1.3,
+                  rho_ratio=rho, eos=eos, local_R=local)
+        Df = dispersion.dynamical_matrix(k, positive_term=False, **kw).values
+        for rule in ("component", "principal"):
+            De = dispersion.dynamical_matrix(k, mu=0.0, stress_rule=rule, **kw).values
+            np.testing.assert_allclose(De, Df, rtol=0, atol=1e-13 * np.abs(Df).max())
+        Dp = dispersion.dynamical_matrix(k, **kw).values          # (2.9) on: default
+        assert (np.abs(Dp - Df).max() > 1e-6 * np.abs(Df).max()) == (rho > 1)
 
 
 @pytest.mark.parametrize("lattice", ["square", "hexagonal"])
-def test_fluid_limit_with_xsph_summation_density(lattice):
-    """With summation density the XSPH factor multiplies every term, as the fluid engine
-    assumes; with continuity density (the solids') it multiplies the geometric part only,
-    so there the two differ."""
+def test_fluid_limit_with_xsph(lattice):
+    """With summation density the XSPH factor multiplies every term (the fluid's default);
+    with continuity density (the solids') it multiplies the geometric part only, for the
+    fluid too, so the two densities differ there."""
     m = dispersion.summation_mass(lattice=lattice, h_over_dp=1.5, rho_ratio=0.96)
     kw = dict(direction=0.4, eps=0.2, lattice=lattice, h_over_dp=1.5, rho_ratio=0.96,
               eos="tait", local_R=True, xsph=0.5, mass=m)
     k = np.array([0.5, 2.0, 3.0])
     Df = dispersion.dynamical_matrix(k, positive_term=False, **kw).values
-    Ds = elastic_dynamical_matrix(k, mu=0.0, density="summation", **kw).values
-    Dc = elastic_dynamical_matrix(k, mu=0.0, density="continuity", **kw).values
+    Ds = dispersion.dynamical_matrix(k, stress_rule="component", density="summation",
+                                     **kw).values
+    Dc = dispersion.dynamical_matrix(k, stress_rule="component", density="continuity",
+                                     **kw).values
+    Dfc = dispersion.dynamical_matrix(k, positive_term=False, density="continuity", **kw).values
     np.testing.assert_allclose(Ds, Df, rtol=0, atol=1e-13 * np.abs(Df).max())
+    np.testing.assert_allclose(Dc, Dfc, rtol=0, atol=1e-13 * np.abs(Df).max())
     assert np.abs(Dc - Df).max() > 1e-2 * np.abs(Df).max()
 
 
@@ -155,15 +187,14 @@ LW_CASES = [
 def test_long_wave_closed_form_with_lattice_moments(lattice, rho, S, rule, local, eps, tf):
     S = np.asarray(S, float)
     d = S.shape[0]
-    st = prepare_elastic(lattice=lattice, rho_ratio=rho, stress=S, mu=0.22, trace_factor=tf,
-                         stress_rule=rule, local_R=local)
+    kw = dict(lattice=lattice, rho_ratio=rho, stress=S, mu=0.22, trace_factor=tf,
+              stress_rule=rule, local_R=local)
     rng = np.random.default_rng(d)
     for khat in (np.eye(d)[0], rng.normal(size=d)):
         khat = khat / np.linalg.norm(khat)
         errs = []
         for kk in (0.04, 0.02, 0.01):
-            a, b = elastic_D01(st, (kk * khat)[None])
-            D = (a + eps * b)[0, 0] / kk**2
+            D = _D(kk * khat, eps=eps, **kw) / kk**2
             Dlw = _D_long_wave(kk * khat, lattice=lattice, h=1.5, n=4, rho=rho, S=S, mu=0.22,
                                tf=tf, eps=eps, rule=rule, local=local) / kk**2
             errs.append(np.abs(D - Dlw).max() / np.abs(Dlw).max())
@@ -189,8 +220,8 @@ def test_long_wave_continuum_speeds(lattice, tf):
     rng = np.random.default_rng(3)
     for khat in (np.eye(d)[0], rng.normal(size=d)):
         khat = khat / np.linalg.norm(khat)
-        w2 = elastic_omega2(kvec=(k * khat)[None], eps=0.0, lattice=lattice, h_over_dp=3.0,
-                            rho_ratio=rho, stress=S, mu=mu, trace_factor=tf).values[0] / k**2
+        w2 = np.linalg.eigvals(_D(k * khat, eps=0.0, lattice=lattice, h_over_dp=3.0,
+                                  rho_ratio=rho, stress=S, mu=mu, trace_factor=tf)) / k**2
         kk = np.outer(khat, khat)
         Id = np.eye(d)
         Dc = (kk + mu / rho * (Id + (1 - 2 * tf) * kk)
@@ -198,9 +229,10 @@ def test_long_wave_continuum_speeds(lattice, tf):
         wc = np.sort(np.linalg.eigvals(Dc).real)
         np.testing.assert_allclose(np.sort(w2.real), wc, rtol=3e-3)
         assert np.abs(w2.imag).max() < 1e-6
-    w2 = elastic_omega2(0.01, direction=0.0 if d == 2 else [1.0, 0, 0], eps=0.0,
-                        lattice=lattice, h_over_dp=3.0, rho_ratio=rho,
-                        stress=np.diag(np.diag(S)), mu=mu, trace_factor=tf).values.real / k**2
+    w2 = dispersion.omega2(0.01, direction=0.0 if d == 2 else [1.0, 0, 0], eps=0.0,
+                           lattice=lattice, h_over_dp=3.0, rho_ratio=rho, eos="linear",
+                           stress=np.diag(np.diag(S)), mu=mu,
+                           trace_factor=tf).values.real / k**2
     expect = [(mu + (S[0, 0] - S[i, i]) / 2) / rho for i in range(1, d)]
     expect += [1.0 + 2 * mu * (1 - tf) / rho]
     np.testing.assert_allclose(np.sort(w2), np.sort(expect), rtol=3e-3)
@@ -237,10 +269,10 @@ def test_symbolic_equals_vectorised(lattice, k, S, rule, local, xsph):
     assert all(x == 0 for x in D1.diff(EPS))                     # exactly linear in ε
     Dn = np.array(D.subs(EPS, _R(3, 10)).evalf(30).tolist(), dtype=float)
     d = len(S)
-    st = prepare_elastic(lattice=lattice, rho_ratio=0.99, stress=np.array(S, dtype=float),
-                         mu=0.22, stress_rule=rule, local_R=local, xsph=float(xsph))
-    a, b = elastic_D01(st, float(k) * np.eye(d)[:1])
-    np.testing.assert_allclose(a[0, 0] + 0.3 * b[0, 0], Dn, rtol=0, atol=1e-12 * np.abs(Dn).max())
+    De = _D(float(k) * np.eye(d)[0], eps=0.3, lattice=lattice, rho_ratio=0.99,
+            stress=np.array(S, dtype=float), mu=0.22, stress_rule=rule, local_R=local,
+            xsph=float(xsph))
+    np.testing.assert_allclose(De, Dn, rtol=0, atol=1e-12 * np.abs(Dn).max())
 
 
 # ------------------------------------------------------------------------- the rules
@@ -318,19 +350,27 @@ def test_stress_state_consistency():
     (dict(density="sph"), "density"),
     (dict(switch_slope=2.0), "switch_slope"),
     (dict(h_over_dp=0.4), "h_over_dp"),
-    (dict(rho_ratio=[0.9, 1.0], stress=np.zeros((3, 2, 2))), "broadcast"),
+    (dict(stress=np.zeros((3, 2, 2))), "2x2"),
+    (dict(stress=[[True, False], [False, True]]), "bools"),
+    (dict(positive_term=True), "positive-pressure"),
+    (dict(positive_term="no"), "positive_term"),
+    (dict(h_mode="variable"), "fluids only"),
+    (dict(model="longitudinal"), "fixed-h fluid"),
+    (dict(stress_rule=1), "stress_rule"),
 ])
 def test_bad_input_is_rejected(kw, msg):
+    kw = {"mu": 0.22, **kw}
     with pytest.raises(ValueError, match=msg):
-        elastic_omega2(1.0, **kw)
+        dispersion.omega2(1.0, **kw)
+    if "model" not in kw:
+        with pytest.raises(ValueError, match=msg):
+            dispersion.critical_eps(**kw)
 
 
 def test_bad_k_and_eps():
     with pytest.raises(ValueError, match="eps"):
-        elastic_omega2(1.0, eps="0.2")
+        dispersion.omega2(1.0, eps="0.2", mu=0.22)
     with pytest.raises(ValueError, match="k"):
-        elastic_omega2([[1.0]])
-    with pytest.raises(ValueError, match="kvec"):
-        elastic_omega2(kvec=np.ones((2, 3)))
-    with pytest.raises(ValueError, match="not both"):
-        elastic_omega2(1.0, kvec=np.ones((1, 2)))
+        dispersion.omega2([[1.0]], mu=0.22)
+    with pytest.raises(ValueError, match="growth_tol"):
+        dispersion.critical_eps(mu=0.22, growth_tol=-1e-3)

@@ -4,7 +4,8 @@ The oracle is ``tests/sph_reference_elastic.py``: naive all-pairs rates of (x, v
 written from the equations, importing nothing from ``simulate`` or from
 ``dispersion.elastic``.  Its Bloch-reduced Jacobian at a uniform prestressed lattice
 (ρ̄, S̄, v = 0), reduced to the ξ̃ = ∫δv dt system (X = C ξ̃ through XSPH, δρ and δS from
-the velocity), must equal ``dispersion.elastic``'s D(k) to 1e-6 relative to max|D|, on
+the velocity), must equal the engine's solid D(k) (``dispersion.dynamical_matrix`` with
+``mu``, ``stress``, ``stress_rule``, …) to 1e-6 relative to max|D|, on
 chain, square, hexagonal (and cubic) lattices, for tension / compression / biaxial /
 shear states, both artificial-stress rules, R frozen and local, with and without XSPH.
 The full first-order Jacobian's eigenvalues λ (λ² = −ω²) are checked too, and negative
@@ -16,10 +17,21 @@ import numpy as np
 import pytest
 import sph_reference_elastic as ref
 
-from dispersion.elastic import elastic_D01, prepare_elastic
+import dispersion
 
 H, NEXP, MU, EPS = 1.5, 4.0, 0.22, 0.3
 TOL = 1e-6
+
+
+def engine_D(kvec, *, lattice, eps, **kw):
+    """The public solid D(k) at one wavevector ``kvec`` (d,)."""
+    kvec = np.asarray(kvec, float)
+    k = float(np.linalg.norm(kvec))
+    d = kvec.size
+    direction = (0.0 if kvec[0] >= 0 else np.pi) if d == 1 else (
+        float(np.arctan2(kvec[1], kvec[0])) if d == 2 else kvec / k)
+    return dispersion.dynamical_matrix(k, direction=direction, lattice=lattice, eps=eps,
+                                       **kw).values
 
 
 def _rot(S, ang):
@@ -73,11 +85,10 @@ def _case(lattice, cells, mode, rho_b, S_b, rule, local, xsph, *, eps=EPS, tf=1 
     J, labels = ref.bloch_jacobian(fn, x0, np.full(N, rho_b), S0, kvec)
     D_ref, zero = ref.reduce_to_xi(J, d)
     assert zero < 1e-9                  # only v̇ depends on (x, ρ, S), only (ẋ, ρ̇, Ṡ) on v
-    st = prepare_elastic(lattice=lattice, h_over_dp=H, n=NEXP, rho_ratio=rho_b, stress=S_b,
-                         mu=MU, stress_rule=rule, trace_factor=tf, local_R=local, xsph=xsph,
-                         eos=eos, mass=mass, density=density, switch_slope=switch_slope)
-    D0, D1 = elastic_D01(st, kvec[None])
-    return D_ref, D0[0, 0] + eps * D1[0, 0], J, labels
+    D = engine_D(kvec, lattice=lattice, h_over_dp=H, n=NEXP, rho_ratio=rho_b, stress=S_b,
+                 mu=MU, stress_rule=rule, trace_factor=tf, local_R=local, xsph=xsph, eos=eos,
+                 mass=mass, density=density, switch_slope=switch_slope, eps=eps)
+    return D_ref, D, J, labels
 
 
 def _err(D_ref, D):
@@ -185,17 +196,15 @@ def test_negative_controls():
     assert _err(D_ref, D) < TOL
     kvec = 2 * np.pi * np.array([2.0, 1.0]) / box
     common = dict(lattice="square", h_over_dp=H, n=NEXP, rho_ratio=rho_b, stress=S_b, mu=MU,
-                  local_R=True)
-    st0 = prepare_elastic(stress_rule="component", xsph=0.0, **common)
-    a, b = elastic_D01(st0, kvec[None])
-    from dispersion.lattice_sums import lattice_sums
-    SW = lattice_sums(kvec[None], st0.offsets, st0.tables).SW[0, 0]
+                  local_R=True, eps=EPS)
+    D0 = engine_D(kvec, stress_rule="component", xsph=0.0, **common)
+    SW = dispersion.prepare(float(np.linalg.norm(kvec)), lattice="square", h_over_dp=H,
+                            direction=float(np.arctan2(kvec[1], kvec[0]))).sums.SW.ravel()[0]
     chi = 1 - 0.5 * V * SW
-    assert _err(D_ref, chi * (a[0, 0] + EPS * b[0, 0])) > 1e-3
+    assert _err(D_ref, chi * D0) > 1e-3
     for kw in (dict(stress_rule="component", xsph=0.5, trace_factor=0.5),
                dict(stress_rule="principal", xsph=0.5)):
-        a, b = elastic_D01(prepare_elastic(**common, **kw), kvec[None])
-        assert _err(D_ref, a[0, 0] + EPS * b[0, 0]) > 1e-3, kw
+        assert _err(D_ref, engine_D(kvec, **common, **kw)) > 1e-3, kw
 
 
 def test_bloch_check_rejects_incommensurate_k():

@@ -16,7 +16,6 @@ import pytest
 import sph_reference_hmodes as ref
 
 import dispersion
-from dispersion.variable_h import dynamical_matrix_hmode
 
 DELTA = 1e-5
 TOL = 1e-6
@@ -98,7 +97,7 @@ class Case:
 
     def engine(self, kvec, h_mode=None, density=None):
         hm = self.h_mode if h_mode is None else h_mode
-        return dynamical_matrix_hmode(
+        return dispersion.dynamical_matrix(
             float(np.linalg.norm(kvec)), direction=_direction(kvec), h_mode=hm,
             density=self.density if density is None else density, dp_follows_h=self.follows,
             local_R=self.R_from == "local", lattice=self.lattice, h_over_dp=self.h, n=N_EXP,
@@ -192,16 +191,16 @@ def test_hexagonal_dp_of_f_is_h_over_eta(h_mode, density):
                          eos="tait", gamma=GAMMA)[0]
 
     case.accel = lambda xi: (accel(xi), None)
-    D = dynamical_matrix_hmode(float(np.linalg.norm(kvec)), direction=_direction(kvec),
-                               h_mode=h_mode, density=density, dp_f=dp_f, lattice="hexagonal",
-                               h_over_dp=case.h, n=N_EXP, eps=EPS, rho_ratio=case.rho,
-                               gamma=GAMMA).values
+    D = dispersion.dynamical_matrix(float(np.linalg.norm(kvec)), direction=_direction(kvec),
+                                    h_mode=h_mode, density=density, dp_f=dp_f,
+                                    lattice="hexagonal", h_over_dp=case.h, n=N_EXP, eps=EPS,
+                                    rho_ratio=case.rho, gamma=GAMMA).values
     assert abs(dp_f - 1) > 0.05
     assert relative_error(case.response(kvec), D) < TOL
-    D1 = dynamical_matrix_hmode(float(np.linalg.norm(kvec)), direction=_direction(kvec),
-                                h_mode=h_mode, density=density, lattice="hexagonal",
-                                h_over_dp=case.h, n=N_EXP, eps=EPS, rho_ratio=case.rho,
-                                gamma=GAMMA).values
+    D1 = dispersion.dynamical_matrix(float(np.linalg.norm(kvec)), direction=_direction(kvec),
+                                     h_mode=h_mode, density=density, lattice="hexagonal",
+                                     h_over_dp=case.h, n=N_EXP, eps=EPS, rho_ratio=case.rho,
+                                     gamma=GAMMA).values
     assert relative_error(case.response(kvec), D1) > 1e-3         # dp_f = 1 is another model
 
 
