@@ -4,9 +4,11 @@ The map is 5 n × 40 h/Δp × 10 ρ̄ × 5 given directions on the square lattic
 |k| line: grid, complex bands, edge refinements; no zone scan).
 
     python -m benchmarks.bench_critical [--scheduler tcp://host:port] [--chunk 4]
+    python -m benchmarks.bench_critical --h-mode variable --model full    # cost of an h mode
 
 Prints the wall and CPU time, map points per second and what the search did (grid
-points, refinements, samples per model).
+points, refinements, samples per model).  ``--h-mode variable`` / ``grad_h`` (full model
+only) gives the cost of the variable-h operators on the same map.
 """
 from __future__ import annotations
 
@@ -40,18 +42,23 @@ def main(argv=None):
     p.add_argument("--chunk", type=int, default=4, help="h/Δp values per dask task")
     p.add_argument("--k-points", type=int, default=64)
     p.add_argument("--refine-iters", type=int, default=20)
+    p.add_argument("--h-mode", default="fixed", choices=("fixed", "variable", "grad_h"))
+    p.add_argument("--model", nargs="+", default=None,
+                   help=f"models (default {' '.join(MODELS)}; full only for h modes)")
     a = p.parse_args(argv)
+    models = a.model or (MODELS if a.h_mode == "fixed" else ["full"])
+    hopts = {} if a.h_mode == "fixed" else {"h_mode": a.h_mode}
     npts = N.size * H.size * RHO.size * DIRECTIONS.size
     t0, c0 = time.perf_counter(), time.process_time()
-    ds = compute(lattice="square", n=N, h_over_dp=H, rho_ratio=RHO, model=MODELS,
+    ds = compute(lattice="square", n=N, h_over_dp=H, rho_ratio=RHO, model=models,
                  direction=DIRECTIONS,
                  k_points=a.k_points, refine_iters=a.refine_iters, chunk=a.chunk,
-                 scheduler=a.scheduler, progress=False)
+                 scheduler=a.scheduler, progress=False, **hopts)
     dt, cpu = time.perf_counter() - t0, time.process_time() - c0
-    total = npts * len(MODELS)
+    total = npts * len(models)
     print(f"map: {N.size} n x {H.size} h/dp x {RHO.size} rho x {DIRECTIONS.size} directions "
-          f"= {npts} points per model, {len(MODELS)} models, k_points={a.k_points}, "
-          f"refine_iters={a.refine_iters}")
+          f"= {npts} points per model, {len(models)} models ({' '.join(models)}), "
+          f"h_mode={a.h_mode}, k_points={a.k_points}, refine_iters={a.refine_iters}")
     print(f"wall time {dt:.2f} s, {total / dt:.0f} (model x point)/s, {npts / dt:.0f} points/s; "
           f"CPU time of this process {cpu:.1f} s (load: {_load()})")
     if "search_stats" in ds.attrs:

@@ -20,7 +20,11 @@ expansion scene's 1/time is 10 r × that, its Δp₀ = 0.1 and Δp = Δp₀/r at
    seeded with the k = π/2 mode, 1e-7 Δp, leapfrog dt = 0.02) fitted growth rate against
    the engine's prediction, for continuity and (lagged) summation density and fixed h;
 4. square and hexagonal lattices at the paper's parameters (h = 1.3Δp, n = 4, ε = 0.2,
-   Tait γ = 7): fastest growth over the Brillouin zone and ε_c per h mode.
+   Tait γ = 7): fastest growth over the Brillouin zone at ε = 0.2 per polarisation and
+   the stable ε of the longitudinal-like branch and of every branch, per h mode.
+
+Everything goes through the public engine (``dispersion.omega2(..., h_mode=...)``,
+``dispersion.critical_eps(..., h_mode=...)``: the exact whole-zone search).
 """
 from __future__ import annotations
 
@@ -31,8 +35,19 @@ import time
 import numpy as np
 
 import dispersion
-from dispersion.critical import brillouin_kmax, wedge_directions
-from dispersion.variable_h import critical_eps_hmode, eta_of, hmode_mass, omega2_hmode
+from dispersion.variable_h import eta_of, hmode_mass
+
+
+def omega2_hmode(k, *, h_mode, density=None, dp_follows_h=True, **kw):
+    """ω² of every branch (the ``full`` model) for an h mode."""
+    return dispersion.omega2(k, h_mode=h_mode, density=density, dp_follows_h=dp_follows_h,
+                             **kw)
+
+
+def critical_eps_hmode(*, h_mode, density=None, dp_follows_h=True, dp_f=1.0, **kw):
+    """The whole-zone critical ε for an h mode (every branch)."""
+    return dispersion.critical_eps(h_mode=h_mode, density=density, dp_follows_h=dp_follows_h,
+                                   dp_f=dp_f, **kw)
 
 CHAIN = dict(lattice="chain", h_over_dp=1.5, n=4, eos="linear")
 MODES = [("fixed", "continuity", True, 1.0, "fixed h (today)"),
@@ -99,7 +114,7 @@ def table_static_chain():
 
 def table_critical_path():
     print("\n2. Critical eps along the expansion path (chain, h = 1.5 m/rho, n = 4, linear "
-          "EOS, R local; k grid 256 + refinement): eps_c [eps_max]")
+          "EOS, R local; exact search over the zone): eps_c [eps_max]")
     print("   issue: variable h needs ~0.38 at r = 0.5 and ~0.58 at r = 0.2; fixed-h engine "
           "0.13-0.16")
     ref = dispersion.critical_eps(lattice="chain", h_over_dp=1.5, n=4, eos="linear",
@@ -113,8 +128,7 @@ def table_critical_path():
         row = f"   {label:38s}"
         for r in PATH:
             ds = critical_eps_hmode(rho_ratio=r, h_mode=h_mode, density=dens,
-                                    dp_follows_h=fol, dp_f=r if dpf == "r" else dpf,
-                                    k_points=256, **CHAIN)
+                                    dp_follows_h=fol, dp_f=r if dpf == "r" else dpf, **CHAIN)
             row += f"  {float(ds.eps_crit):6.4f} [{float(ds.eps_max):6.3g}]"
         print(row)
 
@@ -194,53 +208,29 @@ def table_solver():
               f"formula would say {np.sqrt(max(-alt, 0)):.4f}")
 
 
-def _bz_growth(lattice, h_mode, density, follows, rho, eps, n_dir=7, nk=48):
-    """Max growth over the wedge × k grid of the longitudinal-like (|k̂·X|² ≥ ½) and the
-    transverse-like branches, for each ε of ``eps``: two arrays (neps,)."""
-    from dispersion.variable_h import dynamical_matrix_hmode
-    dirs = wedge_directions(lattice, n_dir)
-    khat = np.stack([np.cos(dirs), np.sin(dirs)], -1)
-    kmax = brillouin_kmax(lattice, khat)
-    gL, gT = np.zeros(len(eps)), np.zeros(len(eps))
-    for d, km, kh in zip(dirs, kmax, khat):          # few directions; k and ε vectorised
-        k = km * np.arange(1, nk + 1) / nk
-        D = dynamical_matrix_hmode(k, h_mode=h_mode, density=density, dp_follows_h=follows,
-                                   lattice=lattice, h_over_dp=1.3, n=4, eps=eps,
-                                   rho_ratio=rho, direction=float(d)).transpose(
-                                       "k", "eps", "i", "j").values
-        w, v = np.linalg.eig(D)
-        lon = np.abs(np.einsum("...ib,i->...b", v, kh)) ** 2 >= 0.5
-        g = growth(w)
-        gL = np.maximum(gL, np.where(lon, g, 0).max(axis=(0, 2)))
-        gT = np.maximum(gT, np.where(~lon, g, 0).max(axis=(0, 2)))
-    return gL, gT
+def _interval(start, end):
+    ok = np.isfinite(start)
+    if not ok.any():
+        return "never"
+    return " U ".join(f"[{a:.3f}, {b:.3g}]" for a, b in zip(start[ok], end[ok]))
 
 
 def table_2d():
     print("\n4. 2D lattices at the paper's parameters (h = 1.3 dp, n = 4, Tait gamma = 7, R "
-          "local, 7 wedge directions x 48 k): max growth at eps = 0.2 of the longitudinal-like "
-          "(L) and transverse-like (T) branches; eps_c [eps_max] of all branches (closed form);"
-          " eps_L = the first run of a 0.005 eps scan (to 1) in which L is stable")
-    eps = np.round(np.arange(0.0, 1.0 + 1e-9, 0.005), 3)
-    i02 = int(np.argmin(np.abs(eps - 0.2)))
+          "local; exact whole-zone search): max growth at eps = 0.2 of the longitudinal-like "
+          "(L) and transverse-like (T) branches; the stable eps of L and of every branch")
     for lattice in ("square", "hexagonal"):
         for rho in (0.8, 0.9, 0.95, 0.99):
             for h_mode, dens, fol, _, label in MODES:
-                gL, gT = _bz_growth(lattice, h_mode, dens, fol, rho, eps)
-                ok = gL <= 1e-9
-                if ok.any():
-                    i0 = int(np.argmax(ok))
-                    bad = np.nonzero(~ok[i0:])[0]
-                    end = f"{eps[i0 + bad[0]]:.3f}" if bad.size else ">1"
-                    eL = f"[{eps[i0]:.3f}, {end})"
-                else:
-                    eL = "none <= 1"
                 ds = critical_eps_hmode(lattice=lattice, h_over_dp=1.3, n=4, rho_ratio=rho,
-                                        h_mode=h_mode, density=dens, dp_follows_h=fol,
-                                        k_points=48, n_directions=7, refine=16)
-                print(f"   {lattice:9s} r={rho:<4} {label:38s} L {gL[i02]:9.3e}  T "
-                      f"{gT[i02]:9.3e}   eps_c {float(ds.eps_crit):6.4f} "
-                      f"[{float(ds.eps_max):.3g}]  eps_L {eL}")
+                                        h_mode=h_mode, density=dens, dp_follows_h=fol, eps=0.2)
+                g = ds.growth_max_branch
+                L = ds.sel(branch="longitudinal")
+                print(f"   {lattice:9s} r={rho:<4} {label:38s} "
+                      f"L {float(g.sel(branch='longitudinal')):9.3e}  "
+                      f"T {float(g.sel(branch='transverse')):9.3e}   "
+                      f"L stable {_interval(L.stable_start_branch.values, L.stable_end_branch.values):28s}"
+                      f" all {_interval(ds.stable_start.values, ds.stable_end.values)}")
 
 
 def main(argv=None):

@@ -40,21 +40,25 @@ def elastic_eps_figure(nc_path, fig_path, *, xsph=None):
     return fig_path
 
 
-def draw_elastic_eps(data, *, xsph=None):
-    """Growth rate of the worst mode against ε: rows = lattice, columns = R frozen / local.
+def draw_elastic_eps(data, *, xsph=None, states=None):
+    """Growth rate of the worst mode against ε: rows = lattice, columns = R local / frozen.
 
     Each colour is a stress state, solid = component rule (4.13), dashed = principal-axis
     rule; the grey band is the ε range the paper found to work for the rings (0.15–0.2),
     the dotted line the ε it found to fail (0.1).  ``xsph`` selects the XSPH coefficient
-    (default: the largest saved).
+    (default: the largest saved), ``states`` the states drawn (default: at most 8); the
+    first μ, kernel, h/Δp and n of the file are drawn (the rings' material by default).
 
     Examples
     --------
     >>> ds = xr.Dataset(
-    ...     {"growth_max": (("lattice", "rule", "R", "xsph", "state", "eps"),
-    ...                     np.abs(np.random.default_rng(0).normal(size=(1, 2, 2, 1, 2, 3))))},
+    ...     {"growth_max": (("lattice", "rule", "R", "xsph", "mu", "state", "kernel",
+    ...                      "h_over_dp", "n", "eps"),
+    ...                     np.abs(np.random.default_rng(0).normal(
+    ...                         size=(1, 2, 2, 1, 1, 2, 1, 1, 1, 3))))},
     ...     coords={"lattice": ["square"], "rule": ["component", "principal"],
-    ...             "R": ["frozen", "local"], "xsph": [0.5], "state": ["a", "b"],
+    ...             "R": ["local", "frozen"], "xsph": [0.5], "mu": [0.22], "state": ["a", "b"],
+    ...             "kernel": ["cubic_spline"], "h_over_dp": [1.5], "n": [4.0],
     ...             "eps": [0.0, 0.1, 0.2]})
     >>> fig = draw_elastic_eps(ds)
     >>> len(fig.axes)
@@ -63,6 +67,13 @@ def draw_elastic_eps(data, *, xsph=None):
     ds = data
     xs = float(ds.xsph.max()) if xsph is None else float(xsph)
     ds = ds.sel(xsph=xs)
+    for dim in ("mu", "kernel", "h_over_dp", "n"):
+        if dim in ds.dims:
+            ds = ds.isel({dim: 0})
+    if states is not None:
+        ds = ds.sel(state=list(states))
+    elif ds.sizes["state"] > 8:
+        ds = ds.isel(state=np.linspace(0, ds.sizes["state"] - 1, 8).round().astype(int))
     lattices = [str(v) for v in np.atleast_1d(ds.lattice.values)]
     Rs = [str(v) for v in np.atleast_1d(ds.R.values)]
     states = [str(v) for v in np.atleast_1d(ds.state.values)]
@@ -82,7 +93,7 @@ def draw_elastic_eps(data, *, xsph=None):
                     g = ds.growth_max.sel(lattice=lat, R=R, rule=rule, state=st).values
                     ax.plot(eps, g, ls=ls, color=colours[s], marker="o", ms=3)
             ax.set_title(f"{lat} lattice, R {R}, XSPH {xs:g}", fontsize=10)
-            ax.set_ylabel("max growth rate (c₀/Δp)")
+            ax.set_ylabel("max growth rate [c₀/Δp]")
             if r == len(lattices) - 1:
                 ax.set_xlabel("artificial-stress coefficient ε (dimensionless)")
             ax.set_ylim(bottom=0)
@@ -94,7 +105,11 @@ def draw_elastic_eps(data, *, xsph=None):
                 Line2D([], [], color="0.5", ls=":", label="paper: fails (0.1)")]
     fig.legend(handles=handles, loc="lower center", ncol=min(4, len(handles)), fontsize=8,
                frameon=False)
-    fig.suptitle("Elastic lattice under prestress (rings' material): growth of the worst "
-                 "mode over the Brillouin zone; 0 = stable", fontsize=10)
+    mat = ""
+    if "mu" in data.dims:
+        mat = (f" μ = {float(data.mu[0]):g} ρ₀c₀², h = {float(data.h_over_dp[0]):g}Δp, "
+               f"n = {float(data.n[0]):g}:")
+    fig.suptitle("Elastic lattice under prestress" + mat + " growth of the worst mode over "
+                 "the whole Brillouin zone; 0 = below the growth floor (stable)", fontsize=10)
     fig.tight_layout(rect=(0, 0.06 + 0.03 * (len(handles) // 4), 1, 0.96))
     return fig

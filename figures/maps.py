@@ -75,6 +75,16 @@ def _table_n(ds, n=None):
     return float(ns[np.argmin(np.abs(ns - target))])
 
 
+def _hmode_note(ds):
+    """", h_mode = variable (Δp of f follows h)" for a variable-h map, "" for fixed h."""
+    hm = ds.attrs.get("h_mode", "fixed")
+    if hm == "fixed":
+        return ""
+    follows = "follows h" if int(ds.attrs.get("dp_follows_h", 1)) else "fixed"
+    return (f", h_mode = {hm} ({ds.attrs.get('density', '')} density, Δp of f {follows}; "
+            f"{ds.attrs.get('eos', 'tait')} EOS)")
+
+
 def answer_rows(ds, *, n=None):
     """The practitioner's table from a critical-ε Dataset (``full`` model; the ``paper``
     model's ε_c beside it when computed).
@@ -101,7 +111,7 @@ def answer_rows(ds, *, n=None):
     rhos = " ".join(f"{v:g}" for v in np.atleast_1d(ds["rho_ratio"].values))
     title = [f"Critical artificial-pressure coefficient ε (critical eps): {kern} kernel, n = {nv:g}, "
              f"full model with R from the local pressure (the SPH equations as integrated), "
-             f"every wavevector of the Brillouin zone",
+             f"every wavevector of the Brillouin zone" + _hmode_note(ds),
              f"(computed for n = {ns} and rho/rho0 = {rhos}; every value is in the netCDF "
              f"file; --table-n chooses the n shown)",
              "recommended ε: the smallest that stabilises every branch, else the smallest "
@@ -136,6 +146,7 @@ def answer_rows(ds, *, n=None):
                              ("0 (stable)" if g == 0 else f"{g:.3g}"),
                              "—" if not np.isfinite(rec) or g == 0 else f"{te:.3g}",
                              "—" if not np.isfinite(rec) else f"{100 * dc:+.2g} %",
+                             "— (not computed)" if p is None else
                              "never stable" if not np.isfinite(pe) else f"{pe:.4g}"])
             blocks.append((f"{lat} lattice, rho/rho0 = {rho:g}", rows))
     return title, heads, blocks
@@ -260,7 +271,8 @@ def stability_map(nc_path, fig_path, *, n=None, ymax=0.5):
     fig.legend(handles + lines_h, [hh.get_label() for hh in handles] + lines_l,
                loc="upper center", ncol=4, fontsize=8, frameon=False)
     kern = ds.attrs.get("kernel")
-    caption = (f"{kern} kernel, full model, R from the local pressure; stable = stable at "
+    caption = (f"{kern} kernel, full model, R from the local pressure{_hmode_note(ds)}; "
+               f"stable = stable at "
                f"every wavevector of the Brillouin zone (exact to {ds.attrs.get('eps_tolerance')}"
                f" in ε).  Shading: the ε (y) at which a branch is stable for each h/Δp (x), "
                f"at n = {nv:g}; grey lines: the smallest ε that stabilises the compressional "

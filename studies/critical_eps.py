@@ -11,6 +11,9 @@ the whole Brillouin zone (:func:`dispersion.critical_eps`).  It runs chunk by ch
 dask.distributed cluster with ``--scheduler tcp://host:port`` — writes ``critical_eps.nc``,
 the map ``critical_eps.png``, the table ``critical_eps_table.png`` and
 ``critical_eps_table.txt`` to ``--out`` (default ``out/critical_eps/``) and prints the table.
+``--h-mode variable`` or ``grad_h`` maps the same with each particle's h following its
+density (h_a = η(m/ρ_a)^{1/d}, Δp of f following h unless ``--dp-fixed``;
+docs/variable_h.md); ``--eos linear`` uses P = c₀²(ρ − ρ₀) (4.1) instead of Tait.
 """
 from __future__ import annotations
 
@@ -55,6 +58,8 @@ DEFAULTS = {
     "refine_iters": 20,                       # golden-section iterations of the refinements
     "chunk": 2,                               # h/Δp values per dask task
     "table_n": 4.0,                           # n of the printed table (nearest computed)
+    "h_mode": "fixed",                        # smoothing-length rule (fixed, variable, grad_h)
+    "eos": "tait",                            # equation of state
 }
 
 #: A tiny run for the smoke test of every study.
@@ -72,7 +77,8 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
             model=DEFAULTS["model"], eps=DEFAULTS["eps"], direction=None, local_R=True,
             k_points=DEFAULTS["k_points"], n_directions=DEFAULTS["n_directions"],
             refine_iters=DEFAULTS["refine_iters"], chunk=DEFAULTS["chunk"], scheduler=None,
-            progress=True) -> xr.Dataset:
+            progress=True, h_mode=DEFAULTS["h_mode"], dp_follows_h=True, density=None,
+            eos=DEFAULTS["eos"]) -> xr.Dataset:
     """The critical-ε map, computed in chunks of h/Δp through dask.
 
     Same result for any ``chunk`` and ``scheduler`` (each chunk is an independent call of
@@ -91,13 +97,16 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
               rho_ratio=np.atleast_1d(np.asarray(rho_ratio, float)),
               model=list(np.atleast_1d(model)), eps=eps, direction=direction,
               local_R=local_R, k_points=k_points, n_directions=n_directions,
-              refine_iters=refine_iters)
+              refine_iters=refine_iters, eos=eos)
+    hopts = {} if h_mode == "fixed" and dp_follows_h is True and density is None else dict(
+        h_mode=h_mode, dp_follows_h=dp_follows_h, density=density)
+    kw.update(hopts)
     h = np.atleast_1d(np.asarray(h_over_dp, dtype=float))
     check_critical_args(kernel=kernel, lattice=lattice, h_over_dp=h, n=kw["n"],
                         rho_ratio=kw["rho_ratio"], model=kw["model"], direction=direction,
-                        gamma=7.0, eps=eps, eos="tait", positive_term=True,
+                        gamma=7.0, eps=eps, eos=eos, positive_term=None,
                         k_points=k_points, n_directions=n_directions,
-                        refine_iters=refine_iters)
+                        refine_iters=refine_iters, **hopts)
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     jobs = [dict(kw, h_over_dp=part) for part in split(h, chunk)]
@@ -180,9 +189,21 @@ def main(argv=None):
     add_grid_args(p, h="1.0:1.6:13", n=DEFAULTS["n"])
     p.add_argument("--rho", nargs="+", default=[str(v) for v in DEFAULTS["rho_ratio"]],
                    help="ρ̄/ρ₀ values or start:stop:num")
-    p.add_argument("--model", nargs="+", default=DEFAULTS["model"],
+    p.add_argument("--model", nargs="+", default=None,
                    help="full (every eigenvalue of D(k)), paper (eq. 3.12 as printed), "
-                        "longitudinal (k̂·D·k̂, R frozen); the table uses full and paper")
+                        "longitudinal (k̂·D·k̂, R frozen); the table uses full and paper "
+                        "(default all three; full only with --h-mode variable/grad_h)")
+    p.add_argument("--h-mode", default=DEFAULTS["h_mode"],
+                   choices=("fixed", "variable", "grad_h"),
+                   help="smoothing length: fixed (default), variable (h_a = eta (m/rho_a)^(1/d),"
+                        " pair mean) or grad_h (Omega terms); docs/variable_h.md")
+    p.add_argument("--dp-fixed", action="store_true",
+                   help="with --h-mode: the dp of f = W/W(dp) stays fixed (default: follows h)")
+    p.add_argument("--density", default=None, choices=("continuity", "summation"),
+                   help="density rule (default: continuity for variable h, summation for "
+                        "grad_h; at fixed h the two give the same D)")
+    p.add_argument("--eos", default=DEFAULTS["eos"], choices=("tait", "linear"),
+                   help="equation of state: tait (2.2, gamma 7; default) or linear (4.1)")
     p.add_argument("--eps", type=float, default=DEFAULTS["eps"],
                    help="ε at which growth rates are also reported (default 0.2)")
     p.add_argument("--direction", default="zone",
@@ -210,24 +231,29 @@ def main(argv=None):
         direction = None if a.direction in ("zone", "wedge") else np.radians(float(a.direction))
     except ValueError:
         p.error(f"--direction must be 'zone' or an angle in degrees, got {a.direction!r}")
+    models = a.model or (DEFAULTS["model"] if a.h_mode == "fixed" else ["full"])
+    hopts = {} if a.h_mode == "fixed" and not a.dp_fixed and a.density is None else dict(
+        h_mode=a.h_mode, dp_follows_h=not a.dp_fixed, density=a.density)
     try:
         h, n = grid_values(a)
         rho = float_range(a.rho, "rho_ratio")
         check_critical_args(kernel=a.kernel, lattice=a.lattice, h_over_dp=h, n=n,
-                            rho_ratio=rho, model=a.model, direction=direction, gamma=7.0,
-                            eps=a.eps, eos="tait", positive_term=True, k_points=a.k_points,
-                            n_directions=a.n_directions, refine_iters=a.refine_iters)
-        if "full" not in a.model:
-            raise ValueError(f"--model must include 'full' (the table's answer), got {a.model}")
+                            rho_ratio=rho, model=models, direction=direction, gamma=7.0,
+                            eps=a.eps, eos=a.eos, positive_term=None, k_points=a.k_points,
+                            n_directions=a.n_directions, refine_iters=a.refine_iters,
+                            **hopts)
+        if "full" not in models:
+            raise ValueError(f"--model must include 'full' (the table's answer), got {models}")
         out = output_dir(a.out)
         check_scheduler(a.scheduler)
     except ValueError as exc:
         fail(p, exc)
     ds = compute(kernel=a.kernel, lattice=a.lattice, n=n, h_over_dp=h, rho_ratio=rho,
-                 model=a.model, eps=a.eps, direction=direction, local_R=not a.frozen_R,
+                 model=models, eps=a.eps, direction=direction, local_R=not a.frozen_R,
                  k_points=a.k_points, n_directions=a.n_directions,
                  refine_iters=a.refine_iters, chunk=a.chunk,
-                 scheduler=a.scheduler or "processes", progress=not a.quiet)
+                 scheduler=a.scheduler or "processes", progress=not a.quiet, eos=a.eos,
+                 **{k: v for k, v in hopts.items()})
     nc = save(ds, out / "critical_eps.nc", title=ds.attrs["title"], argv=argv,
               source="python -m studies.critical_eps",
               param_names=parameter_names(dispersion.critical_eps))
