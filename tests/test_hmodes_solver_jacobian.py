@@ -16,9 +16,9 @@ spacing (``False``, ``dp=1``), R frozen and local.  The lattice is displaced by
 ξ_a = δ e_c cos(k·r_a) and δ e_c sin(k·r_a); central differences in δ = 1e-5 (truncation
 O(δ²) ≈ 1e-10, round-off ≈ 1e-11 relative; the h solves converge to 1e-14 / below
 round-off) give J, and (J_cos + i J_sin) e^{−ik·r_a} = −D(k) e_c at every particle,
-asserted to 1e-6 relative to max|D|, D from the variable-h engine through
-:func:`simulate.hmode_engine.hmode_engine`.  For continuity density the state's ρ is
-what (3.2) integrates to at first order from the lattice at rest: ρ̄ + the solver's own
+asserted to 1e-6 relative to max|D|, D from the public engine
+(:func:`dispersion.dynamical_matrix` with the same ``h_mode``).  For continuity density
+the state's ρ is what (3.2) integrates to at first order from the lattice at rest: ρ̄ + the solver's own
 continuity rate with velocities ξ (exactly linear in ξ).  Negative control: the fixed-h
 D fails the variable-h Jacobians (> 5e-2).  ``python tests/test_hmodes_solver_jacobian.py``
 prints the worst error per lattice and mode.
@@ -28,7 +28,6 @@ import pytest
 
 import dispersion
 from dispersion.variable_h import eta_of
-from simulate.hmode_engine import hmode_engine
 from simulate.model import Model
 from simulate.scenes.lattice_mode import lattice_positions, wavevector
 from simulate.smoothing import GradH, VariableH
@@ -94,8 +93,8 @@ class Lattice:
     def engine(self, kvec, h_mode=None):
         d = kvec.size
         direction = 0.0 if d == 1 else float(np.arctan2(kvec[1], kvec[0]))
-        return hmode_engine(
-            "dynamical_matrix", float(np.linalg.norm(kvec)), direction=direction,
+        return dispersion.dynamical_matrix(
+            float(np.linalg.norm(kvec)), direction=direction,
             h_mode=h_mode or self.h_mode, density=self.density, dp_follows_h=self.follows,
             local_R=self.R_from == "local", lattice=self.lattice, h_over_dp=self.h,
             n=N_EXP, eps=EPS, rho_ratio=self.rho, gamma=GAMMA, eos=self.eos,
