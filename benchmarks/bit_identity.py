@@ -36,7 +36,7 @@ CASES = {
                                                   density="summation", xsph=0.5)),
     "disk_cfl": ("disk", dict(grid=20, steps=100, dt=0.0)),
     "expansion_default": ("expansion_1d", dict()),
-    "expansion_hfixed_summation": ("expansion_1d", dict(eps=0.0, h_follows=False,
+    "expansion_hfixed_summation": ("expansion_1d", dict(eps=0.0, h_mode="fixed",
                                                         density="summation", t_end=3.0)),
     "expansion_midpoint": ("expansion_1d", dict(integrator="midpoint", t_end=3.0)),
     "expansion_leapfrog1_fixed_dt": ("expansion_1d", dict(integrator="leapfrog1", t_end=3.0,

@@ -47,15 +47,26 @@ def _label(ds):
     return f"ε = {_p(ds, 'eps')}, n = {_p(ds, 'n')}, {_p(ds, 'integrator', ds.attrs.get('integrator'))}"
 
 
+_H_MODES = {"fixed": "h fixed", "variable": "h_a = η m/ρ_a (variable)",
+            "grad_h": "grad-h (h_a, ρ_a solved together, Ω_a terms)",
+            "global": "global h(t) = η⟨m/ρ⟩"}
+
+
 def caption(ds):
-    """The run parameters a reader needs: seed, viscosity, h mode, time step.
+    """The run parameters a reader needs: seed, viscosity, h mode and Δp of f, time step.
 
     Examples
     --------
     >>> caption(xr.Dataset(attrs={"param_seed": 1e-6, "param_alpha": 1.0, "param_beta": 0.0,
-    ...                           "param_visc_always_on": 1, "param_h_follows": 1,
-    ...                           "param_dt": 0.0, "param_cfl": 0.2}))
-    'seed 1e-06 Δp, viscosity α = 1, β = 0 (all pairs), h follows the expansion, CFL step 0.2'
+    ...                           "param_visc_always_on": 1, "param_h_mode": "variable",
+    ...                           "param_dp_follows_h": 1, "param_dt": 0.0,
+    ...                           "param_cfl": 0.2}))
+    'seed 1e-06 Δp, viscosity α = 1, β = 0 (all pairs), h_a = η m/ρ_a (variable), Δp of f follows h, CFL step 0.2'
+
+    Files saved before ``h_mode`` (the boolean ``h_follows``) are still described:
+
+    >>> caption(xr.Dataset(attrs={"param_alpha": 0.0, "param_h_follows": 0}))
+    'viscosity α = 0, β = 0, h fixed'
     """
     parts = []
     seed = _p(ds, "seed")
@@ -66,10 +77,14 @@ def caption(ds):
         parts.append(f"viscosity α = {float(_p(ds, 'alpha')):g}, β = {float(_p(ds, 'beta', 0)):g}"
                      + ("" if on is None else " (all pairs)" if int(on) else
                         " (approaching pairs)"))
-    if _p(ds, "h_mode") is not None:
-        parts.append(f"h mode {_p(ds, 'h_mode')}")
-    elif _p(ds, "h_follows") is not None:
-        parts.append("h follows the expansion" if int(_p(ds, "h_follows")) else "h fixed")
+    mode = _p(ds, "h_mode")
+    if mode is None and _p(ds, "h_follows") is not None:     # files of earlier versions
+        mode = "variable" if int(_p(ds, "h_follows")) else "fixed"
+    if mode is not None:
+        parts.append(_H_MODES.get(str(mode), f"h mode {mode}"))
+        follows = _p(ds, "dp_follows_h")
+        if follows is not None and str(mode) != "fixed":
+            parts.append("Δp of f follows h" if int(follows) else "Δp of f fixed at Δp₀")
     dt = _p(ds, "dt")
     if dt is not None:
         parts.append(f"dt = {float(dt):g}" if float(dt) > 0 else

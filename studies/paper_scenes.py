@@ -103,13 +103,13 @@ def jobs(*, quick=False):
             out.append(dict(scene="disk", case=f"eps={eps} seed={seed:g}dp",
                             file=f"disk_eps{eps}_seed{seed:g}.nc",
                             params=dict(eps=eps, seed=seed, **disk_kw)))
-    for h_follows in (True, False):
-        tag = "follows" if h_follows else "fixed"
+    for h_mode in ("variable", "fixed"):
+        tag = "follows" if h_mode == "variable" else "fixed"
         for integ in ("leapfrog", "midpoint"):
             for eps in (0.0, 0.2):
                 out.append(dict(scene="expansion_1d", case=f"eps={eps} {integ} h_{tag}",
                                 file=f"expansion_eps{eps}_{integ}_h{tag}.nc",
-                                params=dict(eps=eps, integrator=integ, h_follows=h_follows,
+                                params=dict(eps=eps, integrator=integ, h_mode=h_mode,
                                             **exp_kw)))
     # ε = 0: how the onset depends on the seed size
     for seed in ((1e-6,) if quick else (0.0, 1e-8, 1e-6, 1e-4, 1e-2)):

@@ -40,7 +40,8 @@ CONFIGS = [(scene, kw) for scene in simulate.SCENES for kw in simulate.get_scene
 CONFIGS += [
     ("disk", dict(grid=30, xsph=0.5)),
     ("disk", dict(grid=30, density="summation", eps=0.0, positive_term=False)),
-    ("expansion_1d", dict(half_length=2.0, h_follows=True)),
+    ("expansion_1d", dict(half_length=2.0, h_mode="variable")),
+    ("expansion_1d", dict(half_length=2.0, h_mode="grad_h", density="summation", eps=0.3)),
     ("lattice_mode", dict(cells=8, mode="2,1", eps=0.3, local_R=False, density="continuity")),
     ("lattice_mode", dict(lattice="cubic", cells=6, mode="1,1,0", eps=0.2, n=3.5)),
     ("lattice_mode", dict(lattice="chain", cells=16, mode="3", kernel="quintic")),

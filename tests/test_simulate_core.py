@@ -97,9 +97,9 @@ def test_every_scene_smoke(scene, kw, tmp_path):
 def test_command_line_round_trip(tmp_path, capsys):
     out = tmp_path / "e.nc"
     assert main(["expansion_1d", "--half-length", "1", "--t-end", "0.05", "--eps", "0",
-                 "--h-follows", "false", "--out", str(out), "--quiet"]) == 0
+                 "--h-mode", "fixed", "--out", str(out), "--quiet"]) == 0
     ds = xr.open_dataset(out, engine="scipy")
-    assert ds.attrs["param_eps"] == 0.0 and ds.attrs["param_h_follows"] == 0
+    assert ds.attrs["param_eps"] == 0.0 and ds.attrs["param_h_mode"] == "fixed"
     ds.close()
 
 
@@ -117,6 +117,11 @@ def test_command_line_round_trip(tmp_path, capsys):
     ("disk", dict(integrator="euler"), "euler"),
     ("expansion_1d", dict(kernel="box"), "box"),
     ("expansion_1d", dict(rng_seed=-1), "rng_seed"),
+    ("expansion_1d", dict(h_mode="adaptive"), "adaptive"),
+    ("expansion_1d", dict(h_mode="grad_h"), "density='continuity'"),
+    ("expansion_1d", dict(dp_follows_h="yes"), "dp_follows_h.*'yes'"),
+    ("lattice_mode", dict(h_mode="global"), "global"),
+    ("lattice_mode", dict(h_mode="grad_h", density="continuity"), "density='continuity'"),
 ])
 def test_bad_parameters_rejected(scene, kw, needle):
     with pytest.raises(ValueError, match=needle.replace("(", r"\(")):

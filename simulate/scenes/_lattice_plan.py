@@ -23,7 +23,7 @@ import xarray as xr
 import dispersion
 
 __all__ = ["DT_SAFETY", "NULL_OMEGA2_REL", "NullModeError", "RunCappedWarning",
-           "branch_index", "is_null_mode", "lattice_extremes", "parse_mode", "plan",
+           "branch_index", "hmode_options", "is_null_mode", "lattice_extremes", "parse_mode", "plan",
            "plan_run", "predictions", "wavevector"]
 
 DT_SAFETY = 0.5      # default dt_max = DT_SAFETY x min(2/omega_max, h/c)
@@ -84,7 +84,16 @@ def _direction(kvec):
 #: The Params fields the dispersion predictions depend on (keys of their memos: a caller
 #: that plans a run and then builds it, or runs many modes of one lattice, pays once).
 _PHYSICS = ("lattice", "kernel", "h_over_dp", "n", "eps", "rho_ratio", "gamma", "local_R",
-            "positive_term")
+            "positive_term", "h_mode", "density", "dp_follows_h")
+
+
+def hmode_options(p):
+    """The engine's h-mode options for the scene's ``h_mode`` (none for ``fixed``, so the
+    fixed-h predictions are today's bit for bit): ``h_mode``, ``density`` and
+    ``dp_follows_h`` (Δp of f fixed at the lattice spacing: ``dp_f`` = 1)."""
+    if p.h_mode == "fixed":
+        return {}
+    return {"h_mode": p.h_mode, "density": p.density, "dp_follows_h": bool(p.dp_follows_h)}
 
 
 def _physics_key(p, *extra):
@@ -120,7 +129,7 @@ def _lattice_extremes(key, mass):
     w2 = dispersion.omega2(k_u, kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp,
                            n=p.n, eps=p.eps, rho_ratio=p.rho_ratio, direction=d_u,
                            gamma=p.gamma, positive_term=p.positive_term, mass=mass,
-                           model="full", local_R=p.local_R)
+                           model="full", local_R=p.local_R, **hmode_options(p))
     w2 = np.asarray(w2.isel(k=xr.DataArray(k_i.reshape(-1), dims="q"),
                             direction=xr.DataArray(d_i.reshape(-1), dims="q")).values)
     w2 = w2.astype(complex)
@@ -249,7 +258,7 @@ def _predictions(key, kvec, mass):
     direction = _direction(kvec)
     kw = dict(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp, n=p.n, eps=p.eps,
               rho_ratio=p.rho_ratio, direction=direction, gamma=p.gamma,
-              positive_term=p.positive_term, mass=mass)
+              positive_term=p.positive_term, mass=mass, **hmode_options(p))
     khat = kvec / kk
     out = {}
     m_local = dispersion.modes(kk, local_R=True, **kw)
@@ -265,8 +274,9 @@ def _predictions(key, kvec, mass):
         w = complex(np.asarray(md.omega2.values)[bb])
         out[f"omega2_{name}"] = w.real
         out[f"omega2_{name}_imag"] = w.imag
-    for model in ("paper", "longitudinal"):
-        out[f"omega2_{model}"] = float(dispersion.omega2(kk, model=model, **kw))
+    for model in ("paper", "longitudinal"):             # fixed-h fluid models only
+        out[f"omega2_{model}"] = (float(dispersion.omega2(kk, model=model, **kw))
+                                  if p.h_mode == "fixed" else float("nan"))
     return X, b, out, kk, direction
 
 

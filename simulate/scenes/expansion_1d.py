@@ -9,9 +9,15 @@ always on (receding pairs too), as the paper says.
 The paper does not say whether h follows the expansion.  By t = 2.26 the
 spacing has tripled: with h fixed (1.5Δp₀) every neighbour is beyond 2h once
 the spacing exceeds 3Δp₀ (t > 2) and SPH stops interacting.  The default is
-therefore ``h_follows=True``: h_a = (h/Δp)(m/ρ_a), the symmetric pair kernel
-W(r, (h_a + h_b)/2), and Δp of f = W/W(Δp) following as h/(h/Δp).  Both are
-run by ``studies.paper_scenes``.
+therefore ``h_mode="variable"``: h_a = (h/Δp)(m/ρ_a), the symmetric pair kernel
+W(r, (h_a + h_b)/2), and Δp of f = W/W(Δp) following as h/(h/Δp)
+(``dp_follows_h=True``; ``False`` keeps Δp of f at the initial spacing ``dp``).
+The other h modes (:mod:`simulate.smoothing`): ``fixed`` (h = (h/Δp)Δp₀ for ever),
+``grad_h`` (h_a and ρ_a = Σ_b m W(r_ab, h_a) solved together, the Ω_a terms; needs
+``density="summation"``) and ``global`` (one h = (h/Δp)⟨m/ρ⟩ for every particle: h
+follows the mean expansion, not each particle's density).  ``studies.paper_scenes``
+runs fixed and variable; ``studies.expansion_growth`` every mode.
+(The boolean ``h_follows`` of earlier versions is ``h_mode`` variable / fixed.)
 
 Seeding: a perfect chain in uniform expansion only has the free ends to seed
 the instability; in addition every particle is displaced by a uniform random
@@ -27,11 +33,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Model
+from ..smoothing import get_smoothing
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
-from . import Built, check_nonneg, check_positive, check_shared, param, shared
+from . import Built, check_choice, check_nonneg, check_positive, check_shared, param, shared
 
-__all__ = ["Params", "SMOKE", "build", "validate", "exact_zeta", "exact_rho", "exact_pressure"]
+__all__ = ["H_MODES", "Params", "SMOKE", "build", "validate", "exact_zeta", "exact_rho", "exact_pressure"]
 
 
 @dataclass(frozen=True)
@@ -50,7 +57,10 @@ class Params:
     beta: float = shared("beta", 0.0)
     visc_always_on: bool = param(True, "viscosity on for receding pairs too (paper: yes)")
     positive_term: bool = shared("positive_term", True)
-    h_follows: bool = param(True, "h = (h/dp) m/rho follows the expansion (else fixed)")
+    h_mode: str = param("variable", "fixed, variable (h = (h/dp) m/rho_a), grad_h (h and "
+                        "summation rho solved together, Omega terms) or global (one h from "
+                        "the mean m/rho)")
+    dp_follows_h: bool = param(True, "dp of f = W/W(dp) follows h (else the initial dp)")
     density: str = shared("density", "continuity")
     kernel: str = shared("kernel", "cubic_spline")
     integrator: str = shared("integrator", "leapfrog")
@@ -64,7 +74,13 @@ class Params:
 
 #: Tiny configurations run by the scene smoke test (tests/test_simulate_core.py).
 SMOKE = (dict(half_length=1.0, t_end=0.1),
-         dict(half_length=1.0, t_end=0.1, h_follows=False, density="summation"))
+         dict(half_length=1.0, t_end=0.1, h_mode="fixed", density="summation"),
+         dict(half_length=1.0, t_end=0.1, h_mode="grad_h", density="summation",
+              dp_follows_h=False),
+         dict(half_length=1.0, t_end=0.1, h_mode="global"))
+
+#: The scene's h modes (:mod:`simulate.smoothing`).
+H_MODES = ("fixed", "variable", "grad_h", "global")
 
 
 def exact_zeta(t, zeta0=1.0):
@@ -87,9 +103,13 @@ def validate(p: Params):
     check_shared(p)
     check_positive(p, "dp", "half_length", "snapshot_dt")
     check_nonneg(p, "zeta0")
-    for name in ("visc_always_on", "h_follows"):
+    check_choice(p, "h_mode", H_MODES)
+    for name in ("visc_always_on", "dp_follows_h"):
         if not isinstance(getattr(p, name), (bool, np.bool_)):
             raise ValueError(f"{name} must be True or False, got {getattr(p, name)!r}")
+    if p.h_mode == "grad_h" and p.density != "summation":
+        raise ValueError(f"h_mode='grad_h' solves h with the summation density: it needs "
+                         f"density='summation', got density={p.density!r}")
     if p.h_over_dp <= 1.0 / 2.0:
         raise ValueError(f"h_over_dp={p.h_over_dp!r} leaves W(dp) = 0 for a 2h-support kernel")
     if 2 * p.half_length / p.dp < 4:
@@ -110,10 +130,11 @@ def build(p: Params) -> Built:
     dens = ContinuityDensity() if p.density == "continuity" else SummationDensity()
     terms = (dens,
              EquationOfState(eos="linear", rho0=p.rho0, c0=p.c0),
-             Momentum(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, positive_term=p.positive_term),
+             Momentum(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, positive_term=p.positive_term,
+                      dp_follows_h=p.dp_follows_h, dp=None if p.dp_follows_h else p.dp),
              Viscosity(alpha=p.alpha, beta=p.beta, always_on=p.visc_always_on))
-    model = Model(kernel=p.kernel, dim=1, terms=terms,
-                  h_factor=p.h_over_dp if p.h_follows else None, skin=0.1)
+    smoothing = get_smoothing(p.h_mode, h_factor=None if p.h_mode == "fixed" else p.h_over_dp)
+    model = Model(kernel=p.kernel, dim=1, terms=terms, smoothing=smoothing, skin=0.1)
     centre = int(np.argmin(np.abs(x0 - 0.5 * p.dp)))     # the particle just right of x = 0
 
     def diagnostics(state, ctx):

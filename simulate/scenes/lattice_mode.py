@@ -23,6 +23,14 @@ engine.  With ``continuity`` the initial ρ is the summation density of the
 displaced lattice (consistent with the positions to all orders), then (3.2)
 is integrated.
 
+h mode (``h_mode``, :mod:`simulate.smoothing`): ``fixed`` (h = h̄), ``variable``
+(h_a = η(m/ρ_a)^{1/d}, η = h̄(ρ̄/m)^{1/d} so that h = h̄ at the lattice, pair kernel at
+(h_a + h_b)/2; with summation density h and ρ are solved together in each evaluation)
+or ``grad_h`` (summation density only); ``dp_follows_h=False`` fixes the Δp of f at the
+lattice spacing.  The predictions are the engine's for the same options
+(:func:`hmode_options`: ``h_mode``, ``density``, ``dp_follows_h``); the one-branch
+``paper`` and ``longitudinal`` models exist for fixed h only (NaN otherwise).
+
 Box size: the neighbour search looks out to the kernel support plus the Verlet
 skin (:func:`simulate.model.search_radius`, skin ``SKIN`` = 5 % of the support),
 and the periodic box must be longer than twice that; :func:`min_cells` gives
@@ -69,6 +77,7 @@ import dispersion
 from ..analysis import fit_omega2
 from ..model import Model, search_radius
 from ..neighbours import minimum_image
+from ..smoothing import GradH, VariableH
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity
 from . import Built, check_choice, check_nonneg, check_optional_positive, check_positive, param
@@ -78,6 +87,7 @@ from ._lattice_plan import (  # noqa: F401  (the scene's run planning, re-export
     NullModeError,
     RunCappedWarning,
     branch_index,
+    hmode_options,
     is_null_mode,
     lattice_extremes,
     parse_mode,
@@ -87,11 +97,13 @@ from ._lattice_plan import (  # noqa: F401  (the scene's run planning, re-export
     wavevector,
 )
 
-__all__ = ["NullModeError", "Params", "RunCappedWarning", "SMOKE", "branch_index", "build",
+__all__ = ["H_MODES", "NullModeError", "Params", "RunCappedWarning", "SMOKE", "branch_index",
+           "build", "hmode_options",
            "commensurate_kvectors", "is_null_mode", "lattice_extremes", "lattice_positions",
            "min_cells", "parse_mode", "plan", "plan_run", "predictions", "wavevector"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
+H_MODES = ("fixed", "variable", "grad_h")   # the engine's h modes (simulate.smoothing)
 UNIT_SYSTEM = "reduced"   # outputs in dp = rho0 = c0 = 1 (dispersion.io.units_of)
 SKIN = 0.05          # Verlet skin, fraction of the kernel support (Model(skin=SKIN))
 
@@ -122,13 +134,18 @@ class Params:
     max_efold: float = param(12.0, "run at most this many e-foldings of the fastest-growing "
                              "commensurate lattice mode (inf: no cap)")
     density: str = param("summation", "summation or continuity (3.2)")
+    h_mode: str = param("fixed", "fixed, variable (h_a = eta (m/rho_a)^(1/d), pair mean h) "
+                        "or grad_h (h, summation rho solved together, Omega terms)")
+    dp_follows_h: bool = param(True, "dp of f follows h (h modes; else the lattice spacing)")
     integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
     snapshots: int = param(4, "number of snapshot intervals")
 
 
 #: Tiny configurations run by the scene smoke test (tests/test_simulate_core.py).
 SMOKE = (dict(cells=6, mode="1", periods=0.1, steps_per_period=20),
-         dict(lattice="hexagonal", cells=8, mode="1,1", periods=0.1, steps_per_period=20))
+         dict(lattice="hexagonal", cells=8, mode="1,1", periods=0.1, steps_per_period=20),
+         dict(lattice="chain", cells=16, mode="4", periods=0.1, steps_per_period=20,
+              h_mode="grad_h", eps=0.2, rho_ratio=0.9, dp_follows_h=False))
 
 
 def lattice_positions(lattice, cells):
@@ -164,6 +181,12 @@ def validate(p: Params):
     check_choice(p, "lattice", LATTICES)
     check_choice(p, "density", ("summation", "continuity"))
     check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
+    check_choice(p, "h_mode", H_MODES)
+    if not isinstance(p.dp_follows_h, (bool, np.bool_)):
+        raise ValueError(f"dp_follows_h must be True or False, got {p.dp_follows_h!r}")
+    if p.h_mode == "grad_h" and p.density != "summation":
+        raise ValueError(f"h_mode='grad_h' solves h with the summation density: it needs "
+                         f"density='summation', got density={p.density!r}")
     check_positive(p, "h_over_dp", "rho_ratio", "gamma", "amplitude", "periods")
     check_optional_positive(p, "t_end", "dt_max")
     check_nonneg(p, "eps", "n")
@@ -230,14 +253,19 @@ def build(p: Params) -> Built:
               "P_R": np.full(N, P_bar), "rho_R": np.full(N, p.rho_ratio)}
     state = State(fields, box=box)
     mom = Momentum(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, positive_term=p.positive_term,
-                   R_from="local" if p.local_R else "frozen")
+                   R_from="local" if p.local_R else "frozen", dp_follows_h=p.dp_follows_h,
+                   dp=None if p.dp_follows_h else 1.0)
+    # h modes: h_a = η(m/ρ_a)^{1/d} with η = h̄(ρ̄/m)^{1/d}, so h = h̄ at the lattice
+    eta = p.h_over_dp * (p.rho_ratio / mass) ** (1.0 / dim)
+    smoothing = {"fixed": None, "variable": VariableH(eta), "grad_h": GradH(eta)}[p.h_mode]
     if p.density == "continuity":
         rho_init = Model(kernel=p.kernel, dim=dim, terms=(SummationDensity(),)).rates(state)
         state = state.replace(rho=rho_init.derived["rho"])
         dens = ContinuityDensity()
     else:
         dens = SummationDensity()
-    model = Model(kernel=p.kernel, dim=dim, terms=(dens, eos, mom), skin=SKIN)
+    model = Model(kernel=p.kernel, dim=dim, terms=(dens, eos, mom), skin=SKIN,
+                  smoothing=smoothing)
     norm = float(np.sum(shape_fn**2))
 
     def amplitude(state, ctx):
