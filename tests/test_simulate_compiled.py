@@ -2,7 +2,8 @@
 
 Rates at identical states: every rate, derived field, provided quantity and energy
 diagnostic of every scene's smoke configurations (and of variants that switch on every
-term: continuity/summation, local/frozen R, XSPH, variable h, the Gaussian kernel) agree
+term: continuity/summation, local/frozen R, XSPH, variable h, grad-h with its Ω_a and
+solved ρ, the Gaussian kernel) agree
 to RTOL = 1e-12 relative to the size of the sum's terms (for the accelerations:
 max_a Σ_b m_b |coef_ab| |∇_a W_ab|, the scale at which round-off enters; the perturbed
 lattice's net forces are 1e-5 of it; measured ≤ 1.3e-15).  Short runs (every smoke
@@ -42,6 +43,9 @@ CONFIGS += [
     ("disk", dict(grid=30, density="summation", eps=0.0, positive_term=False)),
     ("expansion_1d", dict(half_length=2.0, h_mode="variable")),
     ("expansion_1d", dict(half_length=2.0, h_mode="grad_h", density="summation", eps=0.3)),
+    ("lattice_mode", dict(cells=8, mode="2,1", eps=0.3, h_mode="grad_h", local_R=False)),
+    ("lattice_mode", dict(lattice="hexagonal", cells=8, mode="2,2", eps=0.2, h_mode="variable",
+                          dp_follows_h=False)),
     ("lattice_mode", dict(cells=8, mode="2,1", eps=0.3, local_R=False, density="continuity")),
     ("lattice_mode", dict(lattice="cubic", cells=6, mode="1,1,0", eps=0.2, n=3.5)),
     ("lattice_mode", dict(lattice="chain", cells=16, mode="3", kernel="quintic")),
@@ -64,6 +68,8 @@ def _acc_scale(model, ctx):
     """max_a Σ_b m_b |coef_ab| |∇_a W_ab| of the oracle's evaluation."""
     m = ctx.state.m
     coef = np.abs(ctx._masks["pair_pass"].get("coef", np.ones(ctx.i.size)))
+    if "omega" in ctx.aux:          # grad-h momentum, its own pass: 2 max|P/(ρ²Ω)| per pair
+        coef = coef + 2 * float(np.max(np.abs(ctx.aux["P"] / (ctx.rho**2 * ctx.aux["omega"]))))
     g = np.sqrt(np.einsum("kp,kp->p", ctx.gW, ctx.gW))
     return float(np.max(sph_oracle.scatter(ctx.i, ctx.j, m[ctx.j] * coef * g,
                                            m[ctx.i] * coef * g, m.size)))
@@ -85,7 +91,7 @@ def _compare_rates(model, state):
                                    err_msg=f"rate of {k}")
     for k in b.derived:
         np.testing.assert_allclose(a.derived[k], b.derived[k], rtol=RTOL, atol=0, err_msg=k)
-    for k in ("P", "c", "grad_v"):
+    for k in ("P", "c", "grad_v", "omega", "rho_solved"):
         if k in b.aux:
             scale = float(np.max(np.abs(b.aux[k])))
             np.testing.assert_allclose(a.aux[k], b.aux[k], rtol=0, atol=RTOL * scale, err_msg=k)
