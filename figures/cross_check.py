@@ -93,6 +93,11 @@ def draw_parity(data):
         ax.scatter(meas[ap], ds[f"omega2_{m}"].values[ap], s=_SIZES.get(m, 12), alpha=0.7,
                    marker=_MARKERS.get(m, "o"), color=_COLOURS.get(m), label=m,
                    facecolors="none" if _MARKERS.get(m) in ("o", "s") else None)
+    if "h_mode" in ds:                  # the h-mode cases (files with the hmode group)
+        hm = ds.applies_full_local.values.astype(bool) & (ds.h_mode.values != "fixed")
+        if hm.any():
+            ax.scatter(meas[hm], ds.omega2_full_local.values[hm], s=18, marker="x",
+                       color="k", lw=0.8, label="full_local, variable / grad-h h")
     ax.plot([-lim, lim], [-lim, lim], "k-", lw=0.6)
     ax.set_xscale("symlog", linthresh=1e-3)
     ax.set_yscale("symlog", linthresh=1e-3)

@@ -19,6 +19,7 @@ import pytest
 import xarray as xr
 
 from studies import cross_check as cc
+from studies.cross_check.cases import SCENE_KEYS
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +55,29 @@ def test_other_models_miss_somewhere(quick):
     for m in ("full_frozen", "longitudinal", "paper"):
         assert abs(float(sel[f"rel_diff_{m}"])) > 0.05, m
     assert not quick.applies_paper.values[quick.branch.values == "transverse"].any()
+
+
+def test_hmode_cases_match_the_engine_of_their_h_mode():
+    """The quick ``hmode`` set (variable h with continuity and summation density, grad-h,
+    Δp of f following h and fixed; chain, square, hexagonal; growing and oscillating):
+    ``full_local`` of the case's own h mode matches within 1 % (or 1e-4); with summation
+    density (h solved with ρ in every evaluation: exactly the leapfrog of ξ̈ = −Dξ) to
+    1e-5 once the leapfrog's phase error is removed.  The paper/longitudinal models are
+    not compared (fixed h only).  Negative control: the fixed-h engine predicts the
+    growing chain mode (variable h, ρ̄ = 0.8, ε = 0.2) stable."""
+    ds = cc.compute(cc.hmode_cases(quick=True), scheduler="sync", progress=False)
+    assert set(ds.h_mode.values) == {"variable", "grad_h"}
+    assert set(ds.lattice.values) == {"chain", "square", "hexagonal"}
+    assert ds.match_full_local.values.all(), ds.rel_diff_full_local.values
+    summ = ds.density.values == "summation"
+    rel0 = np.abs(ds.omega2_full_local - ds.omega2_measured_dt0) / np.abs(ds.omega2_measured)
+    assert np.all(rel0.values[summ] < 1e-5), rel0.values
+    assert not ds.applies_paper.values.any() and not ds.applies_longitudinal.values.any()
+    grow = np.flatnonzero((ds.lattice.values == "chain") & (ds.h_mode.values == "variable"))
+    c = ds.isel(case=int(grow[0]))
+    assert float(c.omega2_measured) < 0
+    fixed = cc.run_case({k: c[k].item() for k in SCENE_KEYS} | {"group": "x"})
+    assert fixed["omega2_full_local"] > 0 and fixed["omega2_measured"] > 0
 
 
 def test_eps_below_grows_above_does_not():

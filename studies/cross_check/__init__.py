@@ -25,6 +25,11 @@ Four groups of independent runs go through dask together (local processes by def
 ``unstable``
     A branch the maps flag ε_c = ∞ (transverse, under tension): its most unstable
     commensurate mode grows at the predicted rate for several ε.
+``hmode``
+    The solver's h modes against the engine's D(k) of the same ``h_mode``: variable h
+    (continuity and summation density, Δp of f following h or fixed) and grad-h, on the
+    chain, square and hexagonal lattices (60 cases; 6 with ``--table quick``).
+    The one-branch models (paper, longitudinal) exist for fixed h only.
 
 A model *matches* a case when |ω²_model − ω²_measured| ≤ max(1 % |ω²_measured|,
 1e-4 (c₀/Δp)²): the absolute floor matters only for |ω²| < 0.01, where one period is
@@ -53,6 +58,7 @@ from .cases import (
     box_cells,
     case_table,
     dt_cases,
+    hmode_cases,
     quick_table,
     spot_cases,
     table_modes,
@@ -63,7 +69,7 @@ from .run import Result, compute, run_case, to_dataset
 
 __all__ = ["ABS_TOL", "DEFAULTS", "GROUPS", "KERNELS", "LATTICES", "MODELS", "REL_TOL",
            "SMOKE", "SPOT_POINTS", "Result", "box_cells", "case_table", "compute", "dt_cases",
-           "dt_order", "main", "quick_table", "run_case", "spot_cases", "summarise",
+           "dt_order", "hmode_cases", "main", "quick_table", "run_case", "spot_cases", "summarise",
            "table_modes", "to_dataset", "unstable_cases"]
 
 #: A tiny run for the smoke test of every study (two quick-table cases, no cluster).

@@ -6,7 +6,7 @@ import numpy as np
 
 from .cases import MODELS
 
-__all__ = ["attrs_from_summary", "dt_order", "select", "summarise"]
+__all__ = ["attrs_from_summary", "dt_order", "hmode_summary", "select", "summarise"]
 
 
 def select(ds, mask):
@@ -45,6 +45,37 @@ def dt_order(ds):
     return out
 
 
+def hmode_summary(ds):
+    """The ``hmode`` group per variant (h_mode, density, dp_follows_h): cases, matches of
+    ``full_local`` and its largest relative error (|ω²| ≥ 0.01), before and after the
+    leapfrog's phase error is removed (``omega2_measured_dt0``).
+
+    Returns a list of dicts (one per variant, in the order met).
+    """
+    sel = select(ds, (ds.group == "hmode") & (ds.status == "ok"))
+    out = []
+    if sel.sizes.get("case", 0) == 0:
+        return out
+    keys = list(zip(sel.h_mode.values.tolist(), sel.density.values.tolist(),
+                    sel.dp_follows_h.values.astype(int).tolist()))
+    for key in dict.fromkeys(keys):
+        idx = [i for i, k in enumerate(keys) if k == key]
+        s = sel.isel(case=idx)
+        meas, pred = s.omega2_measured.values, s.omega2_full_local.values
+        big = np.abs(meas) >= 0.01
+        rel = np.abs(pred - meas) / np.abs(meas)
+        rel0 = np.abs(pred - s.omega2_measured_dt0.values) / np.abs(meas)
+        out.append({"h_mode": key[0], "density": key[1], "dp_follows_h": key[2],
+                    "cases": len(idx), "match": int(s.match_full_local.values.sum()),
+                    "lattices": ",".join(dict.fromkeys(s.lattice.values.tolist())),
+                    "growing": int((meas < 0).sum()),
+                    "max_rel": float(rel[big].max()) if big.any() else float("nan"),
+                    "max_rel_dt0": float(rel0[big].max()) if big.any() else float("nan"),
+                    "max_abs_small": float(np.abs(pred - meas)[~big].max())
+                    if (~big).any() else float("nan")})
+    return out
+
+
 def summarise(ds):
     """Per-model error statistics, dt order, spot-check and unstable-branch verdicts.
 
@@ -79,6 +110,7 @@ def summarise(ds):
         out["describes"] = [m for m, v in out["models"].items()
                             if v["match"] == v["cases"] and v["cases"] == tab.sizes["case"]]
     out["dt_order"] = dt_order(ds)
+    out["hmode"] = hmode_summary(ds)
     spot = select(ds, ds.group == "spot")
     out["spot"] = []
     for i in range(spot.sizes.get("case", 0)):
@@ -117,5 +149,9 @@ def attrs_from_summary(summ):
     a["summary_describes"] = ",".join(summ.get("describes", []))
     for d in summ["dt_order"]:
         a[f"summary_dt_order_{d['branch']}"] = d["order_fit"]
+    for h in summ.get("hmode", []):
+        tag = f"{h['h_mode']}_{h['density']}_dp{'follows' if h['dp_follows_h'] else 'fixed'}"
+        a[f"summary_hmode_{tag}_match"] = f"{h['match']}/{h['cases']}"
+        a[f"summary_hmode_{tag}_max_rel"] = h["max_rel"]
     a["summary_spot_ok"] = int(all(s["ok"] for s in summ["spot"])) if summ["spot"] else -1
     return a

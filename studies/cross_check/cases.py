@@ -18,9 +18,10 @@ import dispersion
 from simulate.mode_analysis import eps_crit_at, nearest_commensurate, propagation_angle
 from simulate.scenes import lattice_mode
 
-__all__ = ["ABS_TOL", "CASE_FIELDS", "CASE_META", "DEFAULTS", "GROUPS", "INTEGRATOR", "KERNELS", "LATTICES",
-           "MODELS", "ONE_BRANCH", "REL_TOL", "SCENE_KEYS", "SPOT_POINTS", "TABLES",
-           "box_cells", "case_table", "dt_cases", "quick_table", "spot_cases", "table_modes",
+__all__ = ["ABS_TOL", "CASE_FIELDS", "CASE_META", "DEFAULTS", "GROUPS", "HMODE_DEFAULTS",
+           "HMODE_POINTS", "HMODE_VARIANTS", "INTEGRATOR", "KERNELS", "LATTICES", "MODELS",
+           "ONE_BRANCH", "REL_TOL", "SCENE_KEYS", "SPOT_POINTS", "TABLES", "box_cells",
+           "case_table", "dt_cases", "hmode_cases", "quick_table", "spot_cases", "table_modes",
            "unstable_cases"]
 
 #: Dispersion models compared (attrs ``omega2_<model>`` of the lattice_mode scene).
@@ -31,7 +32,7 @@ INTEGRATOR = "leapfrog"
 ONE_BRANCH = ("paper", "longitudinal")
 KERNELS = ("cubic_spline", "quintic", "wendland_c2")
 LATTICES = ("chain", "square", "hexagonal")
-GROUPS = ("table", "dt", "spot", "unstable")
+GROUPS = ("table", "dt", "spot", "unstable", "hmode")
 TABLES = ("default", "full", "quick")
 #: Relative tolerance of "the model matches the measurement".
 REL_TOL = 0.01
@@ -59,6 +60,9 @@ DEFAULTS = {
 #: The keys of a case that are ``lattice_mode`` scene parameters.
 SCENE_KEYS = ("kernel", "lattice", "h_over_dp", "n", "eps", "rho_ratio", "cells", "mode",
               "branch")
+#: The h-mode keys of a case (scene parameters) and their value where a case omits them:
+#: every group but ``hmode`` runs h fixed with summation density.
+HMODE_DEFAULTS = {"h_mode": "fixed", "density": "summation", "dp_follows_h": 1}
 #: Optional per-group metadata of a case and its type (a missing value is NaN or "").
 CASE_META = {"eps_crit_map": float, "eps_crit_k": float, "k_star": float, "delta": float,
              "growth_map": float, "side": str}
@@ -81,6 +85,10 @@ CASE_FIELDS = {
     "delta": ("1", "spot checks run at eps_crit_k (1 -/+ delta)"),
     "growth_map": ("c0/dp", "growth rate the map predicts"),
     "side": (None, "spot check below or above eps_crit_k"),
+    "h_mode": (None, "smoothing length: fixed, variable (h_a = eta (m/rho_a)^(1/d)) or grad_h"),
+    "density": (None, "density: summation or continuity (3.2)"),
+    "dp_follows_h": ("1", "1 where dp of f = W/W(dp) follows h, 0 where it is the lattice "
+                     "spacing"),
 }
 
 _PAPER = DEFAULTS["paper_point"]
@@ -310,6 +318,57 @@ def dt_cases(steps=DEFAULTS["dt_steps"]):
             (("2,0", "mid x", "longitudinal"), ("4,0", "X edge", "transverse")), steps):
         out.append({**base, "mode": mode, "mode_label": label, "branch": branch,
                     "steps_per_period": s})
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# the h modes
+# --------------------------------------------------------------------------------------
+#: The h-mode variants of the ``hmode`` group: (h_mode, density, dp_follows_h).
+HMODE_VARIANTS = (("variable", "continuity", 1), ("variable", "summation", 1),
+                  ("variable", "continuity", 0), ("grad_h", "summation", 1),
+                  ("grad_h", "summation", 0))
+#: Lattice points of the ``hmode`` group: (lattice, h/Δp, ε, ρ̄/ρ₀), cubic spline, n = 4;
+#: the chain under tension is where variable h destabilises (docs/variable_h.md).
+HMODE_POINTS = (("chain", 1.5, 0.2, 0.8), ("square", 1.3, 0.2, 0.95),
+                ("hexagonal", 1.3, 0.2, 0.9))
+
+
+def hmode_cases(*, quick=False, points=HMODE_POINTS, variants=HMODE_VARIANTS, n=4.0):
+    """The ``hmode`` group: every h-mode variant (:data:`HMODE_VARIANTS`) on the chain,
+    square and hexagonal lattices (:data:`HMODE_POINTS`), the reduced modes of
+    :func:`table_modes` and both branches in 2D; ``quick``: six cases, each variant at
+    least once and each lattice twice (growing and oscillating modes).
+
+    Examples
+    --------
+    >>> len(hmode_cases()), len(hmode_cases(quick=True))
+    (60, 6)
+    >>> sorted({(c["h_mode"], c["density"]) for c in hmode_cases(quick=True)})
+    [('grad_h', 'summation'), ('variable', 'continuity'), ('variable', 'summation')]
+    """
+    if quick:
+        pts = {p[0]: p for p in points}
+        pick = (("chain", "4", "longitudinal", variants[0]),
+                ("chain", "8", "longitudinal", variants[3]),
+                ("square", "4,0", "longitudinal", variants[1]),
+                ("square", "4,0", "transverse", variants[4]),
+                ("hexagonal", "4,0", "longitudinal", variants[3]),
+                ("hexagonal", "0,4", "longitudinal", variants[2]))
+        out = []
+        for lat, mode, branch, (hm, dens, fol) in pick:
+            _, h, e, r = pts[lat]
+            cells = 16 if lat == "chain" else box_cells("cubic_spline", lat, h)
+            out.append({"group": "hmode", "kernel": "cubic_spline", "lattice": lat,
+                        "h_over_dp": float(h), "n": float(n), "eps": float(e),
+                        "rho_ratio": float(r), "cells": cells, "mode": mode,
+                        "mode_label": "quick", "branch": branch, "h_mode": hm,
+                        "density": dens, "dp_follows_h": int(fol)})
+        return out
+    out = []
+    for (lat, h, e, r), (hm, dens, fol) in itertools.product(points, variants):
+        for c in _cases_for("cubic_spline", lat, h, e, r, n, reduced=True, group="hmode"):
+            out.append({**c, "h_mode": hm, "density": dens, "dp_follows_h": int(fol)})
     return out
 
 

@@ -24,6 +24,7 @@ from .cases import (
     check_names,
     check_run_options,
     dt_cases,
+    hmode_cases,
     quick_table,
     spot_cases,
     unstable_cases,
@@ -79,6 +80,13 @@ def print_summary(ds, summ, elapsed):
                  u["growth_full_local"], u["growth_map"], u["rel_err"]]
                 for u in summ["unstable"]]
         print_table(rows, ["eps", "mode", "branch", "measured", "full_local", "map", "rel err"])
+    if summ.get("hmode"):
+        print("\nh modes (full model, R local; the engine's h_mode, density, dp_follows_h):")
+        rows = [[h["h_mode"], h["density"], "follows h" if h["dp_follows_h"] else "fixed",
+                 h["lattices"], f"{h['match']}/{h['cases']}", h["growing"], h["max_rel"],
+                 h["max_rel_dt0"], h["max_abs_small"]] for h in summ["hmode"]]
+        print_table(rows, ["h_mode", "density", "dp of f", "lattices", "match", "growing",
+                           "max rel", "max rel dt0", "max abs |w2|<.01"])
     if "run_capped" in ds and int(ds.run_capped.sum()):
         print(f"\n{int(ds.run_capped.sum())} runs shortened by the scene to 12 e-foldings of "
               f"the box's fastest-growing mode (variable run_capped)")
@@ -93,7 +101,8 @@ def _parser():
                     "compare every dispersion model (default ~1 min on 2 cores).")
     add_common_args(p, name="cross_check", local="processes")
     p.add_argument("--table", choices=TABLES, default="default",
-                   help="default: designed subset; full: the whole product; quick: 8 cases")
+                   help="default: designed subset; full: the whole product; quick: 9 cases "
+                        "(and 6 h-mode cases of the hmode group, 60 otherwise)")
     p.add_argument("--full", action="store_true", help="same as --table full")
     p.add_argument("--groups", default=",".join(GROUPS),
                    help=f"comma-separated subset of {','.join(GROUPS)} (default all)")
@@ -142,6 +151,8 @@ def main(argv=None):
             cases += spot_cases(delta=args.delta)
         if "unstable" in groups:
             cases += unstable_cases()
+        if "hmode" in groups:
+            cases += hmode_cases(quick=table == "quick")
         if args.max_cases is not None:
             cases = cases[:args.max_cases]
         print(f"{len(cases)} runs ({', '.join(groups)}; table {table})", file=sys.stderr)

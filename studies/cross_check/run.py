@@ -24,6 +24,7 @@ from .cases import (
     CASE_FIELDS,
     CASE_META,
     DEFAULTS,
+    HMODE_DEFAULTS,
     INTEGRATOR,
     MODELS,
     ONE_BRANCH,
@@ -96,12 +97,16 @@ assert {f"omega2_{m}" for m in MODELS} <= set(_RESULT_TYPES), "Result lacks a mo
 
 
 def _scene_params(case, *, steps_per_period, periods, amplitude):
-    """The lattice_mode Params of a case (R local as the algorithm, summation density,
-    the pinned integrator, one snapshot interval: only the per-step amplitude is used)."""
+    """The lattice_mode Params of a case (R local as the algorithm, the case's h mode and
+    density — h fixed and summation density unless it says otherwise
+    (:data:`~studies.cross_check.cases.HMODE_DEFAULTS`) —, the pinned integrator, one
+    snapshot interval: only the per-step amplitude is used)."""
+    hm = {**HMODE_DEFAULTS, **{k: case[k] for k in HMODE_DEFAULTS if k in case}}
     return simulate.make_params(
         lattice_mode, **{k: case[k] for k in SCENE_KEYS}, local_R=True, amplitude=amplitude,
         steps_per_period=steps_per_period, periods=periods, snapshots=1,
-        integrator=INTEGRATOR, density="summation")
+        integrator=INTEGRATOR, h_mode=hm["h_mode"], density=hm["density"],
+        dp_follows_h=bool(hm["dp_follows_h"]))
 
 
 def _mass(case):
@@ -141,7 +146,7 @@ def run_case(case, *, steps_per_period=DEFAULTS["steps_per_period"],
     ``t_end = t_cap`` instead (a near-zero |ω²| then runs part of a period, which the
     cos ωt fit still resolves), and a null mode is recorded as status "null mode".
     """
-    return {**case, **dataclasses.asdict(measure(
+    return {**HMODE_DEFAULTS, **case, **dataclasses.asdict(measure(
         case, steps_per_period=steps_per_period, periods=periods, t_cap=t_cap,
         amplitude=amplitude))}
 
@@ -214,12 +219,13 @@ def to_dataset(rows, *, options):
     tol = np.maximum(REL_TOL * np.abs(meas), ABS_TOL)
     ran = ds.status == "ok"
     is_long = (ds.branch == "longitudinal") & ran
+    fixed_h = ds.h_mode == "fixed"          # the one-branch models exist for fixed h only
     for m in MODELS:
         d = ds[f"omega2_{m}"] - meas
         ds[f"abs_diff_{m}"] = d
         ds[f"rel_diff_{m}"] = d / scale
         ds[f"abs_diff_dt0_{m}"] = ds[f"omega2_{m}"] - ds.omega2_measured_dt0
-        ds[f"applies_{m}"] = is_long if m in ONE_BRANCH else ran
+        ds[f"applies_{m}"] = is_long & fixed_h if m in ONE_BRANCH else ran
         ds[f"match_{m}"] = (np.abs(d) <= tol) & ds[f"applies_{m}"]
     ds["tolerance"] = ("case", tol.values)
     ds["integrator_rel_error_estimate"] = ds.omega2_measured * ds.dt**2 / 12
@@ -231,8 +237,10 @@ def to_dataset(rows, *, options):
         "title": "cross-check: dispersion models against the time-domain solver",
         "models": ",".join(MODELS), "rel_tol": REL_TOL, "abs_tol": ABS_TOL,
         "match_rule": "|omega2_model - omega2_measured| <= max(rel_tol |omega2_measured|, "
-                      "abs_tol); paper/longitudinal apply to the longitudinal branch only",
-        "local_R_in_solver": 1, "integrator": INTEGRATOR, "density": "summation",
+                      "abs_tol); paper/longitudinal apply to the longitudinal branch of "
+                      "fixed h only",
+        "local_R_in_solver": 1, "integrator": INTEGRATOR,
+        "density": "summation with h fixed, unless a case's h_mode/density say otherwise",
         "unit_system": "dp = rho0 = c0 = 1",
         "comment": "details and results: docs/cross_check.md",
         **param_attrs(options),
