@@ -47,9 +47,10 @@ def _label(ds):
     return f"ε = {_p(ds, 'eps')}, n = {_p(ds, 'n')}, {_p(ds, 'integrator', ds.attrs.get('integrator'))}"
 
 
-_H_MODES = {"fixed": "h fixed", "variable": "h_a = η m/ρ_a (variable)",
-            "grad_h": "grad-h (h_a, ρ_a solved together, Ω_a terms)",
-            "global": "global h(t) = η⟨m/ρ⟩"}
+_H_MODES = {"fixed": "h fixed",
+            "variable": "h follows each particle, h_a = η m/ρ_a (h mode variable)",
+            "grad_h": "h follows each particle, grad-h (h_a, ρ_a solved together, Ω_a terms)",
+            "global": "h follows the mean expansion, h(t) = η⟨m/ρ⟩ (h mode global)"}
 
 
 def caption(ds):
@@ -61,7 +62,7 @@ def caption(ds):
     ...                           "param_visc_always_on": 1, "param_h_mode": "variable",
     ...                           "param_dp_follows_h": 1, "param_dt": 0.0,
     ...                           "param_cfl": 0.2}))
-    'seed 1e-06 Δp, viscosity α = 1, β = 0 (all pairs), h_a = η m/ρ_a (variable), Δp of f follows h, CFL step 0.2'
+    'seed 1e-06 Δp, viscosity α = 1, β = 0 (all pairs), h follows each particle, h_a = η m/ρ_a (h mode variable), Δp of f follows h, CFL step 0.2'
 
     Files saved before ``h_mode`` (the boolean ``h_follows``) are still described:
 
