@@ -22,7 +22,7 @@ from .models import build_model, check_dp_f, physics
 __all__ = ["omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass",
            "polarised_omega2", "MODELS", "Setup", "prepare"]
 
-#: Dispersion models: ``paper`` (eqs. 3.12–3.15 as printed), ``longitudinal``
+#: Dispersion models: ``paper`` ((3.12)–(3.15) as printed), ``longitudinal``
 #: (k̂·D·k̂, R frozen) and ``full`` (every eigenvalue of D).
 MODELS = ("paper", "longitudinal", "full")
 
@@ -174,7 +174,7 @@ def _coords(st: Setup):
     cs2 = st.eos.sound_speed2(rho, gamma=gam)
     cs2 = np.broadcast_to(cs2, np.broadcast_shapes(rho.shape, gam.shape))
     coords["c_s"] = (("rho_ratio", "gamma"), np.sqrt(cs2[0]),
-                     {"units": "c0", "long_name": "sound speed at rho_ratio (eq. 3.10)"})
+                     {"units": "c0", "long_name": "sound speed at rho_ratio (3.10)"})
     return coords
 
 
@@ -202,7 +202,7 @@ def _attrs(st, model, local_R):
         "eos": st.eos.name, "positive_term": int(st.positive_term), "xsph": st.xsph,
         "mass": mass, "particle_volume": st.lattice.volume,
         "units": "omega2 in (c0/dp)^2, k in 1/dp, rho0 = c0 = dp = 1",
-        "reference": "Monaghan 2000, J. Comput. Phys. 159, eqs. 3.12-3.15 (paper); DESIGN.md (D(k))",
+        "reference": "Monaghan 2000, J. Comput. Phys. 159, (3.12)–(3.15) (paper); DESIGN.md (D(k))",
     }
     extra = st.model.attrs()
     if extra.get("h_mode") != "fixed":
@@ -235,12 +235,12 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
         ``chain``, ``square``, ``hexagonal``, ``cubic``, ``bcc``, ``fcc``.
     h_over_dp, n, eps, rho_ratio, gamma : float or 1-D array
         Smoothing length h/Δp, artificial-pressure exponent n ≥ 0 and coefficient
-        ε ≥ 0 (eqs. 2.3–2.8; (4.13) for a solid), ρ̄/ρ₀, Tait exponent γ.  An array gives
+        ε ≥ 0 ((2.3)–(2.8); (4.13) for a solid), ρ̄/ρ₀, Tait exponent γ.  An array gives
         a dim of that name.
     direction : float, 1-D array, 3-vector or (N, 3) array
         Propagation angle in radians from the x axis (2D; 0 or π in 1D) or vector (3D).
     model : {"paper", "longitudinal", "full"}
-        ``paper``: eq. (3.12) as printed, i.e. the trace (Laplacian) sums S1, S2 and the
+        ``paper``: (3.12) as printed, i.e. the trace (Laplacian) sums S1, S2 and the
         longitudinal S3, R frozen.  ``longitudinal``: k̂·D·k̂ with R frozen.  ``full``:
         every eigenvalue of D (dim ``branch``, ordered by increasing real part).  The
         one-branch models are defined for the fixed-h fluid only.

@@ -22,12 +22,12 @@ import numpy as np
 __all__ = ["POSITIVE_COEFF", "particle_R", "pair_R", "pair_rule", "indexed_pair_R",
            "linearised_R"]
 
-#: Coefficient of the small positive-pressure term, eq. (2.9).
+#: Coefficient of the small positive-pressure term, (2.9).
 POSITIVE_COEFF = 0.01
 
 
 def particle_R(P, rho, eps):
-    """Per-particle R_a = ε|P_a|/ρ_a² where P_a < 0, else 0 (eq. 2.8).
+    """Per-particle R_a = ε|P_a|/ρ_a² where P_a < 0, else 0 (2.8).
 
     Examples
     --------
@@ -39,7 +39,7 @@ def particle_R(P, rho, eps):
 
 
 def pair_R(P_a, rho_a, P_b, rho_b, eps, *, positive_term=True):
-    """R_ab for arrays of pairs (eqs. 2.7–2.9).
+    """R_ab for arrays of pairs (2.7)–(2.9).
 
     Examples
     --------

@@ -1,10 +1,10 @@
 """Equations of state, each written once as a sympy expression P(ρ).
 
-* ``tait`` — Monaghan (2000) eq. (2.2): P = ρ₀c₀²/γ [(ρ/ρ₀)^γ − 1].
-* ``linear`` — eq. (4.1): P = c₀²(ρ − ρ₀).
+* ``tait`` — Monaghan (2000) (2.2): P = ρ₀c₀²/γ [(ρ/ρ₀)^γ − 1].
+* ``linear`` — (4.1): P = c₀²(ρ − ρ₀).
 
 From the expression come, vectorised: P, the sound speed c_s² = dP/dρ and
-B = d(P/ρ²)/dρ (eqs. 3.8–3.11 for Tait).  Both the dispersion engine and the
+B = d(P/ρ²)/dρ ((3.8)–(3.11) for Tait).  Both the dispersion engine and the
 solver use these functions.
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ class EOS:
     >>> tait = get_eos("tait")
     >>> float(tait.pressure(1.0, rho0=1.0, c0=1.0, gamma=7.0))
     0.0
-    >>> round(float(tait.sound_speed2(0.95, gamma=7.0)), 6)      # (0.95)^6, eq. (3.10)
+    >>> round(float(tait.sound_speed2(0.95, gamma=7.0)), 6)      # (0.95)^6, (3.10)
     0.735092
     """
 
@@ -61,7 +61,7 @@ class EOS:
         return self._call(1, rho_, rho0, c0, gamma)
 
     def B(self, rho_, *, rho0=1.0, c0=1.0, gamma=7.0):
-        """B = d(P/ρ²)/dρ, the coefficient of δρ in P/ρ² (eq. 3.8)."""
+        """B = d(P/ρ²)/dρ, the coefficient of δρ in P/ρ² (3.8)."""
         return self._call(2, rho_, rho0, c0, gamma)
 
     def symbolic(self, **values):
@@ -72,8 +72,8 @@ class EOS:
 
 EOSES = {
     "tait": EOS("tait", rho0 * c0**2 / gamma * ((rho / rho0) ** gamma - 1),
-                "Monaghan 2000 eq. (2.2)"),
-    "linear": EOS("linear", c0**2 * (rho - rho0), "Monaghan 2000 eq. (4.1)"),
+                "Monaghan 2000 (2.2)"),
+    "linear": EOS("linear", c0**2 * (rho - rho0), "Monaghan 2000 (4.1)"),
 }
 
 

@@ -16,7 +16,7 @@ References
 * Wendland C2, C4, C6: Wendland (1995), Adv. Comput. Math. 4, 389; the
   q = r/h, support-2h forms of Dehnen & Aly (2012), MNRAS 425, 1068
   (psi_{3,k} for 2D/3D, psi_{1,k} for 1D).
-* Gaussian: Monaghan (2000) eq. (3.23), truncated at ``q = truncate`` and
+* Gaussian: Monaghan (2000) (3.23), truncated at ``q = truncate`` and
   renormalised exactly over the truncated support.
 """
 from __future__ import annotations
@@ -224,7 +224,7 @@ def _wendland(order):
 
 
 def gaussian(truncate=3):
-    """The Gaussian kernel of Monaghan (2000) eq. (3.23), ``w = exp(-q**2)``, truncated at
+    """The Gaussian kernel of Monaghan (2000) (3.23), ``w = exp(-q**2)``, truncated at
     ``q = truncate`` and renormalised exactly over the truncated support.
 
     Examples
@@ -235,7 +235,7 @@ def gaussian(truncate=3):
     """
     return make_kernel(sp.exp(-q**2), truncate, name="gaussian" if truncate == 3 else
                        f"gaussian_{sp.nsimplify(truncate)}",
-                       reference="Monaghan 2000 eq. (3.23), truncated and renormalised")
+                       reference="Monaghan 2000 (3.23), truncated and renormalised")
 
 
 #: Registry of named kernels (built lazily by :func:`get_kernel`).

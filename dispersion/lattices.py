@@ -2,7 +2,7 @@
 
 Every lattice is scaled so that the nearest-neighbour distance is Δp = 1, the
 spacing that enters the artificial-pressure ratio f = W(r)/W(Δp) (Monaghan 2000
-eq. 2.3).  The particle volume V (the area per particle in 2D) then follows:
+(2.3)).  The particle volume V (the area per particle in 2D) then follows:
 1 for chain, square and simple cubic, √3/2 for hexagonal, 4/(3√3) for BCC and
 1/√2 for FCC.  Each lattice also knows its reciprocal lattice and Brillouin zone
 (:meth:`Lattice.brillouin_kmax`), its irreducible wedge of propagation directions

@@ -1,14 +1,14 @@
 """Closed-form limits of the dispersion relation (Monaghan 2000, section 3).
 
 * Short wavelength, 2D square lattice, cubic spline, h = Δp, k = π/Δp along x:
-  eq. (3.16) and the stability bound (3.17).
-* 1D chain, h = Δp, k = π/Δp: eqs. (3.18)–(3.19).
+  (3.16) and the stability bound (3.17).
+* 1D chain, h = Δp, k = π/Δp: (3.18)–(3.19).
 * Long wavelength with the Gaussian kernel (3.23): Q of (3.22)/(3.24), the
   dispersion relation (3.25), G(n) of (3.26) with its minimiser, and the
   sound-speed correction of (3.27).
 
 All in units Δp = ρ₀ = c₀ = 1 unless a function takes them.  R is the pair
-value R_ab = R_a + R_b (eq. 2.7): under (2.8) with P̄ < 0, R = 2ε|P̄|/ρ̄².
+value R_ab = R_a + R_b (2.7): under (2.8) with P̄ < 0, R = 2ε|P̄|/ρ̄².
 """
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ PRESSURE_COEFF_2D = sp.nsimplify(
 
 
 def pressure_coefficient_2d() -> sp.Expr:
-    """Exact coefficient of P̄/ρ̄ in eq. (3.16) (the paper prints 5.71).
+    """Exact coefficient of P̄/ρ̄ in (3.16) (the paper prints 5.71).
 
     Examples
     --------
@@ -47,7 +47,7 @@ def _R_factor_2d(n):
 
 
 def short_wavelength_2d_symbolic(n=_n, Pbar=None, rhobar=None, R=None, dp=None):
-    """Eq. (3.16) as a sympy expression (symbols P̄, ρ̄, R, Δp by default), exact 5.71.
+    """(3.16) as a sympy expression (symbols P̄, ρ̄, R, Δp by default), exact 5.71.
 
     Examples
     --------
@@ -64,7 +64,7 @@ def short_wavelength_2d_symbolic(n=_n, Pbar=None, rhobar=None, R=None, dp=None):
 
 
 def short_wavelength_2d(n, *, Pbar, rhobar, R, dp=1.0, rounded=False):
-    """Numeric ω² of eq. (3.16); ``rounded=True`` uses the printed 5.71.
+    """Numeric ω² of (3.16); ``rounded=True`` uses the printed 5.71.
 
     Examples
     --------
@@ -96,7 +96,7 @@ def eps_short_2d(n, *, approximate=False, rounded=False):
 
 
 def R_1d(n, *, Pbar, rhobar):
-    """R for marginal stability of the 1D chain at k = π, h = Δp, eq. (3.18).
+    """R for marginal stability of the 1D chain at k = π, h = Δp, (3.18).
 
     Examples
     --------
@@ -108,7 +108,7 @@ def R_1d(n, *, Pbar, rhobar):
 
 
 def eps_1d(n):
-    """ε = 2/(3n + 2), eq. (3.19) (1D, h = Δp, k = π).
+    """ε = 2/(3n + 2), (3.19) (1D, h = Δp, k = π).
 
     Examples
     --------
@@ -119,7 +119,7 @@ def eps_1d(n):
 
 
 def G(n, h_over_dp):
-    """G(n) = exp(nΔp²/h²) / ((1 + 3n)(n + 1)²), eq. (3.26).
+    """G(n) = exp(nΔp²/h²) / ((1 + 3n)(n + 1)²), (3.26).
 
     Examples
     --------

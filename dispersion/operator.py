@@ -387,7 +387,7 @@ def projected_omega2(sums, coef, khat, model, layout=None) -> np.ndarray:
     """ω² of a one-branch model: (ndir, nk, nh, nn, ne, nr, ng) in the :data:`GRID` layout
     (``khat`` (ndir, d)), (M, ne) in the :data:`POINTS` layout (``khat`` (M, d)).
 
-    ``paper``: eq. (3.12) as printed — the trace (Laplacian) sums S1, S2 of (3.13)–(3.14)
+    ``paper``: (3.12) as printed — the trace (Laplacian) sums S1, S2 of (3.13)–(3.14)
     and the longitudinal S3 of (3.15); ``longitudinal``: k̂·D·k̂ with R frozen.
 
     Examples

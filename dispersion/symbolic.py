@@ -112,7 +112,7 @@ def dynamical_matrix_symbolic(k, *, kernel="cubic_spline", lattice="square", h_o
 
 def omega2_symbolic(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1, n=None,
                     direction=0, model="paper", simplify=True) -> sp.Expr:
-    """ω² for ``model`` = ``paper`` (eq. 3.12 as printed) or ``longitudinal`` (k̂·D·k̂),
+    """ω² for ``model`` = ``paper`` ((3.12) as printed) or ``longitudinal`` (k̂·D·k̂),
     R frozen, as an exact sympy expression.
 
     Parameters

@@ -2,7 +2,7 @@
 
 The curves are computed and saved by ``python -m studies.dispersion_figures --out DIR``
 (``fig1.nc`` … ``fig6.nc``); the functions here only read them.  Each figure has two
-panels on the same axes: the ``paper`` model (eqs. 3.12–3.15 as printed) and the
+panels on the same axes: the ``paper`` model ((3.12)–(3.15) as printed) and the
 ``full`` D(k) (R linearised; longitudinal-like branch solid, transverse-like dashed; the
 branches are told apart by polarisation, the largest |X·k̂|², not by the order of ω²).
 Unstable points (ω² < 0, or complex ω² for the full model) are drawn as markers on

@@ -163,7 +163,7 @@ def draw_optimal_n(data, *, h_over_dp=1.3):
                 color=line.get_color(), ms=5)
     ax.set_yscale("log")
     ax.set_xlabel("exponent n  (dimensionless)")
-    ax.set_ylabel("G(n), eq. (3.26)  (dimensionless)")
+    ax.set_ylabel("G(n), (3.26)  (dimensionless)")
     ax.set_title("(a) the paper's estimate (▼: G's minimum over real n)", fontsize=9)
     ax.legend(fontsize=7, ncol=2)
     sub = ds.sel(h_over_dp=h_over_dp, method="nearest")

@@ -28,7 +28,7 @@ def _split(model, ctx):
 
 
 def leapfrog(model, state, dt, ctx0):
-    """Predictor–corrector leapfrog, eqs. (A4)–(A8).
+    """Predictor–corrector leapfrog, (A4)–(A8).
 
     v̂ = v⁰ + Δt F⁰, r̂ = r⁰ + Δt ṙ⁰ + ½Δt² F⁰, ρ̂ = ρ⁰ + Δt D⁰; new F, D at the
     predicted state; v = v̂ + ½Δt (F − F⁰), ρ = ρ̂ + ½Δt (D − D⁰); r is not

@@ -190,7 +190,7 @@ def main(argv=None):
     p.add_argument("--rho", nargs="+", default=[str(v) for v in DEFAULTS["rho_ratio"]],
                    help="ρ̄/ρ₀ values or start:stop:num")
     p.add_argument("--model", nargs="+", default=None,
-                   help="full (every eigenvalue of D(k)), paper (eq. 3.12 as printed), "
+                   help="full (every eigenvalue of D(k)), paper ((3.12) as printed), "
                         "longitudinal (k̂·D·k̂, R frozen); the table uses full and paper "
                         "(default all three; full only with --h-mode variable/grad_h)")
     p.add_argument("--h-mode", default=DEFAULTS["h_mode"],

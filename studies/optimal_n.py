@@ -114,11 +114,11 @@ def compute(*, kernel=("cubic_spline", "quintic", "wendland_c2", "gaussian"),
             "cs2_error_ap_at_crit": cost.assign_attrs(
                 long_name="|artificial-pressure part of ω²/(k²c_s²)| at ε = ε_c"),
             "G": (("h_over_dp", "n"), limits.G(nn[None, :], h[:, None]),
-                  {"long_name": "G(n) of eq. (3.26)"}),
+                  {"long_name": "G(n) of (3.26)"}),
         })
     out = out.merge(_band(cost, nn))
     out["G_argmin_n"] = ("h_over_dp", np.array([limits.G_minimiser(v)[0] for v in h]),
-                         {"long_name": "n minimising G(n), eq. (3.26)", "units": "1"})
+                         {"long_name": "n minimising G(n), (3.26)", "units": "1"})
     out["G"].attrs["units"] = "1"
     out["cs2_error_ap_at_crit"].attrs["units"] = "1"
     out.attrs = param_attrs({"rho_ratio": rho_ratio, "model": model, "lattice": "square",

@@ -241,7 +241,7 @@ def pressure_coefficient(src, W, i, j):
 
 
 def viscosity_Pi(src, v, x, box, F, i, j):
-    """(Π, μ) per pair of a ViscositySource (Monaghan 1992 eq. 4.1)."""
+    """(Π, μ) per pair of a ViscositySource (Monaghan (1992) (4.1))."""
     c, rho, h = src.vdata.T
     dx = _dx(x, box, i, j)
     vt = np.ascontiguousarray(v.T)

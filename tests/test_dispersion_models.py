@@ -1,4 +1,4 @@
-"""Where the ``paper`` model (eqs. 3.12–3.15 as printed) and the ``full`` D(k) differ.
+"""Where the ``paper`` model ((3.12)–(3.15) as printed) and the ``full`` D(k) differ.
 
 The paper's S1, S2 are Laplacian (trace) sums, Σ(1 − cos k·r) ∇²W; the linearised
 equations give the longitudinal projection k̂·H·k̂ instead (DESIGN.md).  Along a lattice

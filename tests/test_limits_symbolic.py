@@ -128,7 +128,7 @@ def test_long_wavelength_gaussian_limit_is_approached_as_h_grows():
         errs.append(abs(ap / (R * rho * limits.Q_gaussian(0, h_over_dp=h, n=n)) - 1))
     assert errs[0] > errs[1] > errs[2]
     assert errs[2] < 1e-3
-    # and the ε = 0 part is c_s² (eq. 3.25 with R = 0) to the lattice-sum error
+    # and the ε = 0 part is c_s² ((3.25) with R = 0) to the lattice-sum error
     w0 = disp.omega2(k, kernel=g, h_over_dp=3.0, n=n, eps=0.0, rho_ratio=rho, model="paper")
     assert w0.item() / k**2 == pytest.approx(rho**6, rel=1e-5)
 

@@ -68,17 +68,17 @@ SMOKE = (dict(half_length=1.0, t_end=0.1),
 
 
 def exact_zeta(t, zeta0=1.0):
-    """ζ(t) = ζ₀/(1 + ζ₀t), eq. (4.2)."""
+    """ζ(t) = ζ₀/(1 + ζ₀t), (4.2)."""
     return zeta0 / (1.0 + zeta0 * np.asarray(t, float))
 
 
 def exact_rho(t, rho0=10.0, zeta0=1.0):
-    """ρ(t) = ρ₀/(1 + ζ₀t), eq. (4.3)."""
+    """ρ(t) = ρ₀/(1 + ζ₀t), (4.3)."""
     return rho0 / (1.0 + zeta0 * np.asarray(t, float))
 
 
 def exact_pressure(t, rho0=10.0, zeta0=1.0, c0=1.0):
-    """P(t) = −c₀²ρ₀ζ₀t/(1 + ζ₀t), eq. (4.4)."""
+    """P(t) = −c₀²ρ₀ζ₀t/(1 + ζ₀t), (4.4)."""
     t = np.asarray(t, float)
     return -c0**2 * rho0 * zeta0 * t / (1.0 + zeta0 * t)
 

@@ -83,7 +83,7 @@ class XSPH(Term):
     """Move particles with the XSPH velocity (4.14), dx_a/dt = v_a + ε_X Σ_b m_b/ρ̄_ab
     (v_b − v_a) W_ab, summed in the model's pair pass (no loop of its own)."""
 
-    eps_x: float = 0.5          # XSPH coefficient (0.5 in eq. 4.14)
+    eps_x: float = 0.5          # XSPH coefficient (0.5 in (4.14))
     stage = "pair"
     name = "xsph"
     rates = ("x",)

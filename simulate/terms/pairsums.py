@@ -346,7 +346,7 @@ def scatter_tensor(i, j, w_i, w_j, n):
 
 
 def summation_density(m, W, W0, i, j):
-    """ρ_a = m_a W(0, h_a) + Σ_b m_b W_ab (summation density, Monaghan 1992 eq. 2.6)."""
+    """ρ_a = m_a W(0, h_a) + Σ_b m_b W_ab (summation density, Monaghan (1992) (2.6))."""
     W0 = np.ascontiguousarray(np.broadcast_to(np.asarray(W0, dtype=float), m.shape))
     return kernels(1).summation(m, W, W0, i, j, chunks(i.size))
 
