@@ -1,4 +1,4 @@
-"""Study: the 1D expansion's instability explained by the dispersion engine (issue 10 item 4; ≈ 3 min on 2 cores).
+"""Study: the 1D expansion's instability explained by the dispersion engine (issue 10 item 4; ≈ 80 s on 2 cores).
 
 ``python -m studies.expansion_growth [--quick] [--out DIR] [--scheduler ...]`` runs the
 ``expansion_1d`` scene without viscosity (α = 0) in every h mode and compares it with
