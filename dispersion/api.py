@@ -5,6 +5,7 @@ speeds in c₀, so ω² is in (c₀/Δp)².  ``rho_ratio`` is ρ̄/ρ₀.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,6 +13,7 @@ import xarray as xr
 
 from . import operator as op
 from .checks import check_flag as _flag
+from .checks import check_memory, reject_bool
 from .checks import check_param as _param
 from .eos import get_eos
 from .kernels import get_kernel
@@ -20,7 +22,7 @@ from .lattices import direction_vector, get_lattice
 from .models import build_model, check_dp_f, physics
 
 __all__ = ["omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass",
-           "polarised_omega2", "MODELS", "Setup", "prepare"]
+           "polarised_omega2", "MODELS", "Setup", "XsphSignWarning", "prepare"]
 
 #: Dispersion models: ``paper`` (eqs. 3.12–3.15 as printed), ``longitudinal``
 #: (k̂·D·k̂, R frozen) and ``full`` (every eigenvalue of D).
@@ -97,7 +99,11 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
     eo = get_eos(eos)
     if lat.dim not in ker.dims:
         raise ValueError(f"kernel {ker.name!r} has no {lat.dim}D form for lattice {lat.name!r}")
-    karr = np.asarray(k, dtype=float) if not isinstance(k, (str, bytes)) else None
+    reject_bool("k", k)
+    try:
+        karr = np.asarray(k, dtype=float) if not isinstance(k, (str, bytes)) else None
+    except (TypeError, ValueError):
+        karr = None
     if karr is None or karr.ndim > 1 or karr.size == 0:
         raise ValueError(f"k must be a number or a non-empty 1-D array (units 1/Δp), got {k!r}")
     if not np.all(np.isfinite(karr)):
@@ -124,9 +130,12 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
         if marr.ndim != 0 or not np.isfinite(marr) or marr <= 0:
             raise ValueError(f"mass must be a positive number (units ρ₀Δp^d) or None, got {mass!r}")
     if direction is None:
-        raise ValueError("direction must be an angle (2D), a vector (3D) or 0 (1D), got None")
+        raise ValueError("direction must be an angle in radians (2D), a vector (3D) or 0 (1D), "
+                         "got None (the whole Brillouin zone, direction=None, is "
+                         "dispersion.critical_eps's)")
     khat, scalar["direction"] = direction_vector(direction, lat.dim)
     model = build_model(phys)
+    _check_size(ker, lat, karr, khat, params)
     m = model.mass(ker, lat, params, mass)           # checks a summation mass (cheap)
     # --- work starts here -------------------------------------------------------------
     kv = (khat[:, None, :] * np.atleast_1d(karr)[None, :, None]).reshape(-1, lat.dim)
@@ -139,6 +148,44 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
     return Setup(ker, lat, eo, np.atleast_1d(karr), khat,
                  np.asarray(direction, dtype=float), params, scalar, sums, m,
                  phys.positive_term, phys.xsph, model, tables, offsets)
+
+
+def _check_size(ker, lat, karr, khat, params):
+    """The working memory of the lattice sums, estimated before any allocation: about
+    M offsets within the support (ball / cell volume), each with a cos/sin factor per
+    wavevector and ~(4 + 4d²) table entries per (h, n) pair, 8 bytes each."""
+    radius = ker.radius * float(params["h_over_dp"].max())
+    m = lat.offset_count(radius)
+    nkv = khat.shape[0] * max(karr.size, 1)
+    npar = params["h_over_dp"].size * params["n"].size
+    d = lat.dim
+    check_memory(8.0 * m * (3 * nkv + (4 + 4 * d * d) * npar),
+                 f"the lattice sums ({m:.3g} neighbours within the support {ker.radius:g}h "
+                 f"at h_over_dp={float(params['h_over_dp'].max()):g}, {nkv} wavevectors, "
+                 f"{npar} (h, n) pairs)",
+                 "lower h_over_dp (or the kernel support), or split k")
+
+
+def _check_xsph(st: Setup):
+    """Warn where the XSPH factor χ = 1 − ε_X Σ(m/ρ̄)(1 − cos k·r)W (4.14) is negative: the
+    XSPH velocity then reverses the displacement it smooths, so ω² changes sign (a stable
+    mode becomes a growing one); ε_X < 1/(2 Σ_{b≠a}(m/ρ̄)W_b) keeps χ > 0 at every k."""
+    if st.xsph == 0.0:
+        return
+    chi = np.asarray(_xsph_factor(st), dtype=float)
+    if np.any(chi < 0):
+        total = float(np.max(np.sum(st.tables["W"], axis=-1)))     # Σ_{b≠a} W_b (max over h, n)
+        v = float(np.max(np.ravel(st.mass) / st.params["rho_ratio"].min()))
+        warnings.warn(f"xsph={st.xsph!r}: the XSPH factor chi = 1 - eps_X sum (m/rho)(1 - cos "
+                      f"k.r) W reaches {float(chi.min()):.4g} < 0, so omega2 changes sign there "
+                      "(the XSPH velocity overshoots the displacement it smooths and the "
+                      f"scheme is unstable); xsph < "
+                      f"{1.0 / (2.0 * v * total):.3g} keeps chi > 0 at every k (4.14)",
+                      XsphSignWarning, stacklevel=3)
+
+
+class XsphSignWarning(UserWarning):
+    """The XSPH factor χ (4.14) is negative at some k: ω² has changed sign there."""
 
 
 def coefficients(st: Setup, local_R: bool):
@@ -238,7 +285,11 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
         ε ≥ 0 (eqs. 2.3–2.8; (4.13) for a solid), ρ̄/ρ₀, Tait exponent γ.  An array gives
         a dim of that name.
     direction : float, 1-D array, 3-vector or (N, 3) array
-        Propagation angle in radians from the x axis (2D; 0 or π in 1D) or vector (3D).
+        Propagation angle in **radians** from the x axis (2D: one angle or a 1-D array of
+        distinct angles, never a vector — ``[1, 0, 0]`` is refused; 1D: 0 or π) or vector
+        (3D) (:func:`dispersion.lattices.direction_vector`).  The command lines take
+        degrees instead (``--direction 30``) and ``zone`` for the whole Brillouin zone,
+        which in the API is :func:`dispersion.critical_eps`'s ``direction=None``.
     model : {"paper", "longitudinal", "full"}
         ``paper``: eq. (3.12) as printed, i.e. the trace (Laplacian) sums S1, S2 and the
         longitudinal S3, R frozen.  ``longitudinal``: k̂·D·k̂ with R frozen.  ``full``:
@@ -255,7 +306,10 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
         XSPH coefficient ε_X of (4.14).  χ = 1 − ε_X Σ(m/ρ̄)(1 − cos)W multiplies the terms
         driven by the positions (with summation density every term, so ω²: the fixed-h
         fluid's default), not those driven by the density of continuity (3.2) or by the
-        stress (docs/elastic_dispersion.md, sec. 2).
+        stress (docs/elastic_dispersion.md, sec. 2).  Where χ < 0 ω² changes sign (the scheme is unstable
+        there) and a :class:`XsphSignWarning` says so: for the cubic spline at h = 1.3Δp
+        on the square lattice from ε_X ≈ 0.9996 (at the zone corner); ε_X <
+        1/(2Σ_{b≠a}(m/ρ̄)W_b) (0.684 there) keeps χ > 0 at every k.
     mass : float, optional
         Particle mass in ρ₀Δp^d; default ρ̄V (the summation mass ρ̄/ΣW(h̄) for the h modes
         with summation density).  Use :func:`summation_mass` to match a solver with
@@ -321,6 +375,7 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
 
 
 def _omega2(st: Setup, model: str, local_R: bool):
+    _check_xsph(st)
     attrs = _attrs(st, model, local_R)
     if model == "full":
         if st.phys.uniform_xsph:               # χ multiplies D: ω² = χ × eig(D without it)
@@ -349,6 +404,7 @@ def dynamical_matrix(k, *, local_R=True, **kwargs) -> xr.DataArray:
     """
     _flag("local_R", local_R)
     st = prepare(k, **kwargs)
+    _check_xsph(st)
     D = _matrix(st, local_R)
     attrs = _attrs(st, "full", local_R)
     return _finish(st, D, _DIMS7 + ("i", "j"), attrs, "D")
@@ -368,6 +424,7 @@ def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
     """
     _flag("local_R", local_R)
     st = prepare(k, **kwargs)
+    _check_xsph(st)
     D = _matrix(st, local_R)
     w, v = op.eig(D, symmetric=st.model.symmetric(local_R))
     v = np.swapaxes(v, -1, -2)                     # (..., branch, dim)
@@ -396,6 +453,7 @@ def polarised_omega2(k, *, local_R=True, **kwargs) -> xr.DataArray:
     from .eps_window import polarisation_labels
     _flag("local_R", local_R)
     st = prepare(k, **kwargs)
+    _check_xsph(st)
     D = _matrix(st, local_R)
     w, v = op.eig(D, symmetric=st.model.symmetric(local_R))
     w, v = np.asarray(w, complex), np.asarray(v, complex)         # columns: eigenvectors

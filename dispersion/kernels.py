@@ -176,21 +176,52 @@ def make_kernel(expr, support, *, name: str = "custom", dims=(1, 2, 3), referenc
     True
     """
     shapes = dict(expr) if isinstance(expr, dict) else {int(d): expr for d in dims}
+    if isinstance(support, (bool, np.bool_, str, bytes)) or not isinstance(
+            support, (int, float, np.integer, np.floating, sp.Expr)):
+        raise ValueError(f"kernel support must be a positive finite number, got {support!r}")
     support = sp.nsimplify(support)
     if not (support.is_positive and support.is_finite):
         raise ValueError(f"kernel support must be a positive finite number, got {support!r}")
     clean = {}
     for d, e in shapes.items():
-        e = sp.sympify(e)
-        if int(d) not in _SURFACE:
+        if isinstance(d, bool) or int(d) not in _SURFACE:
             raise ValueError(f"kernel dimension must be 1, 2 or 3, got {d!r}")
-        free = e.free_symbols
-        if len(free) > 1:
-            raise ValueError(f"kernel expression must depend on q alone, got symbols {free}")
-        if free and free != {q}:
-            e = e.subs(free.pop(), q)
-        clean[int(d)] = e
+        clean[int(d)] = _check_shape(e, support, int(d))
     return Kernel(name=name, support=support, shapes=clean, reference=reference)
+
+
+def _check_shape(e, support, dim):
+    """w(q) as a sympy expression in :data:`q`, checked: a sympy expression (not a string or
+    an array), in one symbol, finite and positive at q = 0, finite on the support, with
+    W' not identically zero (a top-hat exerts no pressure force and has ω² ≡ 0)."""
+    if not isinstance(e, sp.Expr) or isinstance(e, sp.MatrixBase):
+        raise ValueError(f"kernel expression ({dim}D) must be a sympy expression in "
+                         f"dispersion.q, got {e!r} ({type(e).__name__})")
+    free = e.free_symbols
+    if len(free) > 1:
+        raise ValueError(f"kernel expression must depend on q alone, got symbols {free}")
+    if free and free != {q}:
+        e = e.subs(free.pop(), q)
+    if not e.free_symbols:
+        what = "zero" if e == 0 else f"the constant {e}"
+        raise ValueError(f"kernel expression ({dim}D) is {what}: a top-hat has W' = 0, so "
+                         "no pressure force and omega2 = 0 at every k"
+                         + (", and w = 0 cannot be normalised" if e == 0 else ""))
+    f = sp.lambdify(q, e, "numpy")
+    qs = np.linspace(0.0, float(support), 65)[:-1]
+    with np.errstate(all="ignore"):
+        vals = np.broadcast_to(np.asarray(f(qs), dtype=complex), qs.shape)
+    bad = ~np.isfinite(vals) | (np.abs(vals.imag) > 0)
+    if np.any(bad):
+        raise ValueError(f"kernel expression {e} ({dim}D) is not real and finite on "
+                         f"0 <= q < {support}: {vals[bad][0]} at q = {qs[bad][0]:.4g}")
+    if not vals[0].real > 0:
+        raise ValueError(f"kernel expression {e} ({dim}D) must be positive at q = 0, got "
+                         f"{vals[0].real:.6g}")
+    if sp.simplify(sp.diff(e, q)) == 0:
+        raise ValueError(f"kernel expression {e} ({dim}D) has W' = 0 (a top-hat): no "
+                         "pressure force, omega2 = 0 at every k")
+    return e
 
 
 def _cubic():

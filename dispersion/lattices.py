@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from .checks import check_memory, has_bool
+
 __all__ = ["Lattice", "get_lattice", "LATTICES", "direction_vector"]
 
 
@@ -76,9 +78,18 @@ class Lattice:
         """Reciprocal primitive vectors b_i (rows) with a_i · b_j = 2π δ_ij."""
         return 2 * np.pi * np.linalg.inv(self.vectors).T
 
+    def offset_count(self, radius: float) -> float:
+        """About how many lattice points lie within ``radius`` (ball volume / cell volume),
+        without building them."""
+        ball = {1: 2.0, 2: np.pi, 3: 4.0 * np.pi / 3.0}[self.dim] * float(radius) ** self.dim
+        return ball / self.volume
+
     def _integer_points(self, radius):
         inv = np.linalg.inv(self.vectors)
         nmax = int(np.ceil(radius * np.max(np.linalg.norm(inv, axis=0)))) + 1
+        check_memory(3.0 * 8 * self.dim * float(2 * nmax + 1) ** self.dim,
+                     f"the {self.name} lattice points within r = {radius:.6g} dp",
+                     "the radius is the kernel support x h/dp; lower h_over_dp or the support")
         rng = np.arange(-nmax, nmax + 1)
         grids = np.meshgrid(*([rng] * self.dim), indexing="ij")
         return np.stack([g.ravel() for g in grids], axis=-1)
@@ -333,19 +344,52 @@ def get_lattice(lattice) -> Lattice:
 
 
 def direction_vector(direction, dim: int) -> np.ndarray:
-    """Unit propagation vector(s) from an angle (2D, radians) or a vector (3D).
+    """Unit propagation vector(s) from an angle (1D, 2D: radians) or a vector (3D).
 
-    Returns an array of shape (ndir, dim) and whether the input was a single direction.
-    In 1D the direction is 0 (along +x) or π (along −x).
+    The API convention (the command lines take degrees instead, and "zone"/"wedge" for the
+    whole Brillouin zone where the search offers it):
+
+    * 1D: 0 (along +x) or π (along −x);
+    * 2D: one angle in **radians** from the x axis, or a 1-D array of distinct angles (a
+      dim ``direction``).  A 2D direction is never a vector: ``[1, 0]`` or ``[1, 0, 0]``
+      (integers in {−1, 0, 1}, the look of a Cartesian vector) are refused, as are
+      repeated angles — use ``np.arctan2(y, x)``, or floats (``[0.0, 1.0]``) if you do
+      mean angles;
+    * 3D: a 3-vector or an (N, 3) array of non-zero vectors (normalised here).
+
+    ``None`` (the whole zone) is :func:`dispersion.critical_eps`'s only.  Returns an array
+    of shape (ndir, dim) and whether the input was a single direction.
 
     Examples
     --------
     >>> direction_vector(np.pi / 2, 2)[0].round(12).tolist()
     [[0.0, 1.0]]
+    >>> direction_vector([1, 0, 0], 2)
+    Traceback (most recent call last):
+    ...
+    ValueError: direction=[1, 0, 0] on a 2D lattice looks like a Cartesian vector; a 2D direction is an angle in radians (or a 1-D array of distinct angles): use np.arctan2(y, x), or floats such as [0.0, 1.0] if these are angles
     """
-    d = np.asarray(direction, dtype=float)
+    if isinstance(direction, (str, bytes)) or has_bool(direction):
+        raise ValueError(f"direction must be an angle in radians (1D, 2D) or a vector (3D), "
+                         f"got {direction!r}")
+    try:
+        d = np.asarray(direction, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"direction must be an angle in radians (1D, 2D) or a vector (3D), "
+                         f"got {direction!r}") from None
     if not np.all(np.isfinite(d)):
         raise ValueError(f"direction must be finite, got {direction!r}")
+    if dim == 2 and d.ndim == 1 and d.size > 1:
+        raw = np.asarray(direction)
+        if raw.dtype.kind in "iu" and d.size in (2, 3) and np.all(np.isin(raw, (-1, 0, 1))):
+            raise ValueError(
+                f"direction={direction!r} on a 2D lattice looks like a Cartesian vector; a 2D "
+                "direction is an angle in radians (or a 1-D array of distinct angles): use "
+                "np.arctan2(y, x), or floats such as [0.0, 1.0] if these are angles")
+        if np.unique(d).size != d.size:
+            raise ValueError(f"direction={direction!r}: repeated angles (a 2D direction is "
+                             "an angle in radians or a 1-D array of distinct angles, not a "
+                             "vector)")
     if dim == 1:
         if d.ndim > 1 or (d.ndim == 1 and d.size == 0):
             raise ValueError(f"a 1D direction is an angle 0 or pi, got {direction!r}")
