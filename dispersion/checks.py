@@ -65,10 +65,10 @@ def reject_bool(name, value):
     >>> reject_bool("h_over_dp", True)
     Traceback (most recent call last):
     ...
-    ValueError: h_over_dp must be a number (or numbers), not a bool: got True
+    ValueError: h_over_dp must be a number, not a bool: got True
     """
     if has_bool(value):
-        raise ValueError(f"{name} must be a number (or numbers), not a bool: got {value!r}")
+        raise ValueError(f"{name} must be a number, not a bool: got {value!r}")
 
 
 def check_param(name, value, *, low=None, strict=True):

@@ -16,10 +16,10 @@ from .api import params_attrs, run, write_netcdf
 from .constraints import FixedParticles, RigidBodies
 from .model import Model
 from .scenes import SCENES, get_scene, make_params
-from .solver import SimulationError, integrate
+from .solver import RunInterrupted, SimulationError, integrate
 from .state import State
 from .terms import TERMS, get_term
 
 __all__ = ["run", "write_netcdf", "params_attrs", "Model", "State", "integrate",
-           "SimulationError", "SCENES", "get_scene", "make_params", "TERMS", "get_term",
+           "RunInterrupted", "SimulationError", "SCENES", "get_scene", "make_params", "TERMS", "get_term",
            "FixedParticles", "RigidBodies"]

@@ -12,7 +12,7 @@ import sys
 
 from .api import run
 from .scenes import SCENES, get_scene
-from .solver import SimulationError
+from .solver import RunInterrupted, SimulationError
 
 
 def _bool(s):
@@ -33,7 +33,15 @@ def build_parser(scene):
             type(f.default), str)
         p.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=typ, default=f.default,
                        help=f"{f.metadata.get('help', '')} (default: {f.default!r})")
-    p.add_argument("--out", default=None, help="netCDF output file (written atomically)")
+    p.add_argument("--out", default=None,
+                   help="netCDF output file: written atomically, missing parent folders are "
+                        "created, and a path that cannot be written is an error before the "
+                        "run; a run stopped by a NaN, a CFL violation or Ctrl-C/SIGTERM "
+                        "saves its last good state there")
+    p.add_argument("--vtk", action="store_true",
+                   help="also write the snapshots for ParaView beside --out: NAME.pvd (the "
+                        "time series index) and NAME_vtk/NAME_NNNN.vtu (needs meshio: pip "
+                        "install 'tensile[vtk]')")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=None,
                    help="threads of the compiled pair loops (default: every core)")
@@ -53,8 +61,13 @@ def main(argv=None):
     ns = build_parser(scene).parse_args(argv[1:])
     args = vars(ns)
     out, quiet, nthreads = args.pop("out"), args.pop("quiet"), args.pop("threads")
+    vtk = args.pop("vtk")
     try:
-        ds = run(scene, out=out, progress=not quiet, threads=nthreads, **args)
+        ds = run(scene, out=out, progress=not quiet, threads=nthreads, vtk=vtk, **args)
+    except RunInterrupted as err:
+        print(f"{err}" + (f" (last good state saved to {out})" if out else ""),
+              file=sys.stderr)
+        return 143 if err.signal == "SIGTERM" else 130
     except SimulationError as err:
         print(f"stopped: {err}" + (f" (last good state saved to {out})" if out else ""),
               file=sys.stderr)
@@ -62,8 +75,12 @@ def main(argv=None):
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted before the time loop or while writing: nothing saved",
+              file=sys.stderr)
+        return 130
     print(f"{scene}: {ds.attrs.get('steps_done')} steps, status {ds.attrs.get('status')}"
-          + (f", saved {out}" if out else ""))
+          + (f", saved {out}" if out else "") + (" (+ .pvd/.vtu)" if vtk else ""))
     return 0
 
 

@@ -5,10 +5,13 @@ import dataclasses
 
 import xarray as xr
 
+from dispersion.checks import check_flag
 from dispersion.io import atomic_to_netcdf, check_writable, describe, param_attrs
 
 from .scenes import get_scene, make_params
 from .solver import SimulationError, integrate
+from .vtk import check_available as check_vtk
+from .vtk import write_vtk
 
 __all__ = ["params_attrs", "run", "write_netcdf"]
 
@@ -32,7 +35,7 @@ def write_netcdf(ds: xr.Dataset, path) -> None:
     atomic_to_netcdf(ds, path)
 
 
-def run(scene, *, out=None, progress=True, threads=None, **params) -> xr.Dataset:
+def run(scene, *, out=None, progress=True, threads=None, vtk=False, **params) -> xr.Dataset:
     """Run a scene with parameter overrides; return (and optionally save) its Dataset.
 
     Parameters
@@ -48,6 +51,10 @@ def run(scene, *, out=None, progress=True, threads=None, **params) -> xr.Dataset
         Progress bar on stderr (only when stderr is a terminal).
     threads : int, optional
         Threads of the compiled pair loops (default: every core).
+    vtk : bool
+        Also write the snapshots for ParaView beside ``out`` (``NAME.pvd`` and
+        ``NAME_vtk/*.vtu``, :mod:`simulate.vtk`; needs ``out`` and meshio, both checked
+        before any work).
     **params
         Fields of the scene's ``Params``; unknown names raise ValueError.
 
@@ -59,8 +66,15 @@ def run(scene, *, out=None, progress=True, threads=None, **params) -> xr.Dataset
     """
     mod = get_scene(scene)
     p = make_params(mod, **params)
+    if hasattr(mod, "validate"):
+        mod.validate(p)                                     # the scene's own checks, first
+    vtk = check_flag("vtk", vtk)
     if out is not None:
         check_writable(out, kind="file", name="out")       # before any work
+    if vtk:
+        if out is None:
+            raise ValueError("vtk=True needs out (the .pvd and .vtu files go beside it)")
+        check_vtk()
     built = mod.build(p)
     attrs = {"scene": scene, **params_attrs(p), **built.attrs}
     try:
@@ -72,6 +86,8 @@ def run(scene, *, out=None, progress=True, threads=None, **params) -> xr.Dataset
         err.dataset = ds = _describe(ds, scene, mod)
         if out is not None:
             write_netcdf(ds, out)
+            if vtk:
+                write_vtk(ds, out)
         raise
     if built.finish is not None:
         ds = built.finish(ds)
@@ -79,4 +95,6 @@ def run(scene, *, out=None, progress=True, threads=None, **params) -> xr.Dataset
     ds = _describe(ds, scene, mod)
     if out is not None:
         write_netcdf(ds, out)
+        if vtk:
+            write_vtk(ds, out)
     return ds

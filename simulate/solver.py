@@ -16,10 +16,16 @@ its work integral; ``E_budget`` = E_kin + Σ of minus the work integral where a 
 one, else its potential (exact when R is local, where the AP force has no potential).
 
 A NaN, an exploding or non-positive density or a CFL violation raises
-:class:`SimulationError`, whose ``dataset`` holds everything up to the last
-good state (saved as the final snapshot).
+:class:`SimulationError` (its message naming the quantity, the particle's index and
+position, and the time), whose ``dataset`` holds everything up to the last
+good state (saved as the final snapshot).  SIGINT (Ctrl-C) or SIGTERM during the run does
+the same with :class:`RunInterrupted` ("interrupted by SIGINT at step N, t = …").
 """
 from __future__ import annotations
+
+import contextlib
+import signal
+import threading
 
 import numpy as np
 import xarray as xr
@@ -32,7 +38,7 @@ from .parallel import threads as _threads
 from .progress import Progress
 from .state import is_body_field
 
-__all__ = ["SimulationError", "cfl_bound", "integrate", "netcdf_safe"]
+__all__ = ["RunInterrupted", "SimulationError", "cfl_bound", "integrate", "netcdf_safe"]
 
 
 class SimulationError(RuntimeError):
@@ -41,6 +47,43 @@ class SimulationError(RuntimeError):
     def __init__(self, message, dataset=None):
         super().__init__(message)
         self.dataset = dataset
+
+
+class RunInterrupted(SimulationError):
+    """The run was interrupted by a signal (SIGINT, SIGTERM); ``.dataset`` holds the output
+    up to the last good state and ``.signal`` the signal's name."""
+
+    def __init__(self, message, dataset=None, signal="SIGINT"):
+        super().__init__(message, dataset)
+        self.signal = signal
+
+
+@contextlib.contextmanager
+def _catch_signals():
+    """While the loop runs (main thread only), SIGINT and SIGTERM set a flag that the loop
+    reads once per step, so it stops with the last good state (an exception raised from the
+    handler could land inside a compiled call); the old handlers are put back at once, so a
+    second signal acts as usual (Ctrl-C twice: abort without saving).  A signal the process
+    ignores (a background job's SIGINT) stays ignored."""
+    stop = {"signal": None}
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    old = {}
+
+    def handler(signum, frame):
+        stop["signal"] = signal.Signals(signum).name
+        for s, h in old.items():
+            signal.signal(s, h)
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(s) is not signal.SIG_IGN:
+            old[s] = signal.signal(s, handler)
+    try:
+        yield stop
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 @jit
@@ -59,6 +102,29 @@ def _cfl(h, c, visc, acc):
         if a2 > 0:
             q = min(q, h[a] / np.sqrt(a2))
     return t1, np.sqrt(q)
+
+
+def _cfl_culprit(ctx, state):
+    """Index and position of the particle with the smallest CFL bound (numpy; only after a
+    violation)."""
+    h = np.asarray(ctx.h, dtype=float)
+    c = ctx.aux.get("c")
+    c = np.zeros_like(h) if c is None else np.asarray(c, dtype=float)
+    alpha, beta = ctx.aux.get("visc", (0.0, 0.0))
+    mu = ctx.aux.get("mu_max", 0.0)
+    den = c + 0.6 * (alpha * c + beta * mu)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = np.where(den > 0, h / den, np.inf)
+        acc = np.linalg.norm(np.asarray(ctx.rates["v"], dtype=float), axis=1)
+        t2 = np.where(acc > 0, 0.25 * np.sqrt(h / acc), np.inf)
+    a = int(np.argmin(np.minimum(t1, t2)))
+    return a, _where(state, a)
+
+
+def _where(state, a):
+    """``particle a (x = [...])``."""
+    x = np.asarray(state.x)[a]
+    return f"particle {a} (x = {np.array2string(np.atleast_1d(x), precision=6)})"
 
 
 def cfl_bound(ctx):
@@ -102,17 +168,19 @@ def _health(state, ctx, rho_limit, evolving=None):
         if a.dtype.kind == "f" and not np.isfinite(np.add.reduce(a, axis=None)) \
                 and not np.all(np.isfinite(a)):
             bad = np.argwhere(~np.isfinite(a))[0]
-            where = "body" if is_body_field(name) else "particle"
-            return f"non-finite {name!r} at {where} {int(bad[0])} (t = {state.t:.6g})"
+            i = int(bad[0])
+            where = f"body {i}" if is_body_field(name) or i >= len(state.x) else \
+                _where(state, i)
+            return f"non-finite {name!r} at {where} (t = {state.t:.6g})"
     rho = ctx.rho
     lo, hi = np.min(rho), np.max(rho)
     if lo <= 0:
         a = int(np.argmin(rho))
-        return f"non-positive density rho = {rho[a]:.6g} at particle {a} (t = {state.t:.6g})"
+        return f"non-positive density rho = {rho[a]:.6g} at {_where(state, a)} (t = {state.t:.6g})"
     if hi > rho_limit:
         a = int(np.argmax(rho))
-        return (f"exploding density rho = {rho[a]:.6g} > {rho_limit:.6g} at particle {a} "
-                f"(t = {state.t:.6g})")
+        return (f"exploding density rho = {rho[a]:.6g} > {rho_limit:.6g} at "
+                f"{_where(state, a)} (t = {state.t:.6g})")
     return None
 
 
@@ -151,16 +219,17 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     -------
     xarray.Dataset
     """
-    with _threads(threads) as n:
+    with _threads(threads) as n, _catch_signals() as stop:
         ds = _integrate(model, state, integrator=integrator, dt=dt, cfl=cfl,
                         cfl_limit=cfl_limit, steps=steps, t_end=t_end,
                         snapshot_times=snapshot_times, rho_limit_factor=rho_limit_factor,
-                        diagnostics=diagnostics, progress=progress, label=label, threads=n)
+                        diagnostics=diagnostics, progress=progress, label=label, threads=n,
+                        stop=stop)
     return ds
 
 
 def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, snapshot_times,
-               rho_limit_factor, diagnostics, progress, label, threads):
+               rho_limit_factor, diagnostics, progress, label, threads, stop=None):
     if integrator not in INTEGRATORS:
         raise ValueError(f"unknown integrator {integrator!r}; choose one of {sorted(INTEGRATORS)}")
     if steps is None and t_end is None:
@@ -174,6 +243,7 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
     if not np.isfinite(cfl) or cfl <= 0:
         raise ValueError(f"cfl must be positive, got {cfl!r}")
     step_fn = INTEGRATORS[integrator]
+    stop = {"signal": None} if stop is None else stop
     model.check_state(state)
     model.reset()
     state = model.constrain(state)
@@ -207,6 +277,7 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
     t0 = state.t
     k = 0
     message = None
+    interrupted = None
 
     def snapshot(s, c):
         snap = {"time": s.t}
@@ -245,15 +316,20 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
             bound = cfl_bound(ctx)
             if dt is not None and dt > cfl_limit * bound:
                 message = (f"CFL violation: dt={dt:.6g} > {cfl_limit} x bound {bound:.6g} "
-                           f"at t = {state.t:.6g} (step {k}, min pair distance "
-                           f"{ctx.aux['r_min']:.4g})")
+                           f"at {_cfl_culprit(ctx, state)[1]}, t = {state.t:.6g} (step "
+                           f"{k}, min pair distance {ctx.aux['r_min']:.4g})")
         if message is not None:
             break
         diag.append(row)
+        good_state, good_ctx = state, ctx                  # recorded and checked
         while next_snap < len(snaps_req) and snaps_req[next_snap] <= state.t + 1e-9 * max(
                 1.0, abs(state.t)):
             snapshot(state, ctx)
             next_snap += 1
+        if stop["signal"]:                                  # SIGINT / SIGTERM: stop here
+            interrupted = stop["signal"]
+            message = f"interrupted by {interrupted} at step {k}, t = {state.t:.6g}"
+            break
         if k >= n_stop or state.t >= t_stop - 1e-12 * max(1.0, abs(t_stop)):
             if not snaps or snaps[-1]["time"] != state.t:
                 snapshot(state, ctx)
@@ -263,7 +339,6 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
             h_step = min(h_step, snaps_req[next_snap] - state.t)
         h_step = min(h_step, t_stop - state.t)
         p_work = {w: ctx.diagnostic(rate_of[w]) for w in works}
-        good_state, good_ctx = state, ctx
         state, ctx_next = step_fn(model, state, h_step, ctx)
         if ctx_next is None:
             ctx = model.rates(state)
@@ -279,14 +354,15 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
     if message is not None:
         if diag:
             diag[-1].setdefault("dt", 0.0)
-            if k > 0 and (not snaps or snaps[-1]["time"] != good_state.t):
+            if (k > 0 or not snaps) and (not snaps or snaps[-1]["time"] != good_state.t):
                 snapshot(good_state, good_ctx)
     else:
         diag[-1].setdefault("dt", 0.0)
     ds = _dataset(snaps, diag, state.dim, constant, model)
     ds.attrs.update({"integrator": integrator, "dt_mode": "fixed" if dt is not None else "cfl",
                      "cfl": float(cfl), "steps_done": np.int32(k), "threads": np.int32(threads),
-                     "status": "ok" if message is None else "stopped: " + message,
+                     "status": "ok" if message is None else
+                     ("interrupted: " if interrupted else "stopped: ") + message,
                      "neighbour_searches": np.int32(model._cache["verlet"].searches)})
     for t in model.terms:
         ds.attrs.update({a: netcdf_safe(v) for a, v in t.attrs().items()})
@@ -299,6 +375,8 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
         ds.attrs["model.no_pairs"] = ",".join("-".join(p) for p in model.no_pairs)
     for c in model.constraints:
         ds.attrs.update({a: netcdf_safe(v) for a, v in c.attrs().items()})
+    if interrupted:
+        raise RunInterrupted(message, ds, interrupted)
     if message is not None:
         raise SimulationError(message, ds)
     return ds

@@ -23,9 +23,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dispersion.checks import check_flag, reject_bool
+
 __all__ = ["SCENES", "SHARED", "Built", "get_scene", "make_params", "param", "shared",
-           "check_shared", "check_positive", "check_choice", "check_nonneg",
-           "check_optional_positive", "check_positive_int"]
+           "check_shared", "check_types", "check_positive", "check_choice", "check_nonneg",
+           "check_optional_positive", "check_positive_int", "check_h_over_dp"]
 
 
 def _discover():
@@ -152,9 +154,29 @@ def _is_int(v):
     return not isinstance(v, bool) and isinstance(v, numbers.Integral)
 
 
+def check_types(p):
+    """Every field of ``p`` against the type of its default, with the checks the dispersion
+    engine uses (:mod:`dispersion.checks`): a bool field takes a bool only (a string such
+    as "no" or "False" is refused, not read as True), a number field never a bool or a
+    string (an optional number, default None, likewise when set).  ValueError naming the
+    field and value."""
+    for f in dataclasses.fields(p):
+        v = getattr(p, f.name)
+        if isinstance(f.default, (bool, np.bool_)):
+            check_flag(f.name, v)
+        elif isinstance(f.default, numbers.Real) or (
+                f.default is None and f.metadata.get("type") in (int, float)):
+            if v is None and f.default is None:
+                continue
+            reject_bool(f.name, v)
+            if not isinstance(v, numbers.Real):
+                raise ValueError(f"{f.name} must be a number, got {v!r}")
+
+
 def check_shared(p):
-    """Check every field of ``p`` named in :data:`SHARED` by its rule (ValueError naming
-    the field and value)."""
+    """Check the type of every field (:func:`check_types`) and every field of ``p`` named
+    in :data:`SHARED` by its rule (ValueError naming the field and value)."""
+    check_types(p)
     for f in dataclasses.fields(p):
         if f.name not in SHARED:
             continue
@@ -172,8 +194,7 @@ def check_shared(p):
             if not _is_int(v) or v < 0:
                 raise ValueError(f"{f.name} must be a non-negative integer, got {v!r}")
         elif rule == "bool":
-            if not isinstance(v, (bool, np.bool_)):
-                raise ValueError(f"{f.name} must be True or False, got {v!r}")
+            check_flag(f.name, v)
         elif rule == "kernel":
             import dispersion
             dispersion.get_kernel(v)
@@ -211,3 +232,15 @@ def check_choice(p, name, choices):
     v = getattr(p, name)
     if v not in choices:
         raise ValueError(f"{name} must be one of {choices}, got {v!r}")
+
+
+def check_h_over_dp(p):
+    """``h_over_dp`` large enough that W(Δp) > 0 for the scene's kernel (h/Δp above
+    1/support): otherwise f = W/W(Δp) of the artificial pressure (2.3) is 0/0 and the
+    initial CFL bound is zero."""
+    import dispersion
+    ker = dispersion.get_kernel(p.kernel)
+    if not p.h_over_dp * ker.radius > 1.0:
+        raise ValueError(f"h_over_dp={p.h_over_dp!r} is too small for kernel {ker.name!r}: "
+                         f"W(dp) = 0 unless h/dp > {1.0 / ker.radius:.6g} (support "
+                         f"{ker.radius:g}h), so f = W/W(dp) (2.3) is undefined")

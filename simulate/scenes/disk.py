@@ -25,7 +25,15 @@ from ..analysis import clumping_fraction
 from ..model import Model
 from ..state import State
 from ..terms import XSPH, ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
-from . import Built, check_positive, check_positive_int, check_shared, param, shared
+from . import (
+    Built,
+    check_h_over_dp,
+    check_positive,
+    check_positive_int,
+    check_shared,
+    param,
+    shared,
+)
 
 __all__ = ["Params", "SMOKE", "build", "validate"]
 
@@ -68,6 +76,7 @@ def validate(p: Params):
     check_shared(p)
     check_positive(p, "rho_ratio", "radius")
     check_positive_int(p, "grid")
+    check_h_over_dp(p)
     if p.grid < 4:
         raise ValueError(f"grid={p.grid!r} is too small (>= 4)")
 

@@ -29,7 +29,7 @@ import numpy as np
 from ..model import Model
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
-from . import Built, check_nonneg, check_positive, check_shared, param, shared
+from . import Built, check_h_over_dp, check_nonneg, check_positive, check_shared, param, shared
 
 __all__ = ["Params", "SMOKE", "build", "validate", "exact_zeta", "exact_rho", "exact_pressure"]
 
@@ -87,11 +87,7 @@ def validate(p: Params):
     check_shared(p)
     check_positive(p, "dp", "half_length", "snapshot_dt")
     check_nonneg(p, "zeta0")
-    for name in ("visc_always_on", "h_follows"):
-        if not isinstance(getattr(p, name), (bool, np.bool_)):
-            raise ValueError(f"{name} must be True or False, got {getattr(p, name)!r}")
-    if p.h_over_dp <= 1.0 / 2.0:
-        raise ValueError(f"h_over_dp={p.h_over_dp!r} leaves W(dp) = 0 for a 2h-support kernel")
+    check_h_over_dp(p)
     if 2 * p.half_length / p.dp < 4:
         raise ValueError(f"dp={p.dp!r} gives fewer than 4 particles on -L < x < L")
 

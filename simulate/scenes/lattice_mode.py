@@ -71,7 +71,16 @@ from ..model import Model, search_radius
 from ..neighbours import minimum_image
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity
-from . import Built, check_choice, check_nonneg, check_optional_positive, check_positive, param
+from . import (
+    Built,
+    check_choice,
+    check_h_over_dp,
+    check_nonneg,
+    check_optional_positive,
+    check_positive,
+    check_types,
+    param,
+)
 from ._lattice_plan import (  # noqa: F401  (the scene's run planning, re-exported)
     DT_SAFETY,
     NULL_OMEGA2_REL,
@@ -88,7 +97,7 @@ from ._lattice_plan import (  # noqa: F401  (the scene's run planning, re-export
 )
 
 __all__ = ["NullModeError", "Params", "RunCappedWarning", "SMOKE", "branch_index", "build",
-           "commensurate_kvectors", "is_null_mode", "lattice_extremes", "lattice_positions",
+           "check_mode", "commensurate_kvectors", "is_null_mode", "lattice_extremes", "lattice_positions",
            "min_cells", "parse_mode", "plan", "plan_run", "predictions", "wavevector"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
@@ -160,7 +169,45 @@ def min_cells(lattice, kernel, h_over_dp):
     return c + c % 2 if lattice == "hexagonal" else c
 
 
+def check_mode(p: Params):
+    """The mode's wavevector must lie in the first Brillouin zone of the lattice (its
+    boundary included): a k outside it displaces the particles exactly as k − G inside
+    (G a reciprocal-lattice vector), so the box cannot tell them apart, while the
+    predictions (of the one-branch models, which are not periodic in k) would be made for
+    the longer k.  ValueError naming mode, cells and the alias."""
+    lat = dispersion.get_lattice(p.lattice)
+    mode = parse_mode(p.mode, lat.dim)
+    box = np.asarray(lat.supercell(p.cells)[1], float)
+    k = wavevector(mode, box)
+    alias = _reduce_to_zone(lat, k)
+    if np.linalg.norm(alias) >= np.linalg.norm(k) * (1 - 1e-9):
+        return mode
+    idx = np.rint(alias * box / (2 * np.pi)).astype(int)
+    raise ValueError(
+        f"mode={p.mode!r} aliases on cells={p.cells!r}: k = {np.round(k, 4).tolist()} "
+        f"(|k| = {np.linalg.norm(k):.4g}/dp) lies outside the first Brillouin zone and moves "
+        f"the particles exactly as mode {','.join(map(str, idx))} (k = "
+        f"{np.round(alias, 4).tolist()}, |k| = {np.linalg.norm(alias):.4g}/dp); use that "
+        "mode, or a larger cells for a longer wave")
+
+
+def _reduce_to_zone(lat, k):
+    """k − G with G the reciprocal-lattice vector that makes it shortest (k itself on the
+    zone boundary)."""
+    rec = np.asarray(lat.reciprocal, float)
+    k = k - np.rint(np.linalg.solve(rec.T, k)) @ rec
+    G, G2 = lat._zone_planes
+    for _ in range(64):
+        excess = k @ G.T - 0.5 * G2
+        b = int(np.argmax(excess))
+        if excess[b] <= 1e-9 * max(1.0, float(G2[b])):
+            return k
+        k = k - G[b]
+    return k
+
+
 def validate(p: Params):
+    check_types(p)
     check_choice(p, "lattice", LATTICES)
     check_choice(p, "density", ("summation", "continuity"))
     check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
@@ -174,6 +221,8 @@ def validate(p: Params):
         v = getattr(p, name)
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
+    check_h_over_dp(p)
+    check_mode(p)
     kern = dispersion.get_kernel(p.kernel)
     support = kern.radius * p.h_over_dp
     r = search_radius(support, SKIN)
