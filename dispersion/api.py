@@ -249,7 +249,8 @@ def _attrs(st, model, local_R):
         "eos": st.eos.name, "positive_term": int(st.positive_term), "xsph": st.xsph,
         "mass": mass, "particle_volume": st.lattice.volume,
         "units": "omega2 in (c0/dp)^2, k in 1/dp, rho0 = c0 = dp = 1",
-        "reference": "Monaghan 2000, J. Comput. Phys. 159, eqs. 3.12-3.15 (paper); DESIGN.md (D(k))",
+        "reference": "Monaghan 2000, J. Comput. Phys. 159, eqs. 3.12-3.15 (paper); "
+                     "dispersion/operator.py, docs/dispersion_models.md (D(k))",
     }
     extra = st.model.attrs()
     if extra.get("h_mode") != "fixed":

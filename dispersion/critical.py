@@ -1,7 +1,7 @@
 """Exact critical artificial-pressure coefficient of a perfect SPH lattice: every stable ε.
 
 D(k; ε) = D₀(k) + εD₁(k) exactly (R̄ and κ are linear in ε, also with R from the local
-pressure; DESIGN.md), so at every wavevector the ε axis is classified exactly, with no
+pressure: :func:`dispersion.artificial_pressure.linearised_R`), so at every wavevector the ε axis is classified exactly, with no
 bisection in ε (:func:`dispersion.eps_window.classify`): the eigenvalues cross zero only
 at the roots of det(D₀ + εD₁), turn complex only at the roots of the discriminant, and
 (2D) exchange their polarisation labels only at the root of k̂ᵀDk̂ − k̂⊥ᵀDk̂⊥.
@@ -340,7 +340,10 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
         ``None`` searches the whole irreducible Brillouin zone (2D: an area, 3D: a volume)
         — every direction modulo inversion when the operator lacks the lattice's point
         symmetry (a prestressed solid, attr ``zone`` = "whole"); otherwise each given
-        direction separately (an array gives a dim).
+        direction separately (an array gives a dim).  2D angles are in **radians** and
+        never a vector (:func:`dispersion.lattices.direction_vector`); the command line
+        ``python -m studies.critical_eps --direction`` takes degrees, and ``zone`` (or
+        ``wedge``) for None.
     local_R : bool
         ``full`` only: R from the local pressure (D non-symmetric, complex ω² possible).
     eps : float or 1-D array
@@ -475,7 +478,7 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
         "search_stats": " | ".join(f"{k}: {v}" for k, v in stats.items()),
         "k_grid": "|k| = k_BZ(khat) * j / k_points, j = 1..k_points, plus |k|/k_BZ = 1e-3",
         "units": "k in 1/dp, growth rates in c0/dp, efold_time in h/c0, rho0 = c0 = dp = 1",
-        "reference": "Monaghan 2000, J. Comput. Phys. 159, sec. 3; DESIGN.md",
+        "reference": "Monaghan 2000, J. Comput. Phys. 159, sec. 3; docs/critical_eps.md",
     }
     for name, (arr, sc) in arrays.items():
         ds.attrs[name] = float(arr[0]) if sc else repr(arr.tolist())

@@ -4,7 +4,7 @@
 * ``linear`` — eq. (4.1): P = c₀²(ρ − ρ₀).
 
 From the expression come, vectorised: P, the sound speed c_s² = dP/dρ and
-B = d(P/ρ²)/dρ (eqs. 3.8–3.11 for Tait).  Both the dispersion engine and the
+B = d(P/ρ²)/dρ (eqs. 3.8–3.11 for Tait; the paper's B, not the Tait stiffness ρ₀c₀²/γ).  Both the dispersion engine and the
 solver use these functions.
 """
 from __future__ import annotations
@@ -61,7 +61,8 @@ class EOS:
         return self._call(1, rho_, rho0, c0, gamma)
 
     def B(self, rho_, *, rho0=1.0, c0=1.0, gamma=7.0):
-        """B = d(P/ρ²)/dρ, the coefficient of δρ in P/ρ² (eq. 3.8)."""
+        """B = d(P/ρ²)/dρ, the coefficient of δρ in P/ρ² (the paper's symbol, (3.8)–(3.9));
+        not the Tait stiffness ρ₀c₀²/γ of (2.2), which this module calls ρ₀c₀²/γ."""
         return self._call(2, rho_, rho0, c0, gamma)
 
     def symbolic(self, **values):

@@ -2,7 +2,7 @@
 
 For particle a at the origin of a perfect lattice with offsets r_b (|r_b| < support·h),
 displacement ξ_a = X e^{ik·r_a} and frozen R, the linearised SPH equations
-(Monaghan 2000 eqs. 3.1–3.3; DESIGN.md) give
+(Monaghan 2000 eqs. 3.1–3.3; :mod:`dispersion.operator`) give
 
     D(k) = m [2Ā G_W + R̄ G_R] + m² (B t + κ t_f) tᵀ,
 

@@ -2,7 +2,7 @@
 
 For particle a at the origin of a perfect lattice, displacement ξ_a = X e^{ik·r_a} and
 the lattice sums of :mod:`dispersion.lattice_sums`, the linearised (2.1), (3.2), (3.3)
-with artificial pressure (2.3)–(2.9) give ξ̈ = −D(k) ξ with (DESIGN.md)
+with artificial pressure (2.3)–(2.9) give ξ̈ = −D(k) ξ with (term by term below; docs/dispersion_models.md)
 
     D(k) = m [2Ā G_W + R̄ G_R] + m² (B t + κ t_f) tᵀ.
 

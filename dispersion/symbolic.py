@@ -3,7 +3,11 @@
 For a rational h/Δp and a chosen k the lattice has finitely many offsets inside the
 support, so ω² (or the whole matrix D) is a finite sum that sympy can write out
 exactly, with P̄, ρ̄, R, B, κ, n and Δp left as symbols.  This is how the closed
-forms of the paper (3.16, 3.18–3.19) are checked.  Not a hot path: the sum is a
+forms of the paper (3.16, 3.18–3.19) are checked.
+
+``B`` is the paper's symbol of (3.8)–(3.9): B = d(P/ρ²)/dρ at ρ̄, the coefficient of δρ in
+P/ρ² (:meth:`dispersion.eos.EOS.B`) — *not* the stiffness B = ρ₀c₀²/γ that the Tait
+equation (2.2) is often written with.  ``kappa`` is κ = ∂R/∂ρ of the local-R rule.  Not a hot path: the sum is a
 plain loop over the few offsets.
 """
 from __future__ import annotations
@@ -20,7 +24,7 @@ SYMBOLS = {
     "Pbar": sp.Symbol("Pbar", real=True),
     "rhobar": sp.Symbol("rhobar", positive=True),
     "R": sp.Symbol("R", real=True),
-    "B": sp.Symbol("B", real=True),
+    "B": sp.Symbol("B", real=True),          # d(P/rho^2)/drho at rhobar (3.8), not Tait's B
     "kappa": sp.Symbol("kappa", real=True),
     "dp": sp.Symbol("dp", positive=True),
     "n": sp.Symbol("n", nonnegative=True),

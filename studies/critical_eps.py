@@ -207,7 +207,9 @@ def main(argv=None):
     p.add_argument("--eps", type=float, default=DEFAULTS["eps"],
                    help="ε at which growth rates are also reported (default 0.2)")
     p.add_argument("--direction", default="zone",
-                   help="'zone' (the whole Brillouin zone) or an angle in degrees (2D)")
+                   help="'zone' or 'wedge' (the whole Brillouin zone; default) or one angle "
+                        "in degrees from the x axis (2D lattices); the Python API "
+                        "(dispersion.critical_eps) takes radians and direction=None instead")
     p.add_argument("--frozen-R", action="store_true", help="full model with R frozen")
     p.add_argument("--k-points", type=int, default=DEFAULTS["k_points"])
     p.add_argument("--n-directions", type=int, default=DEFAULTS["n_directions"])
@@ -230,7 +232,8 @@ def main(argv=None):
     try:
         direction = None if a.direction in ("zone", "wedge") else np.radians(float(a.direction))
     except ValueError:
-        p.error(f"--direction must be 'zone' or an angle in degrees, got {a.direction!r}")
+        p.error(f"--direction must be 'zone', 'wedge' or an angle in degrees, got "
+                f"{a.direction!r}")
     models = a.model or (DEFAULTS["model"] if a.h_mode == "fixed" else ["full"])
     hopts = {} if a.h_mode == "fixed" and not a.dp_fixed and a.density is None else dict(
         h_mode=a.h_mode, dp_follows_h=not a.dp_fixed, density=a.density)

@@ -1,7 +1,7 @@
 """Where the ``paper`` model (eqs. 3.12–3.15 as printed) and the ``full`` D(k) differ.
 
 The paper's S1, S2 are Laplacian (trace) sums, Σ(1 − cos k·r) ∇²W; the linearised
-equations give the longitudinal projection k̂·H·k̂ instead (DESIGN.md).  Along a lattice
+equations give the longitudinal projection k̂·H·k̂ instead (docs/dispersion_models.md).  Along a lattice
 axis D(k) is diagonal, so the paper's ω² is D_xx + D_yy: the longitudinal ω² plus the
 non-B part of the transverse one.  Everything here is checked against a hand-written
 sum over the few lattice offsets with the cubic spline typed in from the paper

@@ -137,3 +137,30 @@ def test_memory_limit_is_configurable(monkeypatch):
     monkeypatch.setenv("TENSILE_MAX_BYTES", "lots")
     with pytest.raises(ValueError, match="TENSILE_MAX_BYTES must be a number"):
         dispersion.omega2(1.0)
+
+
+def test_local_R_jump_across_zero_pressure_is_the_kink_of_the_rule():
+    """With R from the local pressure ω² jumps across P̄ = 0: κ = ∂R/∂ρ is −εB in tension
+    and +0.01B (positive term) under compression, so the jump is proportional to
+    Δκ = (ε + 0.01·positive_term)B and does not shrink as |P̄| → 0; with R frozen ω² is
+    continuous.  The README's numbers (k = π/2, ε = 0.2: 0.5603 vs 0.6293, 11 %)."""
+    def w(rho, eps, pt=True, local=True):
+        return float(dispersion.polarised_omega2(np.pi / 2, eps=eps, rho_ratio=rho,
+                                                 local_R=local, positive_term=pt)
+                     .sel(branch="longitudinal").real)
+    jumps = {}
+    for d in (1e-6, 1e-9):
+        for eps in (0.0, 0.2, 0.4):
+            for pt in (True, False):
+                jumps[d, eps, pt] = w(1 - d, eps, pt) - w(1 + d, eps, pt)
+    per = [jumps[1e-9, e, pt] / (e + 0.01 * pt) for e in (0.0, 0.2, 0.4) for pt in (True, False)
+           if e + 0.01 * pt > 0]
+    np.testing.assert_allclose(per, per[0], rtol=1e-5)        # ∝ Δκ = (ε + 0.01)B
+    assert per[0] < -0.3                                      # a real jump ...
+    np.testing.assert_allclose(jumps[1e-6, 0.2, True], jumps[1e-9, 0.2, True], rtol=1e-3)  # O(δ)
+    assert abs(jumps[1e-9, 0.0, False]) < 1e-6                 # ... and none without a kink
+    assert abs(w(1 - 1e-9, 0.2, local=False) - w(1 + 1e-9, 0.2, local=False)) < 1e-6
+    below, above = w(1 - 1e-8, 0.2), w(1 + 1e-8, 0.2)
+    assert (round(below, 4), round(above, 4), round(w(1 - 1e-8, 0.2, local=False), 4)) == (
+        0.5603, 0.6293, 0.6260)
+    assert round(1 - below / above, 2) == 0.11

@@ -61,8 +61,9 @@ def test_scheduler_column_matches_help(capsys):
 
 def test_no_citation_of_a_missing_design_file():
     assert not (ROOT / "DESIGN.md").exists()
-    files = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")),
-             *sorted((ROOT / "studies").rglob("*.py")), *sorted((ROOT / "figures").rglob("*.py"))]
+    files = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    for pkg in ("studies", "figures", "dispersion", "simulate", "benchmarks", "tests"):
+        files += [p for p in sorted((ROOT / pkg).rglob("*.py")) if p.name != Path(__file__).name]
     hits = [str(p.relative_to(ROOT)) for p in files if "DESIGN.md" in p.read_text("utf-8")]
     assert hits == []
 
