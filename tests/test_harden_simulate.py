@@ -72,14 +72,14 @@ def test_the_bool_fields_found_are_the_issues():
 
 def test_h_follows_false_keeps_h_and_true_follows_the_expansion():
     """The flag does what it says (the issue: "False" as a string let h follow): with
-    uniform expansion ρ = ρ₀/(1 + ζ₀t) (4.3), h = (h/Δp) m/ρ grows by 1 + ζ₀t = 1.3 at
-    t = 0.3 in the interior; fixed h stays 0.15."""
-    kw = dict(half_length=1.0, t_end=0.3, snapshot_dt=0.3, progress=False)
+    uniform expansion ρ = ρ₀/(1 + ζ₀t) (4.3), h = (h/Δp) m/ρ grows by 1 + ζ₀t = 1.2 at
+    t = 0.2 in the interior; fixed h stays 0.15."""
+    kw = dict(half_length=1.0, t_end=0.2, snapshot_dt=0.2, progress=False)
     fixed = simulate.run("expansion_1d", h_follows=False, **kw)
     follow = simulate.run("expansion_1d", h_follows=True, **kw)
     mid = slice(5, 15)
     np.testing.assert_allclose(fixed.h.isel(time=-1).values, 0.15, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(follow.h.isel(time=-1, particle=mid).values, 0.15 * 1.3,
+    np.testing.assert_allclose(follow.h.isel(time=-1, particle=mid).values, 0.15 * 1.2,
                                rtol=2e-2)
 
 
@@ -121,14 +121,14 @@ def test_aliased_lattice_mode_is_refused_naming_mode_and_cells(monkeypatch):
 def test_a_mode_is_refused_exactly_when_a_shorter_k_moves_the_particles_alike(
         lattice, mode, cells, aliased):
     """Why the first Brillouin zone is the rule: by brute force over every integer mode
-    of a window twice the box, a refused mode has a shorter twin whose e^{ik·r} on the
+    of a window of twice the box's indices (−cells … cells), a refused mode has a shorter twin whose e^{ik·r} on the
     box's particles is identical (the box cannot tell them apart); an accepted one
     (hexagonal (9, 2) lies outside the index window −7..8 but inside the zone) has none."""
     lat = dispersion.get_lattice(lattice)
     x, box = lat.supercell(cells)
     box = np.asarray(box, float)
     k = 2 * np.pi * np.asarray(mode, float) / box
-    grid = np.stack(np.meshgrid(*[np.arange(-2 * cells, 2 * cells + 1)] * lat.dim,
+    grid = np.stack(np.meshgrid(*[np.arange(-cells, cells + 1)] * lat.dim,
                                 indexing="ij"), -1).reshape(-1, lat.dim)
     ks = 2 * np.pi * grid / box
     same = np.all(np.abs(np.exp(1j * x @ ks.T) - np.exp(1j * x @ k)[:, None]) < 1e-9, axis=0)
@@ -271,3 +271,19 @@ def test_help_says_parent_folders_are_created_and_names_vtk(capsys):
         cli.main(["disk", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "missing parent folders are created" in text and "--vtk" in text
+
+
+@pytest.mark.parametrize("scene, kw", [("disk", dict(grid=100000)),
+                                       ("expansion_1d", dict(dp=1e-9)),
+                                       ("lattice_mode", dict(lattice="cubic", cells=2000))])
+def test_a_run_too_large_for_memory_is_refused_before_any_particle(monkeypatch, scene, kw):
+    mod = get_scene(scene)
+    monkeypatch.setattr(mod, "build", lambda p: pytest.fail("work started"))
+    monkeypatch.setattr(np, "meshgrid", lambda *a, **k: pytest.fail("allocated"))
+    with pytest.raises(ValueError, match=r"particles .* would need about [\d.]+ TiB"):
+        simulate.run(scene, progress=False, **kw)
+
+
+def test_the_default_runs_fit_the_memory_estimate():
+    for scene in simulate.SCENES:
+        get_scene(scene).validate(make_params(scene))

@@ -27,7 +27,8 @@ from dispersion.checks import check_flag, reject_bool
 
 __all__ = ["SCENES", "SHARED", "Built", "get_scene", "make_params", "param", "shared",
            "check_shared", "check_types", "check_positive", "check_choice", "check_nonneg",
-           "check_optional_positive", "check_positive_int", "check_h_over_dp"]
+           "check_optional_positive", "check_positive_int", "check_h_over_dp",
+           "check_run_size"]
 
 
 def _discover():
@@ -244,3 +245,21 @@ def check_h_over_dp(p):
         raise ValueError(f"h_over_dp={p.h_over_dp!r} is too small for kernel {ker.name!r}: "
                          f"W(dp) = 0 unless h/dp > {1.0 / ker.radius:.6g} (support "
                          f"{ker.radius:g}h), so f = W/W(dp) (2.3) is undefined")
+
+
+def check_run_size(p, n_particles, dim, snapshots):
+    """The run's memory, estimated before any particle is placed (ValueError with the
+    estimate above :func:`dispersion.checks.max_bytes`): about 1.2 kB a particle for the
+    fields and temporaries, 100 bytes a pair (i, j, W, dW/r and the search, 3x for the
+    Verlet list: the measured 2.2 kB a particle of the disk at h = 1.3Δp, README "Speed"),
+    with half the neighbours inside the support κh, plus every snapshot's fields."""
+    import dispersion
+    from dispersion.checks import check_memory
+    ker = dispersion.get_kernel(p.kernel)
+    ball = {1: 2.0, 2: np.pi, 3: 4.0 * np.pi / 3.0}[dim] * (ker.radius * p.h_over_dp) ** dim
+    n = float(n_particles)
+    pairs = 0.5 * min(ball, n - 1.0)                  # a particle has at most n - 1 neighbours
+    nbytes = n * (1.2e3 + 100.0 * pairs) + float(snapshots + 1) * n * (2 * dim + 3) * 8.0
+    check_memory(nbytes, f"{n:.3g} particles ({pairs:.3g} pairs each at h_over_dp="
+                 f"{p.h_over_dp!r}, {snapshots + 1} snapshots)",
+                 "use fewer particles, a smaller h_over_dp or fewer snapshots")

@@ -30,6 +30,7 @@ from . import (
     check_h_over_dp,
     check_positive,
     check_positive_int,
+    check_run_size,
     check_shared,
     param,
     shared,
@@ -79,6 +80,7 @@ def validate(p: Params):
     check_h_over_dp(p)
     if p.grid < 4:
         raise ValueError(f"grid={p.grid!r} is too small (>= 4)")
+    check_run_size(p, np.pi / 4 * p.grid**2, 2, p.snapshots)
 
 
 def build(p: Params) -> Built:

@@ -29,7 +29,16 @@ import numpy as np
 from ..model import Model
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
-from . import Built, check_h_over_dp, check_nonneg, check_positive, check_shared, param, shared
+from . import (
+    Built,
+    check_h_over_dp,
+    check_nonneg,
+    check_positive,
+    check_run_size,
+    check_shared,
+    param,
+    shared,
+)
 
 __all__ = ["Params", "SMOKE", "build", "validate", "exact_zeta", "exact_rho", "exact_pressure"]
 
@@ -90,6 +99,7 @@ def validate(p: Params):
     check_h_over_dp(p)
     if 2 * p.half_length / p.dp < 4:
         raise ValueError(f"dp={p.dp!r} gives fewer than 4 particles on -L < x < L")
+    check_run_size(p, 2 * p.half_length / p.dp, 1, int(p.t_end / p.snapshot_dt) + 3)
 
 
 def build(p: Params) -> Built:

@@ -78,6 +78,7 @@ from . import (
     check_nonneg,
     check_optional_positive,
     check_positive,
+    check_run_size,
     check_types,
     param,
 )
@@ -177,7 +178,7 @@ def check_mode(p: Params):
     the longer k.  ValueError naming mode, cells and the alias."""
     lat = dispersion.get_lattice(p.lattice)
     mode = parse_mode(p.mode, lat.dim)
-    box = np.asarray(lat.supercell(p.cells)[1], float)
+    box = p.cells * np.asarray(lat.cell_sides, float)     # the supercell's, without its points
     k = wavevector(mode, box)
     alias = _reduce_to_zone(lat, k)
     if np.linalg.norm(alias) >= np.linalg.norm(k) * (1 - 1e-9):
@@ -222,6 +223,8 @@ def validate(p: Params):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
     check_h_over_dp(p)
+    dim = dispersion.get_lattice(p.lattice).dim
+    check_run_size(p, p.cells ** dim, dim, p.snapshots)
     check_mode(p)
     kern = dispersion.get_kernel(p.kernel)
     support = kern.radius * p.h_over_dp
