@@ -189,11 +189,12 @@ _CHILD = textwrap.dedent("""
     orig = s._health
     def health(*a, **k):
         r = orig(*a, **k)
-        if len(a) > 3 and not health.told:          # inside the time loop
-            health.told = True
-            print("IN LOOP", flush=True)
+        if len(a) > 3:                               # inside the time loop
+            health.calls += 1
+            if health.calls == 20:                   # step 19 checked: signal from here on
+                print("IN LOOP", flush=True)
         return r
-    health.told = False
+    health.calls = 0
     s._health = health
     from simulate.__main__ import main
     sys.exit(main(sys.argv[1:]))
@@ -224,6 +225,7 @@ def test_signal_saves_the_last_good_state(tmp_path, sig, code):
     assert f"last good state saved to {out}" in lines[0] and "Traceback" not in err
     with xr.open_dataset(out, engine="scipy") as ds:
         n = int(ds.attrs["steps_done"])
+        assert n >= 19
         assert ds.attrs["status"].startswith(f"interrupted: interrupted by {sig.name}")
         assert f"step {n}, t = " in lines[0]
         assert ds.x.attrs["units"] == "length"
