@@ -36,7 +36,17 @@ from ..model import Model
 from ..smoothing import get_smoothing
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
-from . import Built, check_choice, check_nonneg, check_positive, check_shared, param, shared
+from . import (
+    Built,
+    check_choice,
+    check_h_over_dp,
+    check_nonneg,
+    check_positive,
+    check_run_size,
+    check_shared,
+    param,
+    shared,
+)
 
 __all__ = ["H_MODES", "Params", "SMOKE", "build", "validate", "exact_zeta", "exact_rho", "exact_pressure"]
 
@@ -110,10 +120,10 @@ def validate(p: Params):
     if p.h_mode == "grad_h" and p.density != "summation":
         raise ValueError(f"h_mode='grad_h' solves h with the summation density: it needs "
                          f"density='summation', got density={p.density!r}")
-    if p.h_over_dp <= 1.0 / 2.0:
-        raise ValueError(f"h_over_dp={p.h_over_dp!r} leaves W(dp) = 0 for a 2h-support kernel")
+    check_h_over_dp(p)
     if 2 * p.half_length / p.dp < 4:
         raise ValueError(f"dp={p.dp!r} gives fewer than 4 particles on -L < x < L")
+    check_run_size(p, 2 * p.half_length / p.dp, 1, int(p.t_end / p.snapshot_dt) + 3)
 
 
 def build(p: Params) -> Built:
