@@ -16,7 +16,10 @@ leapfrog advances body_x like x, r̂ = r + Δt ṙ + ½Δt² F, uncorrected).
   x_a = X_B + R(θ_B) r_a, v_a = V_B + ω_B ẑ × R(θ_B) r_a.  What drives the body (its
   rates: summed fluid force and torque, gravity, a slide-only constraint) is a term of
   the rigid-body family; :func:`body_sums` and :func:`body_mass_properties` are the
-  sums it needs.
+  sums it needs;
+* :class:`LeaveDomain` — particles that leave a box (a tank) become kind ``lost``: held
+  where they were caught with v = 0, their exit time recorded, so that they are counted
+  and named, never silently dropped, and cannot stretch the neighbour search's cell grid.
 """
 from __future__ import annotations
 
@@ -24,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Constraint", "FixedParticles", "RigidBodies", "body_sums", "body_mass_properties",
-           "rotate"]
+__all__ = ["Constraint", "FixedParticles", "RigidBodies", "LeaveDomain", "body_sums",
+           "body_mass_properties", "rotate"]
 
 
 @dataclass(frozen=True)
@@ -175,3 +178,68 @@ def body_sums(body, m, a, x, body_x, n_bodies):
     r = x[sel] - body_x[bs]
     tau = np.bincount(bs, weights=r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0], minlength=n_bodies)
     return F, tau
+
+
+@dataclass(frozen=True)
+class LeaveDomain(Constraint):
+    """Particles of the kinds ``kinds`` outside ``lo <= x <= hi`` become kind ``lost``.
+
+    A lost particle is held where it was caught (v = 0; no term acts on the kind
+    ``lost``, so its rates are zero) and the time is written to its ``t_lost`` entry
+    (NaN while it is in the domain): the run goes on, the particle is counted and named
+    in the output, and the neighbour search's cell grid (which spans the particles'
+    bounding box) cannot grow with a particle flying away.
+
+    Examples
+    --------
+    >>> from simulate.state import State
+    >>> class M:
+    ...     kinds = ("fluid", "wall", "lost")
+    >>> s = State({"x": np.array([[0.5, 0.5], [1.5, 0.5]]), "v": np.ones((2, 2)),
+    ...            "rho": np.ones(2), "m": np.ones(2), "h": np.ones(2),
+    ...            "kind": np.array([0, 0]), "t_lost": np.full(2, np.nan)}, t=0.25)
+    >>> out = LeaveDomain(lo=(0.0, 0.0), hi=(1.0, 1.0)).apply(s, M())
+    >>> out["kind"].tolist(), out["t_lost"].tolist(), out["v"].tolist()
+    ([0, 2], [nan, 0.25], [[1.0, 1.0], [0.0, 0.0]])
+    """
+
+    lo: tuple = (0.0,)
+    hi: tuple = (1.0,)
+    kinds: tuple = ("fluid",)
+    lost: str = "lost"
+    name = "leave_domain"
+    sets = ("v", "kind", "t_lost")
+    reads = ("kind", "t_lost")
+
+    def check(self, model):
+        for k in tuple(self.kinds) + (self.lost,):
+            if k not in model.kinds:
+                raise ValueError(f"LeaveDomain kind {k!r} is not one of the model's kinds "
+                                 f"{model.kinds}")
+        if len(self.lo) != model.dim or len(self.hi) != model.dim or not all(
+                a < b for a, b in zip(self.lo, self.hi)):
+            raise ValueError(f"LeaveDomain needs lo < hi with {model.dim} entries each, got "
+                             f"lo={self.lo!r}, hi={self.hi!r}")
+
+    def apply(self, state, model):
+        kind = np.asarray(state.kind)
+        lost = model.kinds.index(self.lost)
+        x = state.x
+        out = np.any((x < np.asarray(self.lo)) | (x > np.asarray(self.hi)), axis=1)
+        out &= np.isin(kind, [model.kinds.index(k) for k in self.kinds])
+        held = kind == lost
+        if not np.any(out) and not np.any(held):
+            return {}
+        v = state.v.copy()
+        v[out | held] = 0.0
+        if not np.any(out):
+            return {"v": v}
+        kind = kind.copy()
+        kind[out] = lost
+        t_lost = np.array(state.t_lost, dtype=float, copy=True)
+        t_lost[out] = state.t
+        return {"v": v, "kind": kind, "t_lost": t_lost}
+
+    def attrs(self):
+        return {"constraint.leave_domain.lo": np.asarray(self.lo, float),
+                "constraint.leave_domain.hi": np.asarray(self.hi, float)}

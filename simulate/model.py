@@ -328,7 +328,9 @@ class Model:
                             works=np.stack(list(works.values())) if works else None,
                             kind=self._kind_codes(ctx.kind), pressure=src.get("pressure"),
                             viscosity=src.get("viscosity"), tensor=src.get("tensor"),
-                            xsph=eps_x, rho=ctx.rho)
+                            xsph=eps_x, rho=ctx.rho,
+                            div_mask=ctx._masks.pop("continuity_mask", None),
+                            xsph_mask=ctx._masks.pop("xsph_mask", None))
         ctx.add_rate("v", out["acc"])
         if div:
             ctx.add_rate("rho", out["drho"])

@@ -7,6 +7,7 @@ here (or calls them directly if it needs no oracle).
 """
 from .kernel_eval import pair_geometry
 from .neighbours import find_pairs
+from .terms.boundary import boundary_force
 from .terms.pairpass import pair_pass
 from .terms.pairsums import (
     continuity_rate,
@@ -23,9 +24,10 @@ from .terms.pairsums import (
     velocity_gradient,
     xsph_velocity,
 )
+from .terms.rigid import body_sums
 
 __all__ = ["pair_geometry", "find_pairs", "pair_pass",
            "continuity_rate", "pair_acceleration", "pair_power", "pair_powers", "pair_sum",
            "particle_tensor_acceleration", "scatter",
            "scatter_tensor", "scatter_vec", "summation_density", "tensor_pair_acceleration",
-           "velocity_gradient", "xsph_velocity"]
+           "velocity_gradient", "xsph_velocity", "boundary_force", "body_sums"]

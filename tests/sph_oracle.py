@@ -16,7 +16,8 @@ __all__ = ["find_pairs", "pair_geometry", "summation_density", "continuity_rate"
            "pair_pass", "pair_acceleration", "tensor_pair_acceleration", "velocity_gradient",
            "particle_tensor_acceleration",
            "xsph_velocity", "pair_sum", "pair_power", "pair_powers", "pressure_coefficient",
-           "viscosity_Pi", "scatter", "scatter_vec", "scatter_tensor"]
+           "viscosity_Pi", "scatter", "scatter_vec", "scatter_tensor", "boundary_force",
+           "body_sums"]
 
 
 # --------------------------------------------------------------------------- neighbours
@@ -261,7 +262,8 @@ def viscosity_Pi(src, v, x, box, F, i, j):
 
 
 def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
-              kind=None, pressure=None, viscosity=None, tensor=None, xsph=None, rho=None):
+              kind=None, pressure=None, viscosity=None, tensor=None, xsph=None, rho=None,
+              div_mask=None, xsph_mask=None):
     n, d = x.shape
     live = F != 0                                      # interacting pairs
     total = np.zeros(i.size) if coef is None else coef.copy()
@@ -308,9 +310,58 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
                                                  gW)))
     out["acc"] = acc
     if div:
-        out["drho"] = continuity_rate(m, v, x, box, F, i, j)
+        mk = _kind_mask(div_mask, kind, i, j)
+        out["drho"] = continuity_rate(m, v, x, box, F if mk is None else np.where(mk, F, 0.0),
+                                      i, j)
     if xsph is not None:
-        out["xsph"] = xsph_velocity(v, m, rho, W, i, j, eps_x=xsph)
+        mk = _kind_mask(xsph_mask, kind, i, j)
+        out["xsph"] = xsph_velocity(v, m, rho, W if mk is None else np.where(mk, W, 0.0), i, j,
+                                    eps_x=xsph)
     out["works"] = np.array([pair_power(m, w, v, x, box, F, i, j)
                              for w in (works if works is not None else [])])
     return out
+
+
+# --------------------------------------------------------------------------- boundaries
+def boundary_force(m, x, v, box, i, j, h, normal, kind, role, react, *, beta, spacing, reach):
+    """Monaghan & Kos boundary forces with numpy gathers: the roles of the kind pairs
+    orient each pair (moving a, boundary k), then f = n_k (β/ψ) G(ψ/h) (1 − |ξ|/Δb)."""
+    r = role[kind[i], kind[j]]
+    sel = r > 0
+    a = np.where(r == 1, i, j)[sel]
+    k = np.where(r == 1, j, i)[sel]
+    d = _dx(x, box, a, k)                                  # x_a − x_k, (2, npair)
+    hp = 0.5 * (h[a] + h[k])
+    n = normal[k].T
+    psi = np.einsum("kp,kp->p", d, n)
+    xi = np.abs(d[1] * n[0] - d[0] * n[1])
+    q = psi / hp
+    G = np.where(q < 2.0 / 3.0, 2.0 / 3.0,
+                 np.where(q < 1.0, 2.0 * q - 1.5 * q * q, 0.5 * (2.0 - q) ** 2))
+    live = (np.einsum("kp,kp->p", d, d) < (reach * hp) ** 2) & (psi > 0) & (q < 2) & (
+        xi < spacing)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(live, beta / psi * G * (1.0 - xi / spacing), 0.0)
+    f = s * n                                              # (2, npair)
+    N = x.shape[0]
+    acc = np.stack([np.bincount(a, weights=f[c], minlength=N) for c in range(2)], axis=1)
+    rk = react[kind[k]]
+    w = np.where(rk, m[a] / m[k], 0.0)
+    acc -= np.stack([np.bincount(k, weights=w * f[c], minlength=N) for c in range(2)], axis=1)
+    power = np.sum(m[a] * np.einsum("kp,pk->p", f, v[a]))
+    power -= np.sum(np.where(rk, m[a] * np.einsum("kp,pk->p", f, v[k]), 0.0))
+    F_wall = -np.sum(np.where(rk, 0.0, m[a]) * f, axis=1)
+    return acc, float(power), F_wall
+
+
+def body_sums(body, m, a, x, body_x, n_bodies):
+    """Force and torque on each rigid body from its particles (np.bincount)."""
+    body = np.asarray(body)
+    sel = body >= 0
+    bs = body[sel]
+    f = m[sel, None] * a[sel]
+    F = np.stack([np.bincount(bs, weights=f[:, c], minlength=n_bodies) for c in range(2)],
+                 axis=1)
+    r = x[sel] - body_x[bs]
+    tau = np.bincount(bs, weights=r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0], minlength=n_bodies)
+    return F, tau

@@ -116,10 +116,10 @@ def get_scene(name):
     --------
     >>> get_scene("disk").__name__
     'simulate.scenes.disk'
-    >>> get_scene("box")
+    >>> get_scene("box")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: unknown scene 'box'; choose one of ('disk', 'expansion_1d', 'lattice_mode')
+    ValueError: unknown scene 'box'; choose one of ('disk', 'expansion_1d', ...)
     """
     if name not in SCENES:
         raise ValueError(f"unknown scene {name!r}; choose one of {SCENES}")

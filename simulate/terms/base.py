@@ -160,13 +160,17 @@ class Context:
             raise ValueError(f"two {name!r} sources in one model: the pair pass takes one")
         sources[name] = source
 
-    def request_xsph(self, eps_x):
-        """Have the model's pair pass set the rate of x to the XSPH velocity (4.14)."""
+    def request_xsph(self, eps_x, mask=None):
+        """Have the model's pair pass set the rate of x to the XSPH velocity (4.14), summed
+        over the kind pairs of the K×K ``mask`` (None: every pair)."""
         self._masks["xsph"] = float(eps_x)
+        self._masks["xsph_mask"] = mask
 
-    def request_continuity(self):
-        """Have the model's pair pass add the continuity rate (3.2) to the rate of rho."""
+    def request_continuity(self, mask=None):
+        """Have the model's pair pass add the continuity rate (3.2) to the rate of rho,
+        summed over the kind pairs of the K×K ``mask`` (None: every pair)."""
         self._masks["continuity"] = True
+        self._masks["continuity_mask"] = mask
 
     def add_pair_work(self, name, coef):
         """Declare the diagnostic ``name`` = rate of work of the scalar-channel pair force

@@ -33,16 +33,19 @@ class SummationDensity(Term):
 @register
 @dataclass(frozen=True)
 class ContinuityDensity(Term):
-    """dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab, the continuity equation (3.2)."""
+    """dρ_a/dt = Σ_b m_b (v_a − v_b)·∇_a W_ab, the continuity equation (3.2), summed over
+    the kind pairs ``on`` (None: every pair; e.g. ``(("fluid", "fluid"),)`` so that
+    boundary particles do not enter a fluid density)."""
 
     stage = "density"
     name = "continuity_density"
     rates = ("rho",)
+    on_kind = "pairs"
 
     def __call__(self, ctx):
         # the rate is accumulated in the model's pair pass (one loop for every
         # Σ_b m_b (…)·∇_a W_ab: the pair forces and this; simulate.ops.pair_forces)
-        ctx.request_continuity()
+        ctx.request_continuity(ctx.kind_pair_matrix(self.on))
 
 
 @register
@@ -81,18 +84,20 @@ class BodyForce(Term):
 @dataclass(frozen=True)
 class XSPH(Term):
     """Move particles with the XSPH velocity (4.14), dx_a/dt = v_a + ε_X Σ_b m_b/ρ̄_ab
-    (v_b − v_a) W_ab, summed in the model's pair pass (no loop of its own)."""
+    (v_b − v_a) W_ab, summed in the model's pair pass (no loop of its own) over the kind
+    pairs ``on`` (None: every pair)."""
 
     eps_x: float = 0.5          # XSPH coefficient (0.5 in eq. 4.14)
     stage = "pair"
     name = "xsph"
     rates = ("x",)
+    on_kind = "pairs"
 
     def __post_init__(self):
         check_num("eps_x", self.eps_x, low=0)
 
     def __call__(self, ctx):
-        ctx.request_xsph(self.eps_x)
+        ctx.request_xsph(self.eps_x, ctx.kind_pair_matrix(self.on))
 
 
 @register

@@ -89,10 +89,12 @@ class TensorSource:
 
 
 @functools.cache
-def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x):
+def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x,
+                 div_m=False, x_m=False):
     """pres: None or (n_int, with_ap, wdp_per_pair, masked); visc: None or (uniform,
-    always_on, masked); tens: None or (with_B, n_int, wdp_per_pair, masked) — compile-time
-    constants (closures of plain values only)."""
+    always_on, masked); tens: None or (with_B, n_int, wdp_per_pair, masked); div_m, x_m:
+    the continuity rate / XSPH restricted by a kind-pair mask — compile-time constants
+    (closures of plain values only)."""
     w = d + 1 if has_div else d
     xo = w                                    # XSPH sums in columns xo … xo + d − 1
     w = w + d if has_x else w
@@ -106,10 +108,14 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
     t_B, t_int, t_wpp, t_mask = tens if has_t else (False, 0, False, False)
     deps = _DEPS
 
-    @variant(("pass", d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x, deps))
+    key = ("pass", d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x, deps)
+    if div_m or x_m:                          # (unmasked variants keep their old names)
+        key = key + (div_m, x_m)
+
+    @variant(key)
     def run(m, x, v, box, i, j, W, F, coef, T, works, kind, pdata, wdp, n_exp, pos_term,
             pmask, vdata, alpha, beta, vmask, tA, tB, twdp, tn_exp, tmask, rho, eps_x,
-            nchunk):
+            dmask, xmask, nchunk):
         n = x.shape[0]
         npair = i.size
         if deps == 0:                             # never: puts the digest into the closure
@@ -130,7 +136,8 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
             for p in range(lo, hi):
                 f = F[p]
                 a, b = i[p], j[p]
-                if has_x and W[p] != 0.0:                # XSPH (4.14): W > 0 even at r = 0
+                if has_x and W[p] != 0.0 and (not x_m or xmask[kind[a], kind[b]]):
+                    # XSPH (4.14): W > 0 even at r = 0
                     ma, mb = m[a], m[b]
                     sx = eps_x * W[p] / (0.5 * (rho[a] + rho[b]))
                     for k in range(d):
@@ -201,7 +208,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                         dv = v[a, k] - v[b, k]
                         w_st += ma * mb * dv * tg
                         w_as += ma * mb * dv * wt * bg
-                if has_div:
+                if has_div and (not div_m or dmask[kind[a], kind[b]]):
                     buf[c, a, d] += mb * vg
                     buf[c, b, d] += ma * vg
                 for q in range(n_work):
@@ -235,7 +242,8 @@ _EK = np.zeros(0, np.int8)
 
 
 def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
-              kind=None, pressure=None, viscosity=None, tensor=None, xsph=None, rho=None):
+              kind=None, pressure=None, viscosity=None, tensor=None, xsph=None, rho=None,
+              div_mask=None, xsph_mask=None):
     """One loop over the pairs (see the module docstring).
 
     Parameters
@@ -260,6 +268,10 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     xsph, rho : float, (N,) array, optional
         ε_X and the density: also the XSPH velocity (4.14),
         v_a + ε_X Σ_b m_b/ρ̄_ab (v_b − v_a) W_ab, ρ̄_ab = (ρ_a + ρ_b)/2.
+    div_mask, xsph_mask : (K, K) bool arrays, optional
+        Restrict the continuity sum / the XSPH sum to the kind pairs marked True (e.g.
+        fluid–fluid only, so that wall particles neither change a fluid density nor drag
+        its velocity); None: every pair.
 
     Returns
     -------
@@ -297,8 +309,11 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     tens = None if ts is None else (
         ts.B is not None, int(ts.n) if float(ts.n).is_integer() and 0 <= ts.n <= 16 else -1,
         ts.W_dp.size > 1, ts.mask is not None)
+    div_m, x_m = bool(div) and div_mask is not None, xsph is not None and xsph_mask is not None
+    if kind is None and (div_m or x_m):
+        kind = np.zeros(n, np.intp)                  # every particle of kind 0
     kern = _pass_kernel(d, per, coef is not None, T is not None, bool(div), k, pres, visc,
-                        tens, xsph is not None)
+                        tens, xsph is not None, div_m, x_m)
     acc, tot = kern(
         m, x, v, box, i, j, W, F, _E1 if coef is None else coef,
         _E3 if T is None else np.ascontiguousarray(T, dtype=float),
@@ -312,7 +327,8 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         _E3B if ts is None else ts.A, _E3B if ts is None or ts.B is None else ts.B,
         _E1 if ts is None else ts.W_dp, 1.0 if ts is None else ts.n,
         _EB if ts is None or ts.mask is None else ts.mask, _E1 if xsph is None else rho,
-        0.0 if xsph is None else float(xsph), chunks(i.size))
+        0.0 if xsph is None else float(xsph), div_mask if div_m else _EB,
+        xsph_mask if x_m else _EB, chunks(i.size))
     out["acc"] = acc[:, :d] if (div or xsph is not None) else acc
     if div:
         out["drho"] = acc[:, d].copy()
