@@ -186,7 +186,7 @@ class LeaveDomain(Constraint):
 
     A lost particle is held where it was caught (v = 0; no term acts on the kind
     ``lost``, so its rates are zero) and the time is written to its ``t_lost`` entry
-    (NaN while it is in the domain): the run goes on, the particle is counted and named
+    (−1 while it is in the domain: the solver's health check wants finite fields): the run goes on, the particle is counted and named
     in the output, and the neighbour search's cell grid (which spans the particles'
     bounding box) cannot grow with a particle flying away.
 
@@ -197,10 +197,10 @@ class LeaveDomain(Constraint):
     ...     kinds = ("fluid", "wall", "lost")
     >>> s = State({"x": np.array([[0.5, 0.5], [1.5, 0.5]]), "v": np.ones((2, 2)),
     ...            "rho": np.ones(2), "m": np.ones(2), "h": np.ones(2),
-    ...            "kind": np.array([0, 0]), "t_lost": np.full(2, np.nan)}, t=0.25)
+    ...            "kind": np.array([0, 0]), "t_lost": np.full(2, -1.0)}, t=0.25)
     >>> out = LeaveDomain(lo=(0.0, 0.0), hi=(1.0, 1.0)).apply(s, M())
     >>> out["kind"].tolist(), out["t_lost"].tolist(), out["v"].tolist()
-    ([0, 2], [nan, 0.25], [[1.0, 1.0], [0.0, 0.0]])
+    ([0, 2], [-1.0, 0.25], [[1.0, 1.0], [0.0, 0.0]])
     """
 
     lo: tuple = (0.0,)
