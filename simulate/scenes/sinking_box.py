@@ -191,7 +191,7 @@ def tank_walls(length, height, ds):
     --------
     >>> x, n = tank_walls(1.0, 0.5, 0.25)
     >>> x.shape, n[0].round(3).tolist(), n[2].tolist()
-    ((13, 2), [0.707, 0.707], [0.0, 1.0])
+    ((9, 2), [0.707, 0.707], [0.0, 1.0])
     """
     floor = _line((0.0, 0.0), (length, 0.0), ds)
     left = _line((0.0, 0.0), (0.0, height), ds)[1:]
@@ -249,9 +249,9 @@ def descent_estimate(*, box_mass, box_width, depth, rho0=1000.0, g=9.81, t=(0.28
 
     Examples
     --------
-    >>> s, u = descent_estimate(box_mass=60.0, box_width=0.2, depth=0.2)
+    >>> s, u = descent_estimate(box_mass=20.0, box_width=0.2, depth=0.2)
     >>> round(float(s[0]), 3), round(u, 1)
-    (0.101, 1.6)
+    (0.117, 0.9)
     """
     M, b, H, rho = float(box_mass), float(box_width), float(depth), float(rho0)
 
