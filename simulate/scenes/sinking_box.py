@@ -389,8 +389,38 @@ def build(p: Params) -> Built:
     return Built(state, model, run, diagnostics, finish, attrs)
 
 
+#: (units, long_name) of the scene's own fields and diagnostics (SI).
+_DESCRIBE = {
+    "normal": ("1", "unit normal of a boundary particle (box: body frame)"),
+    "x_ref": ("m", "reference position of a wall particle"),
+    "r_body": ("m", "body-frame offset of a box particle"),
+    "rigid_body": ("1", "rigid body index (-1: none)"),
+    "kind": ("1", "particle kind: 0 fluid, 1 wall, 2 box, 3 lost"),
+    "t_lost": ("s", "time the particle left the tank (-1: never)"),
+    "body_x": ("m", "box centre of mass"), "body_v": ("m/s", "box velocity"),
+    "body_theta": ("rad", "box angle"), "body_omega": ("rad/s", "box angular velocity"),
+    "body_m": ("kg/m", "box mass per metre of span"),
+    "body_I": ("kg m", "box moment of inertia per metre of span"),
+    "E_g": ("J/m", "potential energy of gravity"),
+    "W_bnd": ("J/m", "work of the boundary forces"),
+    "box_y": ("m", "box centre of mass height (every step)"),
+    "box_vy": ("m/s", "box vertical velocity (every step)"),
+    "E_box": ("J/m", "kinetic energy of the box"),
+    "F_wall_x": ("N/m", "x force of the fluid and box on the fixed walls"),
+    "F_wall_y": ("N/m", "y force of the fluid and box on the fixed walls"),
+    "P_min": ("Pa", "minimum fluid pressure (every step)"),
+    "P_min_x": ("m", "x of the minimum pressure (every step)"),
+    "P_min_y": ("m", "y of the minimum pressure (every step)"),
+    "body": ("1", "rigid body index"),
+}
+
+
 def _finish(ds, p, nf, dp):
     """Box trajectory, free surface and crest, pressure minimum, lost particles."""
+    for k, (u, ln) in _DESCRIBE.items():
+        if k in ds.variables:
+            ds[k].attrs.setdefault("units", u)
+            ds[k].attrs.setdefault("long_name", ln)
     bottom = 0.5 * p.box_height
     nt = ds.sizes["time"]
     if p.box:
