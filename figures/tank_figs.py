@@ -82,17 +82,19 @@ def fig14(ds0, ds2, t=0.28, *, ymax=None, arrow=1.0):
     L = float(ds0.attrs["param_tank_length"])
     top = ymax or 1.05 * max(float(np.nanmax(ds.surface.values)) for ds in (ds0, ds2))
     top = max(top, float(ds0.attrs["box_y0"]) + float(ds0.attrs["param_box_height"]))
-    fig, axes = plt.subplots(2, 1, figsize=(9, 1.6 + 7.0 * top / L), sharex=True,
+    fig, axes = plt.subplots(2, 1, figsize=(10, 1.4 + 2 * 8.6 * top / L), sharex=True,
                              constrained_layout=True)
     scale = arrow / (0.06 * L)            # the arrow is 6 % of the tank length long
+    stride = max(1, int(ds0.attrs["n_fluid"]) // 2500)      # at most ~2500 arrows
     for ax, ds in zip(axes, (ds0, ds2)):
-        q = _panel(ax, ds, t, scale)
+        q = _panel(ax, ds, t, scale, stride)
         ax.set_xlim(-0.02 * L, 1.02 * L)
         ax.set_ylim(-0.02 * L, top)
         ax.quiverkey(q, 0.85, 0.9, arrow, f"{arrow:g} m/s", labelpos="E", coordinates="axes")
     axes[0].set_xlabel("")
-    fig.suptitle("Fig. 14: box sinking into a tank, fluid velocity (colour: speed, m/s)",
-                 fontsize=10)
+    fig.suptitle("Fig. 14: box sinking into a tank, fluid velocity (colour: speed, m/s)"
+                 + (f", every {stride}nd particle" if stride == 2 else
+                    f", every {stride}th particle" if stride > 2 else ""), fontsize=10)
     fig.colorbar(q, ax=list(axes), shrink=0.6, label="speed (m/s)")
     return fig
 

@@ -84,6 +84,30 @@ def _tip(x, p, kind):
     return (kind == 0) & (x[:, 1] > H + 0.5 * p["dp"]) & (x[:, 0] > right)
 
 
+def _near_boundary(x, p, box_bottom):
+    """Fluid within 2h of a wall or of the box surface (the boundary-force layers)."""
+    h2 = 2 * p["param_h_over_dp"] * p["dp"]
+    L = p["param_tank_length"]
+    near = (x[:, 1] < h2) | (x[:, 0] < h2) | (x[:, 0] > L - h2)
+    x0, x1 = p["param_box_x0"], p["param_box_x0"] + p["param_box_width"]
+    y0, y1 = box_bottom, box_bottom + p["param_box_height"]
+    dx = np.maximum(np.maximum(x0 - x[:, 0], x[:, 0] - x1), 0.0)
+    dy = np.maximum(np.maximum(y0 - x[:, 1], x[:, 1] - y1), 0.0)
+    return near | (np.hypot(dx, dy) < h2)
+
+
+def _cell_mean(x, v, L, top, size):
+    """Mean velocity per square cell of side ``size`` (NaN where empty)."""
+    nx, ny = int(np.ceil(L / size)), int(np.ceil(top / size))
+    ix = np.clip((x[:, 0] / size).astype(int), 0, nx - 1)
+    iy = np.clip((x[:, 1] / size).astype(int), 0, ny - 1)
+    c = ix * ny + iy
+    n = np.bincount(c, minlength=nx * ny)
+    out = np.stack([np.bincount(c, v[:, k], nx * ny) for k in range(2)], axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return out / n[:, None], n
+
+
 def _at(ds, t):
     k = int(np.argmin(np.abs(ds.time.values - t)))
     return ds.isel(time=k)
@@ -117,9 +141,21 @@ def compare(f0, f2, t=T_FIG):
             P = s.P.values[:nf]
             negp = (kind == 0) & (P < -P_NEG * rho0gH)
             tip = _tip(x, p, kind)
+            wall = _near_boundary(x, p, float(s.box_bottom)) & ~tip
             out[f"n_neg_{tag}"] = float(np.sum(negp))
-            out[f"neg_in_tip_{tag}"] = float(np.sum(negp & tip) / np.sum(negp)) if np.any(
-                negp) else np.nan
+            for where, sel in (("tip", tip), ("wall", wall), ("bulk", ~tip & ~wall)):
+                out[f"neg_in_{where}_{tag}"] = float(np.sum(negp & sel) / np.sum(negp)) \
+                    if np.any(negp) else np.nan
+            # first snapshot with P < 0 in the tip
+            t_tip = np.nan
+            for k in range(ds.sizes["time"]):
+                sk = ds.isel(time=k)
+                kk = sk.kind.values[:nf] if "time" in ds.kind.dims else kind
+                xk = sk.x.values[:nf]
+                if np.any(_tip(xk, p, kk) & (sk.P.values[:nf] < -P_NEG * rho0gH)):
+                    t_tip = float(sk.time)
+                    break
+            out[f"t_neg_tip_{tag}"] = t_tip
             out[f"p_min_{tag}"] = float(s.p_min) / rho0gH
             out[f"p_min_x_{tag}"] = float(s.p_min_x)
             out[f"p_min_y_{tag}"] = float(s.p_min_y)
@@ -131,6 +167,21 @@ def compare(f0, f2, t=T_FIG):
         va, vb = sa.v.values[:nf], sb.v.values[:nf]
         tip = _tip(sa.x.values[:nf], p, kind) & both
         away = both & ~tip
+        size = 4 * p["dp"]
+        top = p["param_wall_height"]
+        L = p["param_tank_length"]
+        ca, na = _cell_mean(sa.x.values[:nf][both], va[both], L, top, size)
+        cb, nb = _cell_mean(sb.x.values[:nf][both], vb[both], L, top, size)
+        ctip, _ = _cell_mean(sa.x.values[:nf][both], tip[both][:, None] * np.ones((1, 2)),
+                             L, top, size)
+        full = (na >= 4) & (nb >= 4)
+        for tag, sel in (("away", full & (ctip[:, 0] == 0)), ("tip", full & (ctip[:, 0] > 0))):
+            if np.any(sel):
+                num = np.sqrt(np.mean(np.sum((cb[sel] - ca[sel]) ** 2, axis=1)))
+                den = np.sqrt(np.mean(np.sum(ca[sel] ** 2, axis=1)))
+                out[f"dvc_{tag}"] = float(num / den)
+            else:
+                out[f"dvc_{tag}"] = np.nan
         for tag, sel in (("away", away), ("tip", tip)):
             if np.any(sel):
                 num = np.sqrt(np.mean(np.sum((vb[sel] - va[sel]) ** 2, axis=1)))
@@ -154,11 +205,18 @@ _UNITS = {"dp": ("m", "particle spacing"), "t": ("s", "comparison time"),
           "traj_diff_rel": ("1", "traj_diff / drop_eps0"),
           "dv_away": ("1", "rms |v(0.2) - v(0)| / rms |v(0)| at t away from the tip"),
           "dv_tip": ("1", "the same in the tip (above still water, right of the box)"),
+          "dvc_away": ("1", "rms |<v>(0.2) - <v>(0)| / rms |<v>(0)| of the 4 dp cell means, "
+                            "cells without tip particles"),
+          "dvc_tip": ("1", "the same for cells holding tip particles"),
           "n_away": ("1", "particles away from the tip"), "n_tip": ("1", "tip particles")}
 for _tag, _e in (("eps0", "eps = 0"), ("eps02", "eps = 0.2")):
     _UNITS.update({f"t_neg_{_tag}": ("s", f"first time P < -{P_NEG} rho0 g H, {_e}"),
                    f"n_neg_{_tag}": ("1", f"particles with P < -{P_NEG} rho0 g H at t, {_e}"),
                    f"neg_in_tip_{_tag}": ("1", f"share of them in the tip, {_e}"),
+                   f"neg_in_wall_{_tag}": ("1", f"share within 2h of a wall or the box, {_e}"),
+                   f"neg_in_bulk_{_tag}": ("1", f"share elsewhere, {_e}"),
+                   f"t_neg_tip_{_tag}": ("s", f"first snapshot with P < -{P_NEG} rho0 g H in "
+                                              f"the tip, {_e}"),
                    f"p_min_{_tag}": ("1", f"minimum pressure at t / (rho0 g H), {_e}"),
                    f"p_min_x_{_tag}": ("m", f"x of the minimum, {_e}"),
                    f"p_min_y_{_tag}": ("m", f"y of the minimum, {_e}"),
@@ -173,22 +231,29 @@ def _summary(rows):
 
 
 def _table(rows):
-    lines = [f"{'dp (m)':>7s} {'drop eps0':>9s} {'traj diff':>10s} {'rel':>7s} "
-             f"{'t P<0 (0/0.2)':>14s} {'P<0 in tip (0/0.2)':>19s} {'Pmin/rho0gH (0/0.2)':>20s} "
-             f"{'dv away':>8s} {'dv tip':>7s} {'bottom@t (0/0.2)':>17s} {'lost':>5s}"]
+    lines = [f"{'dp (m)':>7s} {'drop':>7s} {'traj diff':>9s} {'rel':>6s} "
+             f"{'t P<0 any':>9s} {'t P<0 tip':>9s} {'P<0 at t: tip/wall/bulk':>24s} "
+             f"{'Pmin/rho0gH':>11s} {'dv away':>7s} {'dv tip':>6s} {'dvc away':>8s} "
+             f"{'dvc tip':>7s} {'bottom@t':>8s} {'lost':>4s}"]
     for r in rows:
-        lines.append(
-            f"{r['dp']:7.4f} {r['drop_eps0']:9.4f} {r['traj_diff']:10.2e} "
-            f"{r['traj_diff_rel']:7.2%} {r['t_neg_eps0']:6.3f}/{r['t_neg_eps02']:6.3f}  "
-            f"{r['neg_in_tip_eps0']:9.2f}/{r['neg_in_tip_eps02']:5.2f}    "
-            f"{r['p_min_eps0']:9.2f}/{r['p_min_eps02']:6.2f}    {r['dv_away']:8.3f} "
-            f"{r['dv_tip']:7.3f} {r['bottom_t_eps0']:8.4f}/{r['bottom_t_eps02']:.4f} "
-            f"{int(r['n_lost_eps0']):2d}/{int(r['n_lost_eps02'])}")
-    lines.append(f"t = {rows[0]['t']:g} s (Fig. 14).  traj diff: max |y_box(0.2) - y_box(0)| "
-                 "over the snapshots, rel: / the eps = 0 drop by t_end.  t P<0: first step "
-                 f"with P < -{P_NEG} rho0 g H; P<0 in tip: share of those particles at t in "
-                 "the tip (above still water, right of the box); dv: rms |v(0.2) - v(0)| / "
-                 "rms |v(0)| per particle at t; lost: fluid particles that left the tank.")
+        for tag, e in (("eps0", "0"), ("eps02", "0.2")):
+            first = tag == "eps0"
+            lead = (f"{r['dp']:7.4f} {r['drop_eps0']:7.4f} {r['traj_diff']:9.2e} "
+                    f"{r['traj_diff_rel']:6.2%}" if first else " " * 33)
+            lines.append(
+                f"{lead} {r[f't_neg_{tag}']:9.3f} {r[f't_neg_tip_{tag}']:9.3f} "
+                f"{r[f'neg_in_tip_{tag}']:8.2f}/{r[f'neg_in_wall_{tag}']:.2f}/"
+                f"{r[f'neg_in_bulk_{tag}']:.2f}{'':7s} {r[f'p_min_{tag}']:11.2f} "
+                + (f"{r['dv_away']:7.3f} {r['dv_tip']:6.3f} {r['dvc_away']:8.3f} "
+                   f"{r['dvc_tip']:7.3f}" if first else " " * 32)
+                + f" {r[f'bottom_t_{tag}']:8.4f} {int(r[f'n_lost_{tag}']):4d}  eps={e}")
+    lines.append(f"t = {rows[0]['t']:g} s (Fig. 14).  drop: eps = 0 box drop by t_end; traj "
+                 "diff: max |y_box(0.2) - y_box(0)| over the snapshots, rel: / drop.  t P<0: "
+                 f"first step with P < -{P_NEG} rho0 g H anywhere / first snapshot with it in "
+                 "the tip (above still water, right of the box); P<0 at t: share of those "
+                 "particles in the tip, within 2h of a wall or the box, elsewhere; dv: rms "
+                 "|v(0.2) - v(0)| / rms |v(0)| per particle at t; dvc: the same of 4 dp cell "
+                 "means; lost: fluid particles that left the tank.")
     if len(rows) > 1:
         f = rows[-1]
         lines.append(f"resolution (against the finest dp = {f['dp']:g} m):")

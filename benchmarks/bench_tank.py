@@ -1,0 +1,64 @@
+"""Benchmark of the sinking-box scene (issue 14): wall time and particle-steps/s, 1 and 2 threads.
+
+``python -m benchmarks.bench_tank [--dp 0.01] [--t-end 0.4] [--repeat 3]`` runs
+``simulate.run("sinking_box", dp=..., t_end=...)`` (default: the scene's default run,
+Δp = 0.01 m to 0.4 s) after a short warm-up (compilation), each thread count
+``--repeat`` times in this process, and prints the minimum wall time, the CPU time of
+that run, the steps, the particles (fluid + wall + box: every particle is carried
+through the pair search and the boundary pass) and particle-steps/s = particles × steps
+/ wall time.  The machine is shared: the load average is printed; the minimum of the
+repeats is the least disturbed run.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import simulate
+
+
+def _load():
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return float("nan")
+
+
+def bench(dp=0.01, t_end=0.4, threads=(1, 2), repeat=3):
+    """Rows (threads, wall s, CPU s, steps, particles, particle-steps/s), best of ``repeat``."""
+    simulate.run("sinking_box", dp=dp, t_end=0.002, snapshot_dt=0.001, progress=False,
+                 threads=max(threads))
+    simulate.run("sinking_box", dp=dp, t_end=0.002, snapshot_dt=0.001, progress=False,
+                 threads=1)
+    rows = []
+    for n in threads:
+        best = None
+        for _ in range(repeat):
+            t0, c0 = time.perf_counter(), time.process_time()
+            ds = simulate.run("sinking_box", dp=dp, t_end=t_end, progress=False, threads=n)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            if best is None or wall < best[0]:
+                best = (wall, cpu, int(ds.attrs["steps_done"]), int(ds.attrs["n_particles"]))
+        wall, cpu, steps, N = best
+        rows.append((n, wall, cpu, steps, N, N * steps / wall))
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dp", type=float, default=0.01)
+    ap.add_argument("--t-end", type=float, default=0.4)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    print(f"sinking_box dp = {args.dp:g} m, t_end = {args.t_end:g} s; load average "
+          f"{_load():.2f} before (shared machine: min of {args.repeat} repeats)")
+    print(f"{'threads':>7s} {'wall s':>8s} {'CPU s':>8s} {'steps':>6s} {'particles':>9s} "
+          f"{'particle-steps/s':>17s}")
+    for n, wall, cpu, steps, N, rate in bench(args.dp, args.t_end, repeat=args.repeat):
+        print(f"{n:7d} {wall:8.2f} {cpu:8.2f} {steps:6d} {N:9d} {rate:17.3e}")
+    print(f"load average {_load():.2f} after")
+
+
+if __name__ == "__main__":
+    main()
