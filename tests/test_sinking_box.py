@@ -186,6 +186,12 @@ def test_tank_at_rest_is_hydrostatic():
     inner = (ym > 2 * h) & (ym < H - 2 * h)
     assert np.max(err[inner]) < 0.07, err
     assert np.max(err) < 0.15, err
+    # the walls carry the water's weight: time mean of F_wall over t >= 0.6 s (the
+    # acoustic start-up oscillates about it)
+    late_steps = ds.step_time.values >= 0.6
+    weight = 9.81 * np.sum(ds.m.values[:nf])
+    np.testing.assert_allclose(np.mean(ds.F_wall_y.values[late_steps]), -weight, rtol=0.02)
+    assert abs(np.mean(ds.F_wall_x.values[late_steps])) < 0.02 * weight
     speed = np.hypot(v[..., 0], v[..., 1])
     assert np.max(speed) < 0.25, np.max(speed)
     assert np.mean(speed, axis=1).max() < 0.06, np.mean(speed, axis=1)

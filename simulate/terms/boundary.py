@@ -22,15 +22,16 @@ A particle on a rigid body is a boundary particle for the fluid and a moving par
 a fixed wall (the box landing on the floor).  When the boundary particle belongs to a
 kind in ``react`` (a rigid body) it receives the reaction −m_a f_ak (Newton's third law,
 so the momentum of fluid + body is conserved); fixed walls take it silently, and their
-total load is returned as ``F_wall`` (for a tank at rest: minus the weight of what it
-holds).  The rate of work of the forces, Σ m_a f_ak·v_a − Σ_react m_a f_ak·v_k, is
+total load is returned as ``F_wall`` (the force on the walls: for a tank at rest
+(0, −Mg), the weight of what it holds; tested).  The rate of work of the forces, Σ m_a f_ak·v_a − Σ_react m_a f_ak·v_k, is
 ``P_bnd`` (integrated by the solver as ``W_bnd``): the force has no potential at the
 ends of a wall and at corners, so the energy budget uses the work.
 
 Near a wall the fluid's kernel sums are one-sided: a particle there is pushed into the
 wall by the pressure of the particles above it, and the boundary force carries that load,
-so the first particle layer sits at the distance ψ where Σ_layers Γ equals the weight of
-the column (about Δp from the floor for the tank of ``simulate.scenes.sinking_box``).
+so the first particle layer settles at the distance ψ where Γ carries that load (measured
+in the still tank of ``simulate.scenes.sinking_box``, Δp = 0.02 m, β = 0.002 c₀²: the
+bottom layer at ψ ≈ Δp/4, created at Δp/2).
 The pressure of the layers within 2h of a wall is the EOS of their own density (the walls
 do not enter the continuity sum), so it follows ρ₀g(H − y) only in the mean; the tests
 state how far (``tests/test_sinking_box.py``).
