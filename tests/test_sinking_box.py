@@ -195,3 +195,27 @@ def test_tank_at_rest_is_hydrostatic():
     speed = np.hypot(v[..., 0], v[..., 1])
     assert np.max(speed) < 0.25, np.max(speed)
     assert np.mean(speed, axis=1).max() < 0.06, np.mean(speed, axis=1)
+
+
+def test_a_particle_leaving_the_tank_is_counted_and_named():
+    """A surface particle shot upwards at 40 m/s leaves over the walls' top in ~10 ms:
+    it becomes kind 'lost', is counted and named, and the run goes on."""
+    from simulate.solver import integrate
+
+    p = simulate.make_params("sinking_box", dp=0.04, t_end=0.03, snapshot_dt=0.01)
+    built = sb.build(p)
+    s = built.state
+    nf = built.attrs["n_fluid"]
+    top = int(np.argmax(s.x[:nf, 1] + 1e-3 * s.x[:nf, 0]))     # a top-layer particle
+    v = s.v.copy()
+    v[top] = (0.0, 40.0)
+    ds = integrate(built.model, s.replace(v=v), diagnostics=built.diagnostics,
+                   progress=False, **built.run)
+    ds = built.finish(ds)
+    assert ds.attrs["status"] == "ok"
+    assert ds.attrs["lost_particles"] == str(top) and ds.attrs["n_lost"] == 1
+    assert ds.n_lost.values[0] == 0 and ds.n_lost.values[-1] == 1
+    t_lost = float(ds.t_lost.values[-1, top])
+    assert 0.0 < t_lost < 0.03
+    assert ds.x.values[-1, top, 1] > p.wall_height              # held where it was caught
+    np.testing.assert_array_equal(ds.v.values[-1, top], 0.0)
