@@ -12,7 +12,8 @@ from dispersion import io
 #: A tiny run of every scene (a new scene must be added here, and so described).
 TINY = {"expansion_1d": dict(half_length=1.0, t_end=0.05),
         "disk": dict(grid=8, steps=4),
-        "lattice_mode": dict(cells=8, mode="4,0", t_end=0.5)}
+        "lattice_mode": dict(cells=8, mode="4,0", t_end=0.5),
+        "sinking_box": dict(dp=0.04, t_end=0.004, snapshot_dt=0.002)}
 
 
 def test_every_scene_is_checked():

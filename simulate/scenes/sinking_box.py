@@ -415,12 +415,23 @@ _DESCRIBE = {
 }
 
 
+#: SI units of the solver's own variables (2D: per metre of span; the generic "scene"
+#: units of dispersion.io would say "length", "mass/length^2"…).
+_SI = {"x": "m", "v": "m/s", "rho": "kg/m^3", "P": "Pa", "m": "kg/m", "h": "m", "time": "s",
+       "step_time": "s", "dt": "s", "r_min": "m", "momentum": "kg/s", "E_kin": "J/m",
+       "E_int": "J/m", "E_ap": "J/m", "W_ap": "J/m", "E_visc": "J/m", "E_total": "J/m",
+       "E_budget": "J/m"}
+
+
 def _finish(ds, p, nf, dp):
     """Box trajectory, free surface and crest, pressure minimum, lost particles."""
     for k, (u, ln) in _DESCRIBE.items():
         if k in ds.variables:
             ds[k].attrs.setdefault("units", u)
             ds[k].attrs.setdefault("long_name", ln)
+    for k, u in _SI.items():
+        if k in ds.variables:
+            ds[k].attrs["units"] = u
     bottom = 0.5 * p.box_height
     nt = ds.sizes["time"]
     if p.box:
