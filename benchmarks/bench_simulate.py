@@ -14,6 +14,11 @@ at 1 and 2 threads.  Options add sections (``--all``: every one, about 10 minute
 * ``--search`` — neighbour search, compiled cell list against cKDTree;
 * ``--strategy`` — the parallel pattern: per-thread buffers over the half pair list
   against a full neighbour list (gather only), 1 and 2 threads;
+* ``--profile`` — where the time of a step goes (cProfile, per particle and rate
+  evaluation): the geometry loop, the pair pass, the neighbour search and everything
+  else (numpy and Python between the loops), at 2·10³, 2·10⁴ and 10⁶ particles, with the
+  particles as built (lattice order), shuffled, and shuffled then sorted by cell
+  (:func:`simulate.neighbours.cell_order`);
 * ``--rings`` — an estimate of the rubber rings (issue 12): 4 400 particles, h = 1.5Δp,
   dt = 0.1 h/c_L for 140 cm/c₀, from a disk of that size with the elastic terms' work
   added (the ∇v pass, σ/ρ² + R^ij f^4 in the pair pass, the XSPH pass).
@@ -81,6 +86,8 @@ def _worker(args):
         out = {"import": t1 - t0, "first_run": t2 - t1}
     elif kind == "scaling":
         out = _scaling_point(spec["N"], spec["steps"], spec["threads"])
+    elif kind == "profile":
+        out = _profile_point(spec["N"], spec["steps"], spec["threads"], spec["order"])
     else:
         raise ValueError(kind)
     print(json.dumps(out))
@@ -196,6 +203,83 @@ def scaling():
                   f"{r['wall'] / ps * 1e6:14.3f} {r['cpu'] / ps * 1e6:13.3f} "
                   f"{r['startup']:10.2f} {r['peak_kb'] / 1024:8.0f} "
                   f"{(r['peak_kb'] - rows[0]['peak_kb']) * 1024 / max(r['N'] - rows[0]['N'], 1):14.0f}")
+
+
+_PROFILE_PARTS = (("geometry loop", "kernel_eval.py"), ("pair pass", "pairpass.py"),
+                  ("neighbour search", "neighbours.py"))
+
+
+def _profile_point(N, steps, threads, order):
+    """cProfile of ``steps`` disk steps at about N particles, in particle ``order``
+    (``built``, ``shuffled``, ``cell``: shuffled, then :func:`cell_order`); seconds of
+    tottime per part (:data:`_PROFILE_PARTS`, the rest is "glue") and the evaluations."""
+    import cProfile
+    import pstats
+
+    import simulate
+    from simulate.neighbours import cell_order
+    from simulate.solver import integrate
+    from simulate.state import State, is_body_field
+    mod = simulate.get_scene("disk")
+
+    def build(k):
+        built = mod.build(simulate.make_params(mod, steps=max(k, 1), snapshots=1,
+                                               **_disk_params(N)))
+        st = built.state
+        if order != "built":
+            perm = np.random.default_rng(0).permutation(st.n)
+            if order == "cell":
+                perm = perm[cell_order(st.x[perm], 2 * float(np.max(st.h)), box=st.box)]
+            st = State({k2: (a if is_body_field(k2) else np.asarray(a)[perm])
+                        for k2, a in st.fields.items()}, t=st.t, box=st.box)
+        return built, st, {**built.run, "steps": k, "snapshot_times": None}
+
+    built, st, run = build(2)
+    integrate(built.model, st, progress=False, threads=threads, **run)     # warm-up
+    built, st, run = build(steps)
+    prof = cProfile.Profile()
+    t0 = time.perf_counter()
+    prof.enable()
+    integrate(built.model, st, progress=False, threads=threads, **run)
+    prof.disable()
+    wall = time.perf_counter() - t0
+    parts = dict.fromkeys([p for p, _ in _PROFILE_PARTS] + ["glue"], 0.0)
+    evals = 0
+    for (file, _, func), (_, ncalls, tottime, _, _) in pstats.Stats(prof).stats.items():
+        for part, name in _PROFILE_PARTS:
+            if file.endswith(name) and func in ("run", "geometry", "_cell_pairs_body",
+                                                "_max_moved2", "_bin"):
+                parts[part] += tottime
+                break
+        else:
+            parts["glue"] += tottime
+        if file.endswith("model.py") and func == "rates":
+            evals = ncalls
+    pairs = int(built.model._cache["verlet"]._pairs[0].size)
+    return {"N": st.n, "steps": steps, "wall": wall, "evals": evals, "pairs": pairs,
+            "parts": parts}
+
+
+def profile():
+    print(f"\n## where the time goes (cProfile, one thread, load average {_load():.2f})")
+    print("(µs per particle and rate evaluation, start-up search and first evaluation "
+          "included; cProfile adds ~1 µs per Python call to 'glue'; pair parts also in ns "
+          "per pair)")
+    names = [p for p, _ in _PROFILE_PARTS] + ["glue"]
+    print(f"{'N':>8s} {'order':>8s} {'evals':>5s} {'pairs/N':>7s} "
+          + " ".join(f"{n:>16s}" for n in names) + f" {'total':>7s} {'ns/pair geom':>12s} "
+          f"{'ns/pair pass':>12s}")
+    for N, steps in ((2_000, 300), (20_000, 40), (1_000_000, 2)):
+        for order in ("built", "shuffled", "cell"):
+            r = _sub({"kind": "profile", "N": N, "steps": steps, "threads": 1,
+                      "order": order})
+            pe = r["N"] * r["evals"]
+            ppe = r["pairs"] * r["evals"]
+            cells = " ".join(f"{r['parts'][n] / pe * 1e6:16.3f}" for n in names)
+            print(f"{r['N']:8d} {order:>8s} {r['evals']:5d} {r['pairs'] / r['N']:7.1f} {cells} "
+                  f"{sum(r['parts'].values()) / pe * 1e6:7.3f} "
+                  f"{r['parts']['geometry loop'] / ppe * 1e9:12.1f} "
+                  f"{r['parts']['pair pass'] / ppe * 1e9:12.1f}")
 
 
 def skin_scan():
@@ -400,7 +484,8 @@ def rings():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ab", metavar="SRC", help="before/after against the source tree SRC")
-    for name in ("compile", "scaling", "skin", "search", "strategy", "rings", "all"):
+    for name in ("compile", "scaling", "skin", "search", "strategy", "rings", "profile",
+                 "all"):
         ap.add_argument(f"--{name}", action="store_true")
     ap.add_argument("--no-table", action="store_true", help="skip the main table")
     ap.add_argument("--repeat", type=int, default=3)
@@ -425,6 +510,8 @@ def main(argv=None):
         strategy()
     if a.rings or a.all:
         rings()
+    if a.profile or a.all:
+        profile()
     return 0
 
 

@@ -22,7 +22,8 @@ from scipy.spatial import cKDTree
 
 from .parallel import Variants, chunks, jit
 
-__all__ = ["find_pairs", "minimum_image", "VerletList", "BACKENDS", "DEFAULT_BACKEND"]
+__all__ = ["find_pairs", "minimum_image", "cell_order", "VerletList", "BACKENDS",
+           "DEFAULT_BACKEND"]
 
 BACKENDS = ("cells", "kdtree")
 DEFAULT_BACKEND = "cells"
@@ -189,6 +190,36 @@ def _cells(x, radius, box):
     nchunk = chunks(8 * n)                          # threads of the prange over particles
     return _cell_pairs(np.ascontiguousarray(x, dtype=float), boxa, float(radius), lo,
                        size.astype(float), ncell, nchunk)
+
+
+def cell_order(x, radius, *, box=None):
+    """A permutation of the particles that sorts them by the cell list's cell (cells of
+    at least ``radius``, row-major, x fastest; stable within a cell).
+
+    Particles sorted this way keep the pair loops' memory access local (the partners of
+    particle a are then near a in memory).  The scenes build their particles in lattice
+    order, which is already local; a flow that mixes its particles, or a scene that
+    builds them in another order, can apply it (``benchmarks/bench_simulate.py
+    --profile`` measures what it recovers on a shuffled disk).
+
+    Examples
+    --------
+    >>> cell_order(np.array([[0.9], [0.1], [0.5]]), 0.3).tolist()
+    [1, 2, 0]
+    """
+    x, box = _check(x, radius, box)
+    if x.shape[0] == 0:
+        return np.zeros(0, np.intp)
+    n, d = x.shape
+    if box is not None:
+        ncell = np.maximum((box // radius).astype(np.int64), 1)
+        size, lo, boxa = box / ncell, np.zeros(d), np.asarray(box, float)
+    else:
+        lo = x.min(axis=0)
+        ncell = ((x.max(axis=0) - lo) // radius).astype(np.int64) + 1
+        size, boxa = np.full(d, float(radius)), np.zeros(d)
+    flat, order, _ = _bin(np.ascontiguousarray(x), boxa, lo, size.astype(float), ncell)
+    return order.astype(np.intp)
 
 
 def find_pairs(x, radius, *, box=None, backend=DEFAULT_BACKEND):
