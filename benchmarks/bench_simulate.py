@@ -237,6 +237,10 @@ def _profile_point(N, steps, threads, order):
     built, st, run = build(2)
     integrate(built.model, st, progress=False, threads=threads, **run)     # warm-up
     built, st, run = build(steps)
+    t0 = time.perf_counter()
+    integrate(built.model, st, progress=False, threads=threads, **run)     # unprofiled
+    plain = time.perf_counter() - t0
+    built, st, run = build(steps)
     prof = cProfile.Profile()
     t0 = time.perf_counter()
     prof.enable()
@@ -256,18 +260,19 @@ def _profile_point(N, steps, threads, order):
         if file.endswith("model.py") and func == "rates":
             evals = ncalls
     pairs = int(built.model._cache["verlet"]._pairs[0].size)
-    return {"N": st.n, "steps": steps, "wall": wall, "evals": evals, "pairs": pairs,
-            "parts": parts}
+    return {"N": st.n, "steps": steps, "wall": wall, "plain": plain, "evals": evals,
+            "pairs": pairs, "parts": parts}
 
 
 def profile():
     print(f"\n## where the time goes (cProfile, one thread, load average {_load():.2f})")
     print("(µs per particle and rate evaluation, start-up search and first evaluation "
-          "included; cProfile adds ~1 µs per Python call to 'glue'; pair parts also in ns "
-          "per pair)")
+          "included; cProfile's tottime, which adds its per-call overhead to the Python "
+          "'glue'; 'unprofiled' = the same run without the profiler; ns per pair too)")
     names = [p for p, _ in _PROFILE_PARTS] + ["glue"]
     print(f"{'N':>8s} {'order':>8s} {'evals':>5s} {'pairs/N':>7s} "
-          + " ".join(f"{n:>16s}" for n in names) + f" {'total':>7s} {'ns/pair geom':>12s} "
+          + " ".join(f"{n:>16s}" for n in names) + f" {'total':>7s} {'unprofiled':>10s} "
+          f"{'ns/pair geom':>12s} "
           f"{'ns/pair pass':>12s}")
     for N, steps in ((2_000, 300), (20_000, 40), (1_000_000, 2)):
         for order in ("built", "shuffled", "cell"):
@@ -277,7 +282,7 @@ def profile():
             ppe = r["pairs"] * r["evals"]
             cells = " ".join(f"{r['parts'][n] / pe * 1e6:16.3f}" for n in names)
             print(f"{r['N']:8d} {order:>8s} {r['evals']:5d} {r['pairs'] / r['N']:7.1f} {cells} "
-                  f"{sum(r['parts'].values()) / pe * 1e6:7.3f} "
+                  f"{sum(r['parts'].values()) / pe * 1e6:7.3f} {r['plain'] / pe * 1e6:10.3f} "
                   f"{r['parts']['geometry loop'] / ppe * 1e9:12.1f} "
                   f"{r['parts']['pair pass'] / ppe * 1e9:12.1f}")
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -68,6 +69,13 @@ def _series(ax, ds, problem, by="integrator", annotate="dt", fmt="{:g}"):
                         color=_COLOURS[i])
 
 
+def _tidy(ax, loc="best"):
+    ax.grid(True, which="both", alpha=0.3)
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    if ax.get_lines():
+        ax.legend(fontsize=8, loc=loc)
+
+
 def draw_expansion(path):
     """(a) Central-density error against wall time of the 1D expansion's dt series (one
     line per integrator, the fitted dt order in the legend), (b) the Δp series at fixed h;
@@ -104,12 +112,15 @@ def draw_expansion(path):
         ax.set_yscale("log")
         ax.set_xlabel(_TIME)
         tt = f" at t = {t[0]:g}" if t.size else ""
-        ax.set_ylabel(f"max |ρ/ρ_exact − 1| near x = 0{tt} (dimensionless)")
-        ax.grid(True, which="both", alpha=0.3)
-        if ax.get_lines():
-            ax.legend(fontsize=8)
+        ax.set_ylabel(f"max |ρ/ρ_exact − 1|, |x| < x_w{tt} (dimensionless)", fontsize=9)
+        _tidy(ax, loc="lower left")
+    win = ""
+    if "window" in ds:
+        wa, wb = (ds.window.values[_rows(ds, p)] for p in ("expansion_dt", "expansion_dp"))
+        win = "; x_w = " + ", ".join(f"{w[0]:g} in ({n})" for w, n in ((wa, "a"), (wb, "b"))
+                                      if w.size)
     fig.suptitle("1D expansion against the exact solution (4.2)–(4.4): error against cost "
-                 "(one thread)", fontsize=11)
+                 f"(one thread{win})", fontsize=11)
     return fig
 
 
@@ -134,9 +145,7 @@ def draw_lattice(path):
     ax.set_yscale("log")
     ax.set_xlabel(_TIME)
     ax.set_ylabel("|ω²_measured / ω²_engine − 1| (dimensionless)")
-    ax.grid(True, which="both", alpha=0.3)
-    if ax.get_lines():
-        ax.legend(fontsize=8)
+    _tidy(ax, loc="lower left")
     ax.set_title("Square-lattice mode k = π/2 along x (h/Δp 1.3, ε 0.2, ρ̄ 0.95, 64 "
                  "particles): ω² error against cost", fontsize=9)
     return fig
@@ -179,9 +188,7 @@ def draw_dispersion(path):
     ax.set_xlabel(_TIME)
     ax.set_ylabel("max (solid), median (dashed) |ε_c − ε_c,ref| over the map "
                   "(dimensionless)", fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    if ax.get_lines():
-        ax.legend(fontsize=8)
+    _tidy(ax, loc="lower left")
     ref = _rows(ds, "dispersion", reference=1)
     rtxt = (f"reference k_points {int(ds.k_points.values[ref[0]])}, refine "
             f"{int(ds.refine_iters.values[ref[0]])}") if ref.size else "no reference"

@@ -163,9 +163,7 @@ def fit_orders(ds):
 
     ``expansion_dt_<integrator>``: error ∝ dt^p; ``lattice_<integrator>``: the same for
     ω²; ``expansion_dp``: error ∝ Δp^p at fixed h; ``dispersion_k_points``: the ε_c error
-    of the grid alone (``refine_iters = 0``) ∝ (1/k_points)^p; ``dispersion_refine``:
-    the error factor per golden-section iteration at the finest grid (0.618 expected
-    once the grid has found the right maximum).
+    of the grid alone (``refine_iters = 0``) ∝ (1/k_points)^p.
     """
     out = {}
     main = (ds.default == 0) & (ds.reference == 0)
@@ -182,14 +180,6 @@ def fit_orders(ds):
     s = np.flatnonzero(d & (ds.refine_iters.values == 0))
     if s.size:
         out["dispersion_k_points"] = fit_order(1.0 / ds.k_points.values[s], ds.error.values[s])
-    if d.any():
-        kmax = np.nanmax(ds.k_points.values[d])
-        s = np.flatnonzero(d & (ds.k_points.values == kmax) & (ds.refine_iters.values > 0))
-        e = ds.error.values[s]
-        ok = e > 0
-        if ok.sum() >= 2:
-            slope = np.polyfit(ds.refine_iters.values[s][ok], np.log(e[ok]), 1)[0]
-            out["dispersion_refine"] = float(np.exp(slope))
     return out
 
 
@@ -209,6 +199,7 @@ _VARS = {  # name: (units, long_name, default)
     "dt_courant": ("1", "c0 dt / h (h: the initial smoothing length)", _NAN),
     "dp": ("length", "initial particle spacing (expansion, scene length unit)", _NAN),
     "h_over_dp": ("1", "h/dp of the solver run", _NAN),
+    "window": ("length", "expansion: error over the particles with |x0| < window", _NAN),
     "t_end": ("scene time unit", "time at which the error is measured", _NAN),
     "steps_per_period": ("1", "time steps per period of the mode (lattice)", -1),
     "steps": ("1", "time steps run", -1),
