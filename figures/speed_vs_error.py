@@ -73,7 +73,7 @@ def _tidy(ax, loc="best"):
     ax.grid(True, which="both", alpha=0.3)
     ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     if ax.get_lines():
-        ax.legend(fontsize=8, loc=loc)
+        ax.legend(fontsize=7, loc=loc, framealpha=0.7)
 
 
 def draw_expansion(path):
@@ -113,7 +113,7 @@ def draw_expansion(path):
         ax.set_xlabel(_TIME)
         tt = f" at t = {t[0]:g}" if t.size else ""
         ax.set_ylabel(f"max |ρ/ρ_exact − 1|, |x| < x_w{tt} (dimensionless)", fontsize=9)
-        _tidy(ax, loc="lower left")
+        _tidy(ax)
     win = ""
     if "window" in ds:
         wa, wb = (ds.window.values[_rows(ds, p)] for p in ("expansion_dt", "expansion_dp"))
@@ -145,7 +145,7 @@ def draw_lattice(path):
     ax.set_yscale("log")
     ax.set_xlabel(_TIME)
     ax.set_ylabel("|ω²_measured / ω²_engine − 1| (dimensionless)")
-    _tidy(ax, loc="lower left")
+    _tidy(ax)
     ax.set_title("Square-lattice mode k = π/2 along x (h/Δp 1.3, ε 0.2, ρ̄ 0.95, 64 "
                  "particles): ω² error against cost", fontsize=9)
     return fig
@@ -188,7 +188,7 @@ def draw_dispersion(path):
     ax.set_xlabel(_TIME)
     ax.set_ylabel("max (solid), median (dashed) |ε_c − ε_c,ref| over the map "
                   "(dimensionless)", fontsize=8)
-    _tidy(ax, loc="lower left")
+    _tidy(ax)
     ref = _rows(ds, "dispersion", reference=1)
     rtxt = (f"reference k_points {int(ds.k_points.values[ref[0]])}, refine "
             f"{int(ds.refine_iters.values[ref[0]])}") if ref.size else "no reference"
