@@ -7,6 +7,7 @@ here (or calls them directly if it needs no oracle).
 """
 from .kernel_eval import pair_geometry
 from .neighbours import find_pairs
+from .terms.elastic import particle_stress, stress_rate
 from .terms.pairpass import pair_pass
 from .terms.pairsums import (
     continuity_rate,
@@ -28,4 +29,4 @@ __all__ = ["pair_geometry", "find_pairs", "pair_pass",
            "continuity_rate", "pair_acceleration", "pair_power", "pair_powers", "pair_sum",
            "particle_tensor_acceleration", "scatter",
            "scatter_tensor", "scatter_vec", "summation_density", "tensor_pair_acceleration",
-           "velocity_gradient", "xsph_velocity"]
+           "velocity_gradient", "xsph_velocity", "particle_stress", "stress_rate"]

@@ -11,12 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from dispersion.artificial_pressure import _pair_rule
+from dispersion.artificial_stress import particle_R_stress
 
 __all__ = ["find_pairs", "pair_geometry", "summation_density", "continuity_rate",
            "pair_pass", "pair_acceleration", "tensor_pair_acceleration", "velocity_gradient",
            "particle_tensor_acceleration",
            "xsph_velocity", "pair_sum", "pair_power", "pair_powers", "pressure_coefficient",
-           "viscosity_Pi", "scatter", "scatter_vec", "scatter_tensor"]
+           "viscosity_Pi", "scatter", "scatter_vec", "scatter_tensor", "particle_stress",
+           "stress_rate"]
 
 
 # --------------------------------------------------------------------------- neighbours
@@ -297,6 +299,7 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         if mk is not None:
             TT, TB = TT * mk[:, None, None], TB * mk[:, None, None]
         Tp = np.ascontiguousarray((TT + TB).transpose(1, 2, 0))
+        out["tensor_norm"] = np.sqrt(np.einsum("pkl,pkl->p", TT + TB, TT + TB))  # (test scale)
         acc = acc + tensor_pair_acceleration(m, Tp, x, box, F, i, j)
         gW = _gW(x, box, F, i, j)
         vt = np.ascontiguousarray(v.T)
@@ -314,3 +317,23 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     out["works"] = np.array([pair_power(m, w, v, x, box, F, i, j)
                              for w in (works if works is not None else [])])
     return out
+
+
+# --------------------------------------------------------------------------- elastic
+def particle_stress(P, rho, S, eps, rule="component"):
+    """A = σ/ρ², B = R_a (the rule of dispersion.artificial_stress itself), σ = −P I + S."""
+    d = S.shape[1]
+    sigma = S - P[:, None, None] * np.eye(d)
+    A = sigma / rho[:, None, None] ** 2
+    B = particle_R_stress(sigma, rho, eps, rule=rule) if eps != 0 else np.zeros_like(A)
+    return A, B
+
+
+def stress_rate(S, grad_v, mu, trace_factor):
+    """(4.8)–(4.10) with numpy: 2μ(ε̇ − t_f tr ε̇ I) + S Ωᵀ + Ω S."""
+    d = S.shape[1]
+    edot = 0.5 * (grad_v + np.swapaxes(grad_v, 1, 2))
+    om = 0.5 * (grad_v - np.swapaxes(grad_v, 1, 2))
+    tr = np.trace(edot, axis1=1, axis2=2)
+    return (2 * mu * (edot - trace_factor * tr[:, None, None] * np.eye(d))
+            + S @ np.swapaxes(om, 1, 2) + om @ S)

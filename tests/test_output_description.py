@@ -12,7 +12,9 @@ from dispersion import io
 #: A tiny run of every scene (a new scene must be added here, and so described).
 TINY = {"expansion_1d": dict(half_length=1.0, t_end=0.05),
         "disk": dict(grid=8, steps=4),
-        "lattice_mode": dict(cells=8, mode="4,0", t_end=0.5)}
+        "lattice_mode": dict(cells=8, mode="4,0", t_end=0.5),
+        "rings": dict(dp=0.4, t_end=0.5),
+        "elastic_lattice_mode": dict(cells=10, periods=0.1, steps_per_period=60)}
 
 
 def test_every_scene_is_checked():

@@ -60,9 +60,11 @@ def _stirred(state, seed=0):
 
 
 def _acc_scale(model, ctx):
-    """max_a Σ_b m_b |coef_ab| |∇_a W_ab| of the oracle's evaluation."""
+    """max_a Σ_b m_b (|coef_ab| + |T_ab|) |∇_a W_ab| of the oracle's evaluation (T of the
+    tensor source, Frobenius norm)."""
     m = ctx.state.m
     coef = np.abs(ctx._masks["pair_pass"].get("coef", np.ones(ctx.i.size)))
+    coef = coef + ctx._masks["pair_pass"].get("tensor_norm", 0.0)     # the tensor source
     g = np.sqrt(np.einsum("kp,kp->p", ctx.gW, ctx.gW))
     return float(np.max(sph_oracle.scatter(ctx.i, ctx.j, m[ctx.j] * coef * g,
                                            m[ctx.i] * coef * g, m.size)))

@@ -119,7 +119,7 @@ def get_scene(name):
     >>> get_scene("box")
     Traceback (most recent call last):
     ...
-    ValueError: unknown scene 'box'; choose one of ('disk', 'expansion_1d', 'lattice_mode')
+    ValueError: unknown scene 'box'; choose one of ('disk', 'elastic_lattice_mode', 'expansion_1d', 'lattice_mode', 'rings')
     """
     if name not in SCENES:
         raise ValueError(f"unknown scene {name!r}; choose one of {SCENES}")

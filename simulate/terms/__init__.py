@@ -9,7 +9,9 @@
   continuity, work rates; the fluid sources evaluated inside);
 * :mod:`~simulate.terms.fluid` — equation of state, momentum with artificial pressure,
   viscosity;
-* later families (elastic, boundary, rigid) are new modules here: every module of this
+* :mod:`~simulate.terms.elastic` — the deviatoric stress rate (4.8)–(4.10) and the
+  momentum with stress and artificial stress (4.11)–(4.13) of elastic solids;
+* later families (boundary, rigid) are new modules here: every module of this
   package is imported, so its ``@register``-ed terms appear in :data:`TERMS` and
   :func:`get_term` without touching this file.
 
@@ -67,7 +69,7 @@ def get_term(name, **options) -> Term:
     >>> get_term("gravity")
     Traceback (most recent call last):
     ...
-    ValueError: unknown term 'gravity'; choose one of ['body_force', 'continuity_density', 'eos', 'momentum', 'summation_density', 'velocity_gradient', 'viscosity', 'xsph']
+    ValueError: unknown term 'gravity'; choose one of ['body_force', 'continuity_density', 'elastic_momentum', 'eos', 'momentum', 'stress_rate', 'summation_density', 'velocity_gradient', 'viscosity', 'xsph']
     """
     if name not in TERMS:
         raise ValueError(f"unknown term {name!r}; choose one of {sorted(TERMS)}")

@@ -1,0 +1,269 @@
+"""Scene: one eigenmode of a periodic elastic lattice, measuring ω² against the elastic D(k).
+
+The elastic counterpart of ``lattice_mode``: a periodic lattice (chain, square,
+hexagonal, simple cubic; Δp = ρ₀ = c₀ = 1) of the rings' solid — P = c₀²(ρ − ρ₀)
+(4.7), continuity density (3.2), Hooke–Jaumann (4.8)–(4.10) with μ and
+``trace_factor``, momentum (4.11) with the artificial stress (4.12)–(4.13) by either
+rule, optional XSPH (4.14), no viscosity — in a uniform state ρ̄, S̄ (an exact
+equilibrium of the perfect lattice), seeded with the standing wave of one branch of
+D(k) and released from rest.  The predicted ω² and polarisation come from
+:mod:`dispersion.elastic` through one adapter, :func:`elastic_prediction` (the place to
+switch to the engine's ``omega2`` once it takes ``mu``, ``stress``, ``stress_rule``,
+``trace_factor``).
+
+**Seeding** (reusable: :func:`seed_mode`).  For ξ̃ = ∫δv dt = A X̂ cos(k·r̄) the linear
+system started from rest has positions, density and stress (docs/elastic_dispersion.md,
+sec. 2)
+
+    x = r̄ + ξ̃ + ε_X Σ_b (m_b/ρ̄)(ξ̃_b − ξ̃_a) W_ab          (X = χ ξ̃, XSPH)
+    ρ = ρ̄ + Σ_b m_b (ξ̃_a − ξ̃_b)·∇_a W_ab                   (continuity integrated)
+    S = S̄ + 2μ dev_t(sym Γ) + S̄ ωᵀ + ω S̄,  Γ = Σ_b (m_b/ρ̄)(ξ̃_b − ξ̃_a) ⊗ ∇_a W_ab
+
+— the solver's own XSPH, continuity and stress-rate sums evaluated on the unperturbed
+lattice with ξ̃ in place of v, so the constants of motion of the linear system
+(δρ − i m t·X/χ, δS − i𝕊X/χ) are zero and only the seeded branch oscillates.  The mode
+amplitude a(t) = Σ_a (x_a − r̄_a)·X̂ cos(k·r̄_a)/Σ_a cos²(k·r̄_a) is recorded every step
+and fitted (cos ωt or cosh γt: :func:`simulate.analysis.fit_omega2`).
+
+Box and wavevector as in ``lattice_mode`` (k = 2π (i/L_x, j/L_y[, l/L_z])); dt =
+period/``steps_per_period``, at most half the leapfrog limit 2/ω_max of the fastest
+commensurate mode; runs ``periods`` periods (e-folding times for ω² < 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import dispersion
+from dispersion.artificial_stress import STRESS_RULES
+from dispersion.elastic import elastic_modes, elastic_omega2
+
+from ..analysis import fit_omega2
+from ..model import Model, search_radius
+from ..neighbours import minimum_image
+from ..state import State
+from ..terms import XSPH, ContinuityDensity, EquationOfState, VelocityGradient
+from ..terms.elastic import ElasticMomentum, StressRate
+from . import (
+    Built,
+    check_choice,
+    check_nonneg,
+    check_positive,
+    check_positive_int,
+    param,
+)
+from ._lattice_plan import parse_mode, wavevector
+from .lattice_mode import SKIN, commensurate_kvectors, lattice_positions, min_cells
+
+__all__ = ["Params", "SMOKE", "build", "validate", "elastic_prediction", "seed_mode",
+           "prestress"]
+
+LATTICES = ("chain", "square", "hexagonal", "cubic")
+UNIT_SYSTEM = "reduced"
+
+
+@dataclass(frozen=True)
+class Params:
+    """Parameters of the elastic lattice mode (units Δp = ρ₀ = c₀ = 1)."""
+
+    lattice: str = param("square", "chain, square, hexagonal or cubic")
+    kernel: str = param("cubic_spline", "kernel name (dispersion.get_kernel)")
+    h_over_dp: float = param(1.5, "smoothing length h/dp")
+    n: float = param(4.0, "exponent n of f in (4.11)")
+    eps: float = param(0.0, "artificial-stress coefficient epsilon (4.13)")
+    stress_rule: str = param("component", "component (4.13) or principal")
+    mu: float = param(0.22, "shear modulus mu (rho0 c0^2)")
+    trace_factor: float = param(1 / 3, "t_f of (4.8): 1/3 plane strain, 1/2 strictly 2D")
+    rho_ratio: float = param(1.0, "lattice density rho_bar/rho0 (P_bar = rho_bar - 1)")
+    stress: str = param("0", "deviatoric prestress S_bar: '0' or its upper triangle row by "
+                        "row, e.g. 'sxx,sxy,syy' (rho0 c0^2)")
+    xsph: float = param(0.0, "XSPH coefficient (4.14)")
+    cells: int = param(16, "particles per side (hexagonal: per row and rows, even)")
+    mode: str = param("1", "integer i or 'i,j[,l]': k = 2 pi (i/Lx, j/Ly, l/Lz)")
+    branch: str = param("longitudinal", "longitudinal, transverse or a branch index")
+    amplitude: float = param(1e-5, "mode amplitude A of xi (units of dp)")
+    periods: float = param(2.0, "run length in periods (or e-folding times) of the mode")
+    steps_per_period: int = param(200, "time steps per period (or e-folding time)")
+    integrator: str = param("leapfrog", "leapfrog (A4-A8) or midpoint")
+    snapshots: int = param(4, "number of snapshot intervals")
+
+
+#: Tiny configurations run by the scene smoke test.
+SMOKE = (dict(cells=10, periods=0.1, steps_per_period=60),
+         dict(cells=10, mode="1,1", branch="transverse", eps=0.2, stress="0.01,0.005,-0.01",
+              stress_rule="principal", xsph=0.5, periods=0.1, steps_per_period=60))
+
+
+def prestress(p: Params, dim):
+    """S̄ (d, d) from the ``stress`` string."""
+    s = str(p.stress).replace(" ", "")
+    if s in ("0", "", "0.0"):
+        return np.zeros((dim, dim))
+    try:
+        vals = [float(v) for v in s.split(",")]
+    except ValueError:
+        raise ValueError(f"stress must be '0' or numbers 'sxx,sxy,...', got {p.stress!r}") \
+            from None
+    nsym = dim * (dim + 1) // 2
+    if len(vals) != nsym or not np.all(np.isfinite(vals)):
+        raise ValueError(f"stress needs {nsym} finite numbers (upper triangle, row by row) "
+                         f"for a {dim}D lattice, got {p.stress!r}")
+    S = np.zeros((dim, dim))
+    iu = np.triu_indices(dim)
+    S[iu] = vals
+    return S + np.triu(S, 1).T
+
+
+def validate(p: Params):
+    check_choice(p, "lattice", LATTICES)
+    check_choice(p, "stress_rule", STRESS_RULES)
+    check_choice(p, "integrator", ("leapfrog", "midpoint"))
+    check_positive(p, "h_over_dp", "rho_ratio", "amplitude", "periods")
+    check_nonneg(p, "eps", "n", "mu", "trace_factor", "xsph")
+    check_positive_int(p, "cells", "steps_per_period", "snapshots")
+    if p.trace_factor > 1:
+        raise ValueError(f"trace_factor must be in [0, 1], got {p.trace_factor!r}")
+    dim = dispersion.get_lattice(p.lattice).dim
+    prestress(p, dim)
+    parse_mode(p.mode, dim)
+    need = min_cells(p.lattice, p.kernel, p.h_over_dp)
+    if p.cells < need:
+        raise ValueError(f"cells={p.cells!r} is too small for h_over_dp={p.h_over_dp!r}: the "
+                         f"periodic box must exceed twice the search radius; need cells >= "
+                         f"{need}")
+
+
+def elastic_prediction(p: Params, kvec):
+    """The adapter to the elastic dispersion: ω² (complex, per branch) and polarisations
+    (branch, d) of D(k) at the wavevector ``kvec`` for this scene's parameters (continuity
+    density, R local, mass ρ̄V)."""
+    dim = kvec.size
+    k = float(np.linalg.norm(kvec))
+    direction = (0.0 if kvec[0] > 0 else np.pi) if dim == 1 else (
+        float(np.arctan2(kvec[1], kvec[0])) if dim == 2 else kvec / k)
+    m = elastic_modes(k, direction=direction, eps=p.eps, **_material(p, dim))
+    return np.asarray(m.omega2.values), np.asarray(m.polarisation.values)
+
+
+def _material(p, dim):
+    return dict(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp, n=p.n,
+                rho_ratio=p.rho_ratio, stress=prestress(p, dim), mu=p.mu,
+                stress_rule=p.stress_rule, trace_factor=p.trace_factor, local_R=True,
+                xsph=p.xsph, eos="linear", density="continuity")
+
+
+def _branch(p, w2, pol, khat):
+    b = str(p.branch)
+    if b.isdigit():
+        i = int(b)
+        if i >= w2.size:
+            raise ValueError(f"branch {i} does not exist ({w2.size} branches)")
+        return i
+    if b not in ("longitudinal", "transverse"):
+        raise ValueError(f"branch must be longitudinal, transverse or an index, got {b!r}")
+    frac = np.abs(np.real(pol) @ khat) ** 2 / np.sum(np.abs(pol) ** 2, axis=1)
+    return int(np.argmax(frac) if b == "longitudinal" else np.argmin(frac))
+
+
+def seed_mode(model, state, xi, *, xsph=0.0, mu, trace_factor, S_bar):
+    """Positions, density and stress of the linear system started from rest at the
+    displacement ξ̃ (N, d) (module docstring), from the solver's own sums on ``state``
+    (the unperturbed lattice: v = 0, ρ = ρ̄, S = S̄).  Returns (x, rho, S)."""
+    ctx = model.rates(state.replace(v=xi))
+    ops, s = ctx.ops, ctx.state
+    drho = ops.continuity_rate(s.m, xi, s.x, ctx.box, ctx.F, ctx.i, ctx.j)
+    G = ops.velocity_gradient(s.m, s.rho, xi, s.x, ctx.box, ctx.F, ctx.i, ctx.j)
+    dS = ops.stress_rate(np.broadcast_to(S_bar, s.S.shape).copy(), G, mu, trace_factor)
+    X = ops.xsph_velocity(xi, s.m, s.rho, ctx.W, ctx.i, ctx.j, eps_x=xsph) if xsph > 0 else xi
+    return s.x + X, s.rho + drho, s.S + dS
+
+
+def build(p: Params) -> Built:
+    """Seeded periodic elastic lattice and the inviscid elastic terms."""
+    validate(p)
+    lat = dispersion.get_lattice(p.lattice)
+    dim = lat.dim
+    r0, box = lattice_positions(p.lattice, p.cells)
+    mode = parse_mode(p.mode, dim)
+    kvec = wavevector(mode, box)
+    w2s, pols = elastic_prediction(p, kvec)
+    khat = kvec / np.linalg.norm(kvec)
+    b = _branch(p, w2s, pols, khat)
+    w2 = complex(w2s[b])
+    X = np.real(pols[b])
+    X = X / np.linalg.norm(X)
+    # fastest commensurate mode: the step's bound
+    allw = np.asarray(elastic_omega2(kvec=commensurate_kvectors(p.lattice, p.cells), eps=p.eps,
+                                     **_material(p, dim)).values)
+    omega_max = float(np.sqrt(np.max(np.abs(allw))))
+    T = 2 * np.pi / np.sqrt(w2.real) if w2.real > 0 else 1 / np.sqrt(abs(w2.real))
+    dt = min(T / p.steps_per_period, 0.5 * 2 / omega_max)
+    t_end = p.periods * T
+    steps = int(np.ceil(t_end / dt - 1e-9))
+    dt = t_end / steps
+    N = r0.shape[0]
+    S_bar = prestress(p, dim)
+    mass = p.rho_ratio * lat.volume
+    state = State({"x": r0.copy(), "v": np.zeros_like(r0), "rho": np.full(N, p.rho_ratio),
+                   "m": np.full(N, mass), "h": np.full(N, p.h_over_dp),
+                   "S": np.broadcast_to(S_bar, (N, dim, dim)).copy()}, box=box)
+    terms = [ContinuityDensity(), EquationOfState(eos="linear", rho0=1.0, c0=1.0),
+             VelocityGradient(), StressRate(mu=p.mu, trace_factor=p.trace_factor),
+             ElasticMomentum(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, stress_rule=p.stress_rule)]
+    if p.xsph > 0:
+        terms.append(XSPH(eps_x=p.xsph))
+    model = Model(kernel=p.kernel, dim=dim, terms=tuple(terms), skin=SKIN)
+    shape_fn = np.cos(r0 @ kvec)
+    xi = p.amplitude * shape_fn[:, None] * X[None, :]
+    x, rho, S = seed_mode(model, state, xi, xsph=p.xsph, mu=p.mu,
+                          trace_factor=p.trace_factor, S_bar=S_bar)
+    state = state.replace(x=x, rho=rho, S=S)
+    model.reset()
+    norm = float(np.sum(shape_fn**2))
+
+    def amplitude(s, ctx):
+        disp = minimum_image(s.x - r0, box)
+        return {"mode_amplitude": float(np.sum((disp @ X) * shape_fn) / norm)}
+
+    snap = np.round(np.linspace(0, steps, p.snapshots + 1)) * dt
+    snap[-1] = t_end
+    run = {"integrator": p.integrator, "dt": dt, "t_end": t_end, "snapshot_times": snap}
+    c_L = np.sqrt(1.0 + 2 * p.mu * (1 - p.trace_factor) / p.rho_ratio)
+    c_T = np.sqrt(p.mu / p.rho_ratio)
+
+    def finish(ds):
+        if ds.sizes["step"] >= 5:
+            fit = fit_omega2(ds.step_time.values, ds.mode_amplitude.values,
+                             omega2_guess=w2.real)
+        else:                               # too short a run to fit four parameters
+            fit = {"omega2": np.nan, "omega2_fd": np.nan, "residual": np.nan, "form": "none"}
+        ds.attrs.update({"omega2_measured": fit["omega2"],
+                         "omega2_measured_fd": fit["omega2_fd"],
+                         "fit_residual": fit["residual"], "fit_form": fit["form"],
+                         "omega2_predicted": w2.real, "omega2_predicted_imag": w2.imag,
+                         "k": float(np.linalg.norm(kvec)), "kvec": kvec, "polarisation": X,
+                         "branch_index": np.int32(b), "mass": mass, "dt": dt,
+                         "t_end": t_end, "box": np.asarray(box), "c_L_continuum": c_L,
+                         "c_T_continuum": c_T, "omega_max_lattice": omega_max})
+        ds["r0"] = (("particle", "dim") if dim > 1 else ("particle",),
+                    r0 if dim > 1 else r0[:, 0])
+        for name in ("S", "dim2"):
+            if name in ds.variables:
+                ds[name].attrs.setdefault("long_name", "deviatoric stress" if name == "S"
+                                          else "space direction (second tensor index)")
+        if "S" in ds:
+            ds["S"].attrs["units"] = "rho0 c0^2"
+        for name, u in (("E_el", "rho0 c0^2 dp^2"), ("W_as", "rho0 c0^2 dp^2"),
+                        ("W_dev", "rho0 c0^2 dp^2")):
+            if name in ds:
+                ds[name].attrs.update(units=u, long_name={"E_el": "elastic (shear) energy",
+                                                          "W_as": "work of the artificial "
+                                                          "stress", "W_dev": "work of the "
+                                                          "deviatoric stress"}[name])
+        return ds
+
+    attrs = {"n_particles": N, "mode_index": np.asarray(mode, np.int32), "mode_time": T,
+             "search_radius": search_radius(dispersion.get_kernel(p.kernel).radius
+                                            * p.h_over_dp, SKIN)}
+    return Built(state, model, run, amplitude, finish, attrs)
