@@ -27,17 +27,19 @@ and fitted (cos ωt or cosh γt: :func:`simulate.analysis.fit_omega2`).
 
 Box and wavevector as in ``lattice_mode`` (k = 2π (i/L_x, j/L_y[, l/L_z])); dt =
 period/``steps_per_period``, at most half the leapfrog limit 2/ω_max of the fastest
-commensurate mode; runs ``periods`` periods (e-folding times for ω² < 0).
+commensurate mode (every branch, :func:`lattice_extremes`); runs ``periods`` periods
+(e-folding times for ω² < 0), cut at ``max_efold`` e-foldings of the box's fastest-growing
+commensurate mode (round-off seeds every mode; the cut is recorded as ``run_capped``).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+import xarray as xr
 
 import dispersion
 from dispersion.artificial_stress import STRESS_RULES
-from dispersion.elastic import elastic_modes, elastic_omega2
 
 from ..analysis import fit_omega2
 from ..model import Model, search_radius
@@ -45,6 +47,7 @@ from ..neighbours import minimum_image
 from ..state import State
 from ..terms import XSPH, ContinuityDensity, EquationOfState, VelocityGradient
 from ..terms.elastic import ElasticMomentum, StressRate
+from ..terms.elastic_frozen import FrozenElasticMomentum
 from . import (
     Built,
     check_choice,
@@ -56,8 +59,8 @@ from . import (
 from ._lattice_plan import parse_mode, wavevector
 from .lattice_mode import SKIN, commensurate_kvectors, lattice_positions, min_cells
 
-__all__ = ["Params", "SMOKE", "build", "validate", "elastic_prediction", "seed_mode",
-           "prestress"]
+__all__ = ["Params", "SMOKE", "build", "validate", "elastic_prediction", "engine_options",
+           "lattice_extremes", "plan", "seed_mode", "prestress"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
 UNIT_SYSTEM = "reduced"
@@ -73,6 +76,8 @@ class Params:
     n: float = param(4.0, "exponent n of f in (4.11)")
     eps: float = param(0.0, "artificial-stress coefficient epsilon (4.13)")
     stress_rule: str = param("component", "component (4.13) or principal")
+    local_R: bool = param(True, "R from the local stress (the algorithm) or frozen at the "
+                          "prestress")
     mu: float = param(0.22, "shear modulus mu (rho0 c0^2)")
     trace_factor: float = param(1 / 3, "t_f of (4.8): 1/3 plane strain, 1/2 strictly 2D")
     rho_ratio: float = param(1.0, "lattice density rho_bar/rho0 (P_bar = rho_bar - 1)")
@@ -84,6 +89,8 @@ class Params:
     branch: str = param("longitudinal", "longitudinal, transverse or a branch index")
     amplitude: float = param(1e-5, "mode amplitude A of xi (units of dp)")
     periods: float = param(2.0, "run length in periods (or e-folding times) of the mode")
+    max_efold: float = param(12.0, "run at most this many e-foldings of the fastest-growing "
+                             "commensurate lattice mode (inf: no cap)")
     steps_per_period: int = param(200, "time steps per period (or e-folding time)")
     integrator: str = param("leapfrog", "leapfrog (A4-A8) or midpoint")
     snapshots: int = param(4, "number of snapshot intervals")
@@ -124,6 +131,11 @@ def validate(p: Params):
     check_positive_int(p, "cells", "steps_per_period", "snapshots")
     if p.trace_factor > 1:
         raise ValueError(f"trace_factor must be in [0, 1], got {p.trace_factor!r}")
+    if not isinstance(p.local_R, (bool, np.bool_)):
+        raise ValueError(f"local_R must be True or False, got {p.local_R!r}")
+    v = p.max_efold
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+        raise ValueError(f"max_efold must be a positive number (inf: no cap), got {v!r}")
     dim = dispersion.get_lattice(p.lattice).dim
     prestress(p, dim)
     parse_mode(p.mode, dim)
@@ -134,23 +146,59 @@ def validate(p: Params):
                          f"{need}")
 
 
-def elastic_prediction(p: Params, kvec):
-    """The adapter to the elastic dispersion: ω² (complex, per branch) and polarisations
-    (branch, d) of D(k) at the wavevector ``kvec`` for this scene's parameters (continuity
-    density, R local, mass ρ̄V)."""
-    dim = kvec.size
-    k = float(np.linalg.norm(kvec))
-    direction = (0.0 if kvec[0] > 0 else np.pi) if dim == 1 else (
-        float(np.arctan2(kvec[1], kvec[0])) if dim == 2 else kvec / k)
-    m = elastic_modes(k, direction=direction, eps=p.eps, **_material(p, dim))
-    return np.asarray(m.omega2.values), np.asarray(m.polarisation.values)
-
-
-def _material(p, dim):
+def engine_options(p: Params, dim):
+    """The keyword options of the public dispersion engine (:func:`dispersion.omega2`,
+    ``modes``) that describe this scene's solid: the linear EOS (4.7), continuity density
+    (the solid's default), mass ρ̄V, R local or frozen as ``p.local_R``."""
     return dict(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp, n=p.n,
-                rho_ratio=p.rho_ratio, stress=prestress(p, dim), mu=p.mu,
-                stress_rule=p.stress_rule, trace_factor=p.trace_factor, local_R=True,
-                xsph=p.xsph, eos="linear", density="continuity")
+                eps=p.eps, rho_ratio=p.rho_ratio, eos="linear", mu=p.mu,
+                stress=prestress(p, dim), stress_rule=p.stress_rule,
+                trace_factor=p.trace_factor, xsph=p.xsph, local_R=bool(p.local_R))
+
+
+def _direction(kvec):
+    dim = kvec.size
+    if dim == 1:
+        return 0.0 if kvec[0] > 0 else np.pi
+    if dim == 2:
+        return float(np.arctan2(kvec[1], kvec[0]))
+    return kvec / np.linalg.norm(kvec)
+
+
+def elastic_prediction(p: Params, kvec):
+    """ω² (complex, per branch) and polarisations (branch, d) of the elastic D(k) at the
+    wavevector ``kvec`` for this scene's parameters, from :func:`dispersion.modes`
+    (:func:`engine_options`).
+
+    Examples
+    --------
+    >>> w2, pol = elastic_prediction(Params(stress="0.01,0.004,-0.01"), np.array([0.3, 0.2]))
+    >>> w2.shape, pol.shape
+    ((2,), (2, 2))
+    """
+    k = float(np.linalg.norm(kvec))
+    m = dispersion.modes(k, direction=_direction(kvec), **engine_options(p, kvec.size))
+    return np.asarray(m.omega2.values).astype(complex), np.asarray(m.polarisation.values)
+
+
+def lattice_extremes(p: Params):
+    """(ω_max, γ_max) over every commensurate k of the box and every branch of D(k): the
+    leapfrog bound and the fastest growth that round-off seeds (one vectorised engine call
+    on the grid of distinct |k| × directions, each wavevector's entry gathered from it)."""
+    kv = commensurate_kvectors(p.lattice, p.cells)
+    dim = kv.shape[1]
+    kk = np.linalg.norm(kv, axis=1)
+    k_u, k_i = np.unique(kk, return_inverse=True)
+    dirs = np.array([_direction(v) for v in kv]) if dim < 3 else kv / kk[:, None]
+    d_u, d_i = np.unique(dirs, axis=0, return_inverse=True)
+    opts = engine_options(p, dim)
+    local = opts.pop("local_R")
+    w2 = dispersion.omega2(k_u, direction=d_u, model="full", local_R=local, **opts)
+    w2 = np.asarray(w2.isel(k=xr.DataArray(k_i.reshape(-1), dims="q"),
+                            direction=xr.DataArray(d_i.reshape(-1), dims="q")).values)
+    w2 = w2.astype(complex)
+    return (float(np.sqrt(max(float(np.max(w2.real)), 0.0))),
+            float(np.max(np.abs(np.sqrt(w2).imag))))
 
 
 def _branch(p, w2, pol, khat):
@@ -179,38 +227,72 @@ def seed_mode(model, state, xi, *, xsph=0.0, mu, trace_factor, S_bar):
     return s.x + X, s.rho + drho, s.S + dS
 
 
-def build(p: Params) -> Built:
-    """Seeded periodic elastic lattice and the inviscid elastic terms."""
+def plan(p: Params) -> dict:
+    """The seeded mode and its run as :func:`build` sets them up, without the particles.
+
+    Returns a dict: ``mode``, ``kvec``, ``branch_index``, ``omega2`` (complex, the engine's
+    ω² of the seeded branch), ``polarisation`` X (unit, real), ``omega_max``, ``growth_max``
+    (:func:`lattice_extremes`), ``T`` (period or e-folding time), ``dt``, ``steps``,
+    ``t_end``, ``t_end_requested``, ``t_cap`` (``max_efold``/γ_max) and ``run_capped``.
+
+    Examples
+    --------
+    >>> r = plan(Params(cells=8, mode="2,0", periods=1.0, steps_per_period=50))
+    >>> r["steps"], r["run_capped"], round(r["omega2"].real, 4)
+    (50, False, 0.5167)
+    """
     validate(p)
     lat = dispersion.get_lattice(p.lattice)
-    dim = lat.dim
-    r0, box = lattice_positions(p.lattice, p.cells)
-    mode = parse_mode(p.mode, dim)
+    _, box = lattice_positions(p.lattice, p.cells)
+    mode = parse_mode(p.mode, lat.dim)
     kvec = wavevector(mode, box)
     w2s, pols = elastic_prediction(p, kvec)
-    khat = kvec / np.linalg.norm(kvec)
-    b = _branch(p, w2s, pols, khat)
+    b = _branch(p, w2s, pols, kvec / np.linalg.norm(kvec))
     w2 = complex(w2s[b])
     X = np.real(pols[b])
     X = X / np.linalg.norm(X)
-    # fastest commensurate mode: the step's bound
-    allw = np.asarray(elastic_omega2(kvec=commensurate_kvectors(p.lattice, p.cells), eps=p.eps,
-                                     **_material(p, dim)).values)
-    omega_max = float(np.sqrt(np.max(np.abs(allw))))
+    omega_max, growth_max = lattice_extremes(p)
     T = 2 * np.pi / np.sqrt(w2.real) if w2.real > 0 else 1 / np.sqrt(abs(w2.real))
     dt = min(T / p.steps_per_period, 0.5 * 2 / omega_max)
-    t_end = p.periods * T
-    steps = int(np.ceil(t_end / dt - 1e-9))
-    dt = t_end / steps
+    t_req = p.periods * T
+    t_cap = p.max_efold / growth_max if growth_max > 0 else np.inf
+    capped = bool(t_req > t_cap)
+    if capped:                  # the cap shortens the run (whole steps), never the step
+        steps = max(1, int(np.floor(t_cap / dt * (1 + 1e-9))))
+    else:                       # whole equal steps no longer than the target
+        steps = max(1, int(np.ceil(t_req / dt - 1e-9)))
+        dt = t_req / steps
+    return {"mode": mode, "kvec": kvec, "branch_index": b, "omega2": w2, "polarisation": X,
+            "omega_max": omega_max, "growth_max": growth_max, "T": float(T), "dt": float(dt),
+            "steps": steps, "t_end": float(steps * dt), "t_end_requested": float(t_req),
+            "t_cap": float(t_cap), "run_capped": capped}
+
+
+def build(p: Params) -> Built:
+    """Seeded periodic elastic lattice and the inviscid elastic terms."""
+    pl = plan(p)
+    lat = dispersion.get_lattice(p.lattice)
+    dim = lat.dim
+    r0, box = lattice_positions(p.lattice, p.cells)
+    mode, kvec, b, w2, X = (pl[k] for k in ("mode", "kvec", "branch_index", "omega2",
+                                             "polarisation"))
+    omega_max, T, dt, steps, t_end = (pl[k] for k in ("omega_max", "T", "dt", "steps",
+                                                       "t_end"))
     N = r0.shape[0]
     S_bar = prestress(p, dim)
     mass = p.rho_ratio * lat.volume
-    state = State({"x": r0.copy(), "v": np.zeros_like(r0), "rho": np.full(N, p.rho_ratio),
-                   "m": np.full(N, mass), "h": np.full(N, p.h_over_dp),
-                   "S": np.broadcast_to(S_bar, (N, dim, dim)).copy()}, box=box)
+    fields = {"x": r0.copy(), "v": np.zeros_like(r0), "rho": np.full(N, p.rho_ratio),
+              "m": np.full(N, mass), "h": np.full(N, p.h_over_dp),
+              "S": np.broadcast_to(S_bar, (N, dim, dim)).copy()}
+    if not p.local_R:           # the reference state of the frozen R: the prestress
+        P_bar = float(dispersion.get_eos("linear").pressure(p.rho_ratio))
+        fields.update(P_R=np.full(N, P_bar), rho_R=np.full(N, p.rho_ratio),
+                      S_R=fields["S"].copy())
+    state = State(fields, box=box)
+    mom = ElasticMomentum if p.local_R else FrozenElasticMomentum
     terms = [ContinuityDensity(), EquationOfState(eos="linear", rho0=1.0, c0=1.0),
              VelocityGradient(), StressRate(mu=p.mu, trace_factor=p.trace_factor),
-             ElasticMomentum(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, stress_rule=p.stress_rule)]
+             mom(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, stress_rule=p.stress_rule)]
     if p.xsph > 0:
         terms.append(XSPH(eps_x=p.xsph))
     model = Model(kernel=p.kernel, dim=dim, terms=tuple(terms), skin=SKIN)
@@ -245,7 +327,11 @@ def build(p: Params) -> Built:
                          "k": float(np.linalg.norm(kvec)), "kvec": kvec, "polarisation": X,
                          "branch_index": np.int32(b), "mass": mass, "dt": dt,
                          "t_end": t_end, "box": np.asarray(box), "c_L_continuum": c_L,
-                         "c_T_continuum": c_T, "omega_max_lattice": omega_max})
+                         "c_T_continuum": c_T, "omega_max_lattice": omega_max,
+                         "growth_max_lattice": pl["growth_max"], "t_cap": pl["t_cap"],
+                         "t_end_requested": pl["t_end_requested"],
+                         "run_capped": np.int32(pl["run_capped"]),
+                         "local_R": np.int32(bool(p.local_R))})
         ds["r0"] = (("particle", "dim") if dim > 1 else ("particle",),
                     r0 if dim > 1 else r0[:, 0])
         for name in ("S", "dim2"):
