@@ -89,6 +89,9 @@ class Params:
     branch: str = param("longitudinal", "longitudinal, transverse or a branch index")
     amplitude: float = param(1e-5, "mode amplitude A of xi (units of dp)")
     periods: float = param(2.0, "run length in periods (or e-folding times) of the mode")
+    switch_slope: float = param(0.0, "engine's slope of the rule where a stress component "
+                                "(principal stress) is exactly 0 (the solver's first-harmonic "
+                                "response there is 0.5)")
     max_efold: float = param(12.0, "run at most this many e-foldings of the fastest-growing "
                              "commensurate lattice mode (inf: no cap)")
     steps_per_period: int = param(200, "time steps per period (or e-folding time)")
@@ -127,10 +130,11 @@ def validate(p: Params):
     check_choice(p, "stress_rule", STRESS_RULES)
     check_choice(p, "integrator", ("leapfrog", "midpoint"))
     check_positive(p, "h_over_dp", "rho_ratio", "amplitude", "periods")
-    check_nonneg(p, "eps", "n", "mu", "trace_factor", "xsph")
+    check_nonneg(p, "eps", "n", "mu", "trace_factor", "xsph", "switch_slope")
     check_positive_int(p, "cells", "steps_per_period", "snapshots")
-    if p.trace_factor > 1:
-        raise ValueError(f"trace_factor must be in [0, 1], got {p.trace_factor!r}")
+    for name in ("trace_factor", "switch_slope"):
+        if getattr(p, name) > 1:
+            raise ValueError(f"{name} must be in [0, 1], got {getattr(p, name)!r}")
     if not isinstance(p.local_R, (bool, np.bool_)):
         raise ValueError(f"local_R must be True or False, got {p.local_R!r}")
     v = p.max_efold
@@ -153,7 +157,8 @@ def engine_options(p: Params, dim):
     return dict(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp, n=p.n,
                 eps=p.eps, rho_ratio=p.rho_ratio, eos="linear", mu=p.mu,
                 stress=prestress(p, dim), stress_rule=p.stress_rule,
-                trace_factor=p.trace_factor, xsph=p.xsph, local_R=bool(p.local_R))
+                trace_factor=p.trace_factor, xsph=p.xsph, local_R=bool(p.local_R),
+                switch_slope=p.switch_slope)
 
 
 def _direction(kvec):
