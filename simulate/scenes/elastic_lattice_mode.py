@@ -26,8 +26,14 @@ amplitude a(t) = Σ_a (x_a − r̄_a)·X̂ cos(k·r̄_a)/Σ_a cos²(k·r̄_a) is
 and fitted (cos ωt or cosh γt: :func:`simulate.analysis.fit_omega2`).
 
 Box and wavevector as in ``lattice_mode`` (k = 2π (i/L_x, j/L_y[, l/L_z])); dt =
-period/``steps_per_period``, at most half the leapfrog limit 2/ω_max of the fastest
-commensurate mode (every branch, :func:`lattice_extremes`); runs ``periods`` periods
+period/``steps_per_period``, at most ``DT_SAFETY`` × min(1/ω_max, h/c_L), ω_max the
+fastest commensurate mode (every branch, :func:`lattice_extremes`), c_L the continuum
+longitudinal speed.  The bound is a quarter of the leapfrog's 2/ω_max, not half as in
+``lattice_mode``: the predictor–corrector (A4)–(A8) integrates the first-order fields ρ
+and S by Heun's rule, whose amplification |g|² = 1 + (ωdt)⁴/4 makes every mode grow by
+≈ (ωdt)⁴/8 a step (measured: 0.11 a step at ω_max dt = 1, a round-off seed reaching 0.1 Δp
+in 333 steps); at ω dt ≤ 0.5 that is ≤ 0.008 a step.  The same rule's phase error makes
+the measured ω² high by ≈ (ωdt)²/3 (0.13 % at 100 steps a period).  Runs ``periods`` periods
 (e-folding times for ω² < 0), cut at ``max_efold`` e-foldings of the box's fastest-growing
 commensurate mode (round-off seeds every mode; the cut is recorded as ``run_capped``).
 """
@@ -63,6 +69,8 @@ __all__ = ["Params", "SMOKE", "build", "validate", "elastic_prediction", "engine
            "lattice_extremes", "plan", "seed_mode", "prestress"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
+#: dt <= DT_SAFETY x min(1/omega_max, h/c_L): (omega dt)^4/8 <= 0.008 growth a step
+DT_SAFETY = 0.5
 UNIT_SYSTEM = "reduced"
 
 
@@ -258,7 +266,9 @@ def plan(p: Params) -> dict:
     X = X / np.linalg.norm(X)
     omega_max, growth_max = lattice_extremes(p)
     T = 2 * np.pi / np.sqrt(w2.real) if w2.real > 0 else 1 / np.sqrt(abs(w2.real))
-    dt = min(T / p.steps_per_period, 0.5 * 2 / omega_max)
+    c_L = np.sqrt(1.0 + 2 * p.mu * (1 - p.trace_factor) / p.rho_ratio)
+    dt_max = DT_SAFETY * min(1.0 / omega_max if omega_max > 0 else np.inf, p.h_over_dp / c_L)
+    dt = min(T / p.steps_per_period, dt_max)
     t_req = p.periods * T
     t_cap = p.max_efold / growth_max if growth_max > 0 else np.inf
     capped = bool(t_req > t_cap)
@@ -270,6 +280,7 @@ def plan(p: Params) -> dict:
     return {"mode": mode, "kvec": kvec, "branch_index": b, "omega2": w2, "polarisation": X,
             "omega_max": omega_max, "growth_max": growth_max, "T": float(T), "dt": float(dt),
             "steps": steps, "t_end": float(steps * dt), "t_end_requested": float(t_req),
+            "dt_max": float(dt_max),
             "t_cap": float(t_cap), "run_capped": capped}
 
 
@@ -318,6 +329,7 @@ def build(p: Params) -> Built:
     run = {"integrator": p.integrator, "dt": dt, "t_end": t_end, "snapshot_times": snap}
     c_L = np.sqrt(1.0 + 2 * p.mu * (1 - p.trace_factor) / p.rho_ratio)
     c_T = np.sqrt(p.mu / p.rho_ratio)
+    dt_max = pl["dt_max"]
 
     def finish(ds):
         if ds.sizes["step"] >= 5:
@@ -332,7 +344,7 @@ def build(p: Params) -> Built:
                          "k": float(np.linalg.norm(kvec)), "kvec": kvec, "polarisation": X,
                          "branch_index": np.int32(b), "mass": mass, "dt": dt,
                          "t_end": t_end, "box": np.asarray(box), "c_L_continuum": c_L,
-                         "c_T_continuum": c_T, "omega_max_lattice": omega_max,
+                         "c_T_continuum": c_T, "omega_max_lattice": omega_max, "dt_max": dt_max,
                          "growth_max_lattice": pl["growth_max"], "t_cap": pl["t_cap"],
                          "t_end_requested": pl["t_end_requested"],
                          "run_capped": np.int32(pl["run_capped"]),
