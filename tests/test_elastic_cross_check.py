@@ -47,6 +47,20 @@ def test_negative_controls_fail_the_check(quick, control):
     assert np.all(np.abs(quick[f"rel_err_{control}"].values[dist]) > 0.01)
 
 
+def test_remaining_error_is_the_integrators_and_vanishes_as_dt_squared():
+    """The 0.1 % left at 100 steps a period is the time integration's: the error falls as
+    dt² (fitted order from 50, 100, 200 steps a period) and its Richardson extrapolation
+    to dt → 0 leaves the engine and the solver equal to 1e-4."""
+    case = ecc.quick_cases()[0]
+    steps = np.array([50, 100, 200])
+    rows = [ecc.measure(case, steps_per_period=int(s), periods=1.0) for s in steps]
+    pred = rows[0]["omega2_predicted"]
+    err = np.array([r["omega2_measured"] / pred - 1 for r in rows])
+    order = -np.polyfit(np.log(steps), np.log(np.abs(err)), 1)[0]
+    assert abs(order - 2) < 0.1, (order, err)
+    assert abs(err[-1] - (err[-2] - err[-1]) / 3) < 1e-4
+
+
 def test_switch_point_needs_the_first_harmonic_slope():
     """Uniaxial tension with the principal rule and R local sits on the rule's switch
     point (σ'_2 = 0): the solver follows the engine with switch_slope 1/2, not 0 or 1.
