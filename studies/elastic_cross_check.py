@@ -344,6 +344,26 @@ def print_results(ds, summ):
                      "ok" if int(s.match) else "FAIL"])
     print_table(rows, ["state", "rule", "R", "lat", "xsph", "mode", "branch", "predicted",
                        "measured", "rel err", "t_f=1/2", "other rule", ""])
+    ok = ds.status.values == "ok"
+    rows = []
+    for state, rule, loc in itertools.product(STATES, RULES, (0, 1)):
+        m = ok & (ds.state.values == state) & (ds.stress_rule.values == rule) & (
+            ds.local_R.values == loc)
+        if not m.any():
+            continue
+        grow = m & (ds.omega2_measured.values < 0)
+        rel = np.abs(ds.rel_err.values)
+        ctrl = [np.abs(ds[f"rel_err_{c}"].values[m & (ds[f"distinct_{c}"].values == 1)])
+                for c in CONTROLS[:2]]
+        rows.append([state, rule, "local" if loc else "frozen", int(m.sum()),
+                     f"{int(ds.match.values[m].sum())}/{int(m.sum())}",
+                     float(rel[m & ~grow].max()) if (m & ~grow).any() else float("nan"),
+                     int(grow.sum()),
+                     float(rel[grow].max()) if grow.any() else float("nan")]
+                    + [float(c.min()) if c.size else float("nan") for c in ctrl])
+    print("\nby state, rule and R (both lattices, XSPH 0 and 0.5):")
+    print_table(rows, ["state", "rule", "R", "runs", "match", "max rel stable", "growing",
+                       "max rel growing", "min rel t_f=1/2", "min rel other rule"])
     print(f"\n{summ['match']}/{summ['run']} run cases within max({REL_TOL:g}|w2|, "
           f"{ABS_TOL:g}); max |rel err| {summ['max_rel_err']:.2e}; not run: "
           f"{summ['not_run']}")

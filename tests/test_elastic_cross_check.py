@@ -61,6 +61,22 @@ def test_remaining_error_is_the_integrators_and_vanishes_as_dt_squared():
     assert abs(err[-1] - (err[-2] - err[-1]) / 3) < 1e-4
 
 
+def test_xsph_growth_error_is_first_order_in_dt_and_extrapolates_to_the_engine():
+    """With XSPH a growing mode's error is first order in dt (the (A4) predictor advances
+    r by ½Δt² v̇, while with XSPH r̈ = χ v̇ for the mode): 0.64 % at 100 steps an
+    e-folding, halving with dt; the first-order extrapolation 2 e(dt/2) − e(dt) leaves the
+    engine and the solver equal to 1e-3.  (Pure shear, component rule, R local, square,
+    zone-edge mode (4, 2), ε_X = 0.5.)"""
+    case = ecc._case("pure_shear", "component", True, "square", 0.5, "4,2", "0", "edge low")
+    steps = np.array([100, 200])
+    rows = [ecc.measure(case, steps_per_period=int(s), periods=1.5) for s in steps]
+    pred = rows[0]["omega2_predicted"]
+    assert pred < 0
+    err = np.array([r["omega2_measured"] / pred - 1 for r in rows])
+    assert 0.4 < err[1] / err[0] < 0.6, err              # first order: halves with dt
+    assert abs(2 * err[1] - err[0]) < 1e-3, err
+
+
 def test_switch_point_needs_the_first_harmonic_slope():
     """Uniaxial tension with the principal rule and R local sits on the rule's switch
     point (σ'_2 = 0): the solver follows the engine with switch_slope 1/2, not 0 or 1.
