@@ -10,30 +10,33 @@ engine, :func:`dispersion.modes` with ``mu``, ``stress``, ``stress_rule``,
 
 The cases (``--set full``, default) are the product of
 
-* stress states (principal total stresses σ₁, σ₂ in ρ₀c₀² at 30° to the lattice x axis,
-  converted to (ρ̄, S̄) by :func:`dispersion.elastic.stress_state`): uniaxial tension and
-  compression, biaxial tension and compression, pure shear (:data:`STATES`);
+* stress states (principal total stresses σ₁, σ₂ in ρ₀c₀², σ₁ at 30° to the lattice x
+  axis, converted to (ρ̄, S̄) by :func:`dispersion.elastic.stress_state`): uniaxial tension
+  and compression, biaxial tension and compression, pure shear, and uniaxial tension 0.03
+  along x, whose zone-boundary row shear k = (0, π) grows for every ε
+  (docs/elastic_dispersion.md, sec. 5) (:data:`STATES`);
 * both artificial-stress rules (``component`` (4.13) as printed, ``principal``);
 * R frozen at the prestress and R local (the algorithm);
 * square and hexagonal lattices (8 × 8 particles);
 * XSPH off and ε_X = 0.5;
-* three modes: the longitudinal and transverse branch at k = 2π(2/L_x, 1/L_y) and the
-  lower branch of the zone-edge mode (4, 2) (square) / (4, 0) (hexagonal), unstable for
-  several states (then ω² < 0 is a growth rate, γ = √−ω²).
+* four modes: the longitudinal and transverse branch at k = 2π(2/L_x, 1/L_y) and the
+  lower branch of the zone-edge modes (4, 2) (square) / (4, 0) (hexagonal) and (0, 4),
+  unstable for several states (then ω² < 0 is a growth rate, γ = √−ω²).
 
 A case whose lower zone-edge branch has |ω²| < :data:`MIN_OMEGA2` (a period longer than
 280 Δp/c₀) or a complex ω² (flutter, which neither cos nor cosh fits) is recorded as not
-run (``status``).  The 30° axes keep every state off the component rule's switch points
-(σ̄^ij = 0); the uniaxial states have a zero principal stress, a switch point of the
-principal rule, where the solver's first-harmonic response has slope ½, so those cases
-(R local) are predicted with ``switch_slope=0.5`` (docs/elastic_dispersion.md, sec. 3).
+run (``status``).  The 30° axes keep the states off the component rule's switch points
+(σ̄^ij = 0) except the one along x; the uniaxial states have a zero principal stress,
+a switch point of the principal rule.  At a switch point the solver's response to a
+Bloch mode is the first harmonic of max(·, 0), slope ½, so the cases on one (R local) are
+predicted with ``switch_slope=0.5`` (docs/elastic_dispersion.md, sec. 3).
 
 A case *matches* when |ω²_engine − ω²_measured| ≤ max(1 % |ω²_measured|, 10⁻⁴ (c₀/Δp)²),
 the fluid cross-check's rule (:data:`studies.cross_check.REL_TOL`, ``ABS_TOL``).
 Negative controls, from the same runs: the engine with the other trace factor (1/2
 instead of 1/3), the other rule and the other R treatment, each on the branch with the
 seeded polarisation; where they differ from the prediction by more than the tolerance
-they must not match.  ``--set quick``: six cases for the tests.  Writes
+they must not match.  ``--set quick``: seven cases for the tests.  Writes
 ``elastic_cross_check.nc`` and the parity figure ``elastic_cross_check.png``
 (:mod:`figures.elastic_cross_check`, drawn from the saved file) to ``--out``.
 """
@@ -49,6 +52,7 @@ import warnings
 import numpy as np
 import xarray as xr
 
+import dispersion
 import simulate
 from dispersion.elastic import stress_state
 from dispersion.io import param_attrs
@@ -77,6 +81,7 @@ MATERIAL = {"mu": 0.22, "h_over_dp": 1.5, "n": 4.0, "eps": 0.2, "trace_factor": 
             "kernel": "cubic_spline", "cells": 8}
 #: Stress states: name → ((σ₁, σ₂) principal total stresses in ρ₀c₀², angle of σ₁ in deg).
 STATES = {"uniaxial_tension": ((0.02, 0.0), 30.0),
+          "uniaxial_tension_x": ((0.03, 0.0), 0.0),
           "uniaxial_compression": ((-0.02, 0.0), 30.0),
           "biaxial_tension": ((0.02, 0.01), 30.0),
           "biaxial_compression": ((-0.02, -0.01), 30.0),
@@ -86,9 +91,9 @@ LATTICES = ("square", "hexagonal")
 XSPH = (0.0, 0.5)
 #: Modes per lattice: (mode, branch, label).
 MODES = {"square": (("2,1", "longitudinal", "mid L"), ("2,1", "transverse", "mid T"),
-                    ("4,2", "0", "edge low")),
+                    ("4,2", "0", "edge low"), ("0,4", "0", "edge y low")),
          "hexagonal": (("2,1", "longitudinal", "mid L"), ("2,1", "transverse", "mid T"),
-                       ("4,0", "0", "edge low"))}
+                       ("4,0", "0", "edge low"), ("0,4", "0", "edge y low"))}
 #: Smallest |ω²| run (c₀/Δp)²: a period of 2π/√MIN_OMEGA2 ≈ 280 Δp/c₀.
 MIN_OMEGA2 = 5e-4
 SETS = ("full", "quick")
@@ -104,7 +109,9 @@ def _case(state, rule, local_R, lattice, xsph, mode, branch, label):
     (s1, s2), ang = STATES[state]
     rho, S = stress_state([s1, s2], np.radians(ang), mu=MATERIAL["mu"],
                           trace_factor=MATERIAL["trace_factor"])
-    on_switch = rule == "principal" and local_R and 0.0 in (s1, s2)
+    sigma = S[0] - float(dispersion.get_eos("linear").pressure(rho[0])) * np.eye(2)
+    vals = np.linalg.eigvalsh(sigma) if rule == "principal" else sigma.ravel()
+    on_switch = bool(local_R) and bool(np.any(np.abs(vals) < 1e-12 * np.abs(sigma).max()))
     return {"state": state, "sigma1": float(s1), "sigma2": float(s2), "angle_deg": float(ang),
             "rho_ratio": float(rho[0]), "stress": _stress_string(S[0]),
             "stress_rule": rule, "local_R": bool(local_R), "lattice": lattice,
@@ -113,13 +120,13 @@ def _case(state, rule, local_R, lattice, xsph, mode, branch, label):
 
 
 def case_list(set_name="full"):
-    """The cases of ``set_name`` (``full``: the product in the module docstring, 240
+    """The cases of ``set_name`` (``full``: the product in the module docstring, 384
     cases; ``quick``: :func:`quick_cases`), as dicts of scene parameters and labels.
 
     Examples
     --------
     >>> len(case_list()), len(case_list("quick"))
-    (240, 6)
+    (384, 7)
     """
     if set_name not in SETS:
         raise ValueError(f"unknown set {set_name!r}; choose one of {SETS}")
@@ -134,7 +141,7 @@ def case_list(set_name="full"):
 
 
 def quick_cases():
-    """Six cases for the default tests: every state, both rules, R frozen and local, both
+    """Seven cases for the default tests: every state, both rules, R frozen and local, both
     lattices, XSPH on and off, stable and growing modes, a switch-point case.
 
     Examples
@@ -147,6 +154,8 @@ def quick_cases():
             _case("pure_shear", "principal", True, "square", 0.5, "2,1", "transverse",
                   "mid T"),
             _case("pure_shear", "component", False, "square", 0.0, "4,2", "0", "edge low"),
+            _case("uniaxial_tension_x", "component", True, "square", 0.5, "0,4", "0",
+                  "edge y low"),
             _case("biaxial_tension", "principal", False, "hexagonal", 0.5, "2,1",
                   "longitudinal", "mid L"),
             _case("uniaxial_compression", "principal", True, "hexagonal", 0.0, "2,1",
@@ -378,7 +387,7 @@ def _parser():
         description="Measure omega^2 of prestressed elastic lattice eigenmodes on the solver "
                     "and compare the elastic D(k) of dispersion.modes (full set ~5 min).")
     add_common_args(p, name="elastic_cross_check", local="processes")
-    p.add_argument("--set", choices=SETS, default="full", help="full (240 cases) or quick (6)")
+    p.add_argument("--set", choices=SETS, default="full", help="full (384 cases) or quick (7)")
     p.add_argument("--max-cases", type=int, default=None,
                    help="run only the first N cases (smoke tests)")
     p.add_argument("--no-figure", action="store_true")

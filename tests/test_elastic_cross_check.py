@@ -134,12 +134,12 @@ def test_scene_rejects_bad_options(bad, msg):
 
 @pytest.mark.slow
 def test_full_set_within_one_percent():
-    """Every case of the full set (240: 5 states × 2 rules × R frozen/local × square/
-    hexagonal × XSPH 0/0.5 × 3 modes) that runs matches within 1 %; the controls fail
+    """Every case of the full set (384: 6 states × 2 rules × R frozen/local × square/
+    hexagonal × XSPH 0/0.5 × 4 modes) that runs matches within 1 %; the controls fail
     wherever they differ from the prediction."""
     ds = ecc.compute(ecc.case_list("full"), scheduler="sync", progress=False)
     ok = ds.status.values == "ok"
-    assert ok.sum() >= 200
+    assert ok.sum() >= 300
     assert ds.match.values[ok].all(), ds.rel_err.values[ok & (ds.match.values == 0)]
     for c in ecc.CONTROLS:
         dist = ds[f"distinct_{c}"].values.astype(bool)
