@@ -192,7 +192,11 @@ def measure(case, *, periods=RUN["periods"], steps_per_period=RUN["steps_per_per
     controls (a flat dict of scalars)."""
     p = _params(case, periods=periods, steps_per_period=steps_per_period,
                 amplitude=amplitude)
-    pl = scene.plan(p)
+    try:
+        pl = scene.plan(p)
+    except scene.NullModeError as err:       # ω² = 0 to round-off: no period
+        return {**case, "local_R": int(case["local_R"]), "omega2_predicted": err.omega2,
+                "omega2_predicted_imag": 0.0, "status": "near null"}
     w2 = pl["omega2"]
     row = {**case, "local_R": int(case["local_R"]), "omega2_predicted": w2.real,
            "omega2_predicted_imag": w2.imag, "k": float(np.linalg.norm(pl["kvec"])),

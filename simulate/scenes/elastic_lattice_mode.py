@@ -62,10 +62,10 @@ from . import (
     check_positive_int,
     param,
 )
-from ._lattice_plan import parse_mode, wavevector
+from ._lattice_plan import NULL_OMEGA2_REL, NullModeError, parse_mode, wavevector
 from .lattice_mode import SKIN, commensurate_kvectors, lattice_positions, min_cells
 
-__all__ = ["Params", "SMOKE", "build", "validate", "elastic_prediction", "engine_options",
+__all__ = ["NullModeError", "Params", "SMOKE", "build", "validate", "elastic_prediction", "engine_options",
            "lattice_extremes", "plan", "seed_mode", "prestress"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
@@ -247,6 +247,8 @@ def plan(p: Params) -> dict:
     ω² of the seeded branch), ``polarisation`` X (unit, real), ``omega_max``, ``growth_max``
     (:func:`lattice_extremes`), ``T`` (period or e-folding time), ``dt``, ``steps``,
     ``t_end``, ``t_end_requested``, ``t_cap`` (``max_efold``/γ_max) and ``run_capped``.
+    A null mode (|ω²| ≤ ``NULL_OMEGA2_REL`` × the lattice's largest) raises
+    :class:`~simulate.scenes.lattice_mode.NullModeError` (a ValueError).
 
     Examples
     --------
@@ -265,6 +267,10 @@ def plan(p: Params) -> dict:
     X = np.real(pols[b])
     X = X / np.linalg.norm(X)
     omega_max, growth_max = lattice_extremes(p)
+    if abs(w2) <= NULL_OMEGA2_REL * max(omega_max**2, growth_max**2):
+        raise NullModeError(f"mode={p.mode!r} (branch {p.branch}) of the {p.lattice} lattice is "
+                            f"a null mode: omega^2 = {w2:.3g}, no period to run", omega2=w2.real,
+                            omega2_scale=max(omega_max**2, growth_max**2))
     T = 2 * np.pi / np.sqrt(w2.real) if w2.real > 0 else 1 / np.sqrt(abs(w2.real))
     c_L = np.sqrt(1.0 + 2 * p.mu * (1 - p.trace_factor) / p.rho_ratio)
     dt_max = DT_SAFETY * min(1.0 / omega_max if omega_max > 0 else np.inf, p.h_over_dp / c_L)
