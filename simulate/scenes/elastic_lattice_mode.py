@@ -110,7 +110,9 @@ class Params:
 #: Tiny configurations run by the scene smoke test.
 SMOKE = (dict(cells=10, periods=0.1, steps_per_period=60),
          dict(cells=10, mode="1,1", branch="transverse", eps=0.2, stress="0.01,0.005,-0.01",
-              stress_rule="principal", xsph=0.5, periods=0.1, steps_per_period=60))
+              stress_rule="principal", xsph=0.5, periods=0.1, steps_per_period=60),
+         dict(lattice="hexagonal", cells=8, mode="2,1", eps=0.2, stress="0.01,0.005,-0.01",
+              local_R=False, periods=0.1, steps_per_period=60))
 
 
 def prestress(p: Params, dim):
