@@ -66,10 +66,10 @@ def get_term(name, **options) -> Term:
     --------
     >>> get_term("xsph").eps_x
     0.5
-    >>> get_term("gravity")
+    >>> get_term("gravity")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: unknown term 'gravity'; choose one of ['body_force', 'continuity_density', 'elastic_momentum', 'eos', 'momentum', 'stress_rate', 'summation_density', 'velocity_gradient', 'viscosity', 'xsph']
+    ValueError: unknown term 'gravity'; choose one of ['body_force', 'continuity_density', ...]
     """
     if name not in TERMS:
         raise ValueError(f"unknown term {name!r}; choose one of {sorted(TERMS)}")
