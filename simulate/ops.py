@@ -8,6 +8,7 @@ here (or calls them directly if it needs no oracle).
 from .kernel_eval import pair_geometry
 from .neighbours import find_pairs
 from .terms.boundary import boundary_force
+from .terms.elastic import particle_stress, stress_rate
 from .terms.gradh import gradh_density, gradh_momentum
 from .terms.pairpass import pair_pass
 from .terms.pairsums import (
@@ -31,4 +32,5 @@ __all__ = ["pair_geometry", "find_pairs", "pair_pass", "gradh_density", "gradh_m
            "continuity_rate", "pair_acceleration", "pair_power", "pair_powers", "pair_sum",
            "particle_tensor_acceleration", "scatter",
            "scatter_tensor", "scatter_vec", "summation_density", "tensor_pair_acceleration",
-           "velocity_gradient", "xsph_velocity", "boundary_force", "body_sums"]
+           "velocity_gradient", "xsph_velocity", "boundary_force", "body_sums",
+           "particle_stress", "stress_rate"]

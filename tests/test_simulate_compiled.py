@@ -65,9 +65,11 @@ def _stirred(state, seed=0):
 
 
 def _acc_scale(model, ctx):
-    """max_a Σ_b m_b |coef_ab| |∇_a W_ab| of the oracle's evaluation."""
+    """max_a Σ_b m_b (|coef_ab| + |T_ab|) |∇_a W_ab| of the oracle's evaluation (T of the
+    tensor source, Frobenius norm)."""
     m = ctx.state.m
     coef = np.abs(ctx._masks["pair_pass"].get("coef", np.ones(ctx.i.size)))
+    coef = coef + ctx._masks["pair_pass"].get("tensor_norm", 0.0)     # the tensor source
     if "omega" in ctx.aux:          # grad-h momentum, its own pass: 2 max|P/(ρ²Ω)| per pair
         coef = coef + 2 * float(np.max(np.abs(ctx.aux["P"] / (ctx.rho**2 * ctx.aux["omega"]))))
     g = np.sqrt(np.einsum("kp,kp->p", ctx.gW, ctx.gW))

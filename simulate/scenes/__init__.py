@@ -122,7 +122,7 @@ def get_scene(name):
     >>> get_scene("box")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: unknown scene 'box'; choose one of ('disk', 'expansion_1d', ...)
+    ValueError: unknown scene 'box'; choose one of ('disk', 'elastic_lattice_mode', ...)
     """
     if name not in SCENES:
         raise ValueError(f"unknown scene {name!r}; choose one of {SCENES}")

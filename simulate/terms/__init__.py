@@ -9,7 +9,9 @@
   continuity, work rates; the fluid sources evaluated inside);
 * :mod:`~simulate.terms.fluid` — equation of state, momentum with artificial pressure,
   viscosity;
-* later families (elastic, boundary, rigid) are new modules here: every module of this
+* :mod:`~simulate.terms.elastic` — the deviatoric stress rate (4.8)–(4.10) and the
+  momentum with stress and artificial stress (4.11)–(4.13) of elastic solids;
+* later families (boundary, rigid) are new modules here: every module of this
   package is imported, so its ``@register``-ed terms appear in :data:`TERMS` and
   :func:`get_term` without touching this file.
 
