@@ -15,8 +15,8 @@ leapfrog advances body_x like x, r̂ = r + Δt ṙ + ½Δt² F, uncorrected).
   (``body_x``, ``body_v``, ``body_theta``, ``body_omega``; 2D):
   x_a = X_B + R(θ_B) r_a, v_a = V_B + ω_B ẑ × R(θ_B) r_a.  What drives the body (its
   rates: summed fluid force and torque, gravity, a slide-only constraint) is a term of
-  the rigid-body family; :func:`body_sums` and :func:`body_mass_properties` are the
-  sums it needs;
+  the rigid-body family (:class:`simulate.terms.rigid.RigidBodyMotion`, with the compiled
+  :func:`simulate.terms.rigid.body_sums`); :func:`body_mass_properties` gives M, X and I;
 * :class:`LeaveDomain` — particles that leave a box (a tank) become kind ``lost``: held
   where they were caught with v = 0, their exit time recorded, so that they are counted
   and named, never silently dropped, and cannot stretch the neighbour search's cell grid.
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Constraint", "FixedParticles", "RigidBodies", "LeaveDomain", "body_sums",
+__all__ = ["Constraint", "FixedParticles", "RigidBodies", "LeaveDomain",
            "body_mass_properties", "rotate"]
 
 
@@ -153,31 +153,6 @@ def body_mass_properties(body, m, x, n_bodies):
     r = x[sel] - X[bs]
     I_ = np.bincount(bs, weights=m[sel] * np.einsum("ij,ij->i", r, r), minlength=n_bodies)
     return M, X, I_
-
-
-def body_sums(body, m, a, x, body_x, n_bodies):
-    """Force F_B = Σ_{a∈B} m_a a_a (B, d) and, in 2D, torque about X_B,
-    τ_B = Σ_{a∈B} (x_a − X_B) × m_a a_a (B,), from per-particle accelerations ``a``.
-
-    Examples
-    --------
-    >>> F, tau = body_sums(np.array([0, 0]), np.ones(2), np.array([[0.0, 1.0], [0.0, -1.0]]),
-    ...                    np.array([[1.0, 0.0], [-1.0, 0.0]]), np.zeros((1, 2)), 1)
-    >>> F.tolist(), tau.tolist()
-    ([[0.0, 0.0]], [2.0])
-    """
-    body = np.asarray(body)
-    sel = body >= 0
-    bs = body[sel]
-    f = m[sel, None] * a[sel]
-    d = a.shape[1]
-    F = np.stack([np.bincount(bs, weights=f[:, k], minlength=n_bodies) for k in range(d)],
-                 axis=1)
-    if d != 2:
-        return F, None
-    r = x[sel] - body_x[bs]
-    tau = np.bincount(bs, weights=r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0], minlength=n_bodies)
-    return F, tau
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,6 @@ from simulate.constraints import (
     FixedParticles,
     RigidBodies,
     body_mass_properties,
-    body_sums,
     rotate,
 )
 from simulate.model import Model
@@ -28,6 +27,7 @@ from simulate.terms import (
     VelocityGradient,
     Viscosity,
 )
+from simulate.terms.rigid import body_sums
 
 
 def _random_state(n=120, L=8.0, seed=0, dim=2, **extra):
