@@ -7,9 +7,9 @@ hexagonal, simple cubic; Δp = ρ₀ = c₀ = 1) of the rings' solid — P = c�
 rule, optional XSPH (4.14), no viscosity — in a uniform state ρ̄, S̄ (an exact
 equilibrium of the perfect lattice), seeded with the standing wave of one branch of
 D(k) and released from rest.  The predicted ω² and polarisation come from
-:mod:`dispersion.elastic` through one adapter, :func:`elastic_prediction` (the place to
-switch to the engine's ``omega2`` once it takes ``mu``, ``stress``, ``stress_rule``,
-``trace_factor``).
+the public engine (:func:`dispersion.modes`, :func:`dispersion.omega2` with ``mu``,
+``stress``, ``stress_rule``, ``trace_factor``) through one adapter,
+:func:`elastic_prediction`.
 
 **Seeding** (reusable: :func:`seed_mode`).  For ξ̃ = ∫δv dt = A X̂ cos(k·r̄) the linear
 system started from rest has positions, density and stress (docs/elastic_dispersion.md,
@@ -34,10 +34,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import xarray as xr
 
 import dispersion
 from dispersion.artificial_stress import STRESS_RULES
-from dispersion.elastic import elastic_modes, elastic_omega2
 
 from ..analysis import fit_omega2
 from ..model import Model, search_radius
@@ -142,8 +142,24 @@ def elastic_prediction(p: Params, kvec):
     k = float(np.linalg.norm(kvec))
     direction = (0.0 if kvec[0] > 0 else np.pi) if dim == 1 else (
         float(np.arctan2(kvec[1], kvec[0])) if dim == 2 else kvec / k)
-    m = elastic_modes(k, direction=direction, eps=p.eps, **_material(p, dim))
-    return np.asarray(m.omega2.values), np.asarray(m.polarisation.values)
+    m = dispersion.modes(k, direction=direction, eps=p.eps, **_material(p, dim))
+    return (np.asarray(m.omega2.values).reshape(dim),
+            np.asarray(m.polarisation.values).reshape(dim, dim))
+
+
+def _omega2_max(p: Params, kv):
+    """max |ω|² over the wavevectors ``kv`` (M, d): every branch, on the engine's (|k|,
+    direction) grid, each wavevector's entry gathered from it."""
+    dim = kv.shape[1]
+    kk = np.linalg.norm(kv, axis=1)
+    k_u, k_i = np.unique(kk, return_inverse=True)
+    dirs = (np.where(kv[:, 0] > 0, 0.0, np.pi) if dim == 1 else
+            np.arctan2(kv[:, 1], kv[:, 0]) if dim == 2 else kv / kk[:, None])
+    d_u, d_i = np.unique(dirs, axis=0, return_inverse=True)
+    w2 = dispersion.omega2(k_u, direction=d_u, eps=p.eps, model="full", **_material(p, dim))
+    w2 = w2.isel(k=xr.DataArray(k_i.reshape(-1), dims="q"),
+                 direction=xr.DataArray(d_i.reshape(-1), dims="q"))
+    return float(np.max(np.abs(np.asarray(w2.values))))
 
 
 def _material(p, dim):
@@ -194,9 +210,7 @@ def build(p: Params) -> Built:
     X = np.real(pols[b])
     X = X / np.linalg.norm(X)
     # fastest commensurate mode: the step's bound
-    allw = np.asarray(elastic_omega2(kvec=commensurate_kvectors(p.lattice, p.cells), eps=p.eps,
-                                     **_material(p, dim)).values)
-    omega_max = float(np.sqrt(np.max(np.abs(allw))))
+    omega_max = float(np.sqrt(_omega2_max(p, commensurate_kvectors(p.lattice, p.cells))))
     T = 2 * np.pi / np.sqrt(w2.real) if w2.real > 0 else 1 / np.sqrt(abs(w2.real))
     dt = min(T / p.steps_per_period, 0.5 * 2 / omega_max)
     t_end = p.periods * T
