@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-__all__ = ["cross_check_example", "dispersion_example",
+__all__ = ["cross_check_example", "dispersion_example", "rings_example",
            "limits_example", "optimal_n_example"]
 
 
@@ -89,3 +89,28 @@ def optimal_n_example() -> xr.Dataset:
                       coords={"kernel": ["cubic_spline"], "h_over_dp": h, "n": n},
                       attrs={"param_model": "longitudinal", "param_rho_ratio": 0.95,
                              "param_band": 0.01})
+
+
+def rings_example(nt=8) -> xr.Dataset:
+    """A ``rings`` run in the layout ``simulate.run("rings")`` saves: two coarse rings of
+    40 particles each approaching along x (no stress in ring 1, a hoop tension in ring 0)."""
+    th = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    one = 3.5 * np.stack([np.cos(th), np.sin(th)], 1)
+    t = np.linspace(0.0, 14.0, nt)
+    x = np.stack([np.vstack([one - [4.1 - 0.05 * tt, 0], one + [4.1 - 0.05 * tt, 0]])
+                  for tt in t])
+    S = np.zeros((nt, 80, 2, 2))
+    S[:, :40, 0, 0] = 0.02 * np.cos(th)
+    P = np.full((nt, 80), -0.005)
+    frag = np.ones((nt, 2), np.int32)
+    frag[nt // 2, 0] = 2
+    return xr.Dataset(
+        {"x": (("time", "particle", "dim"), x, {"units": "cm"}),
+         "P": (("time", "particle"), P, {"units": "rho0 c0^2"}),
+         "S": (("time", "particle", "dim", "dim2"), S, {"units": "rho0 c0^2"}),
+         "fragments": (("time", "ring"), frag, {"units": "1"})},
+        coords={"time": ("time", t, {"units": "cm/c0"}),
+                "ring": ("particle", np.repeat(np.arange(2, dtype=np.int32), 40))},
+        attrs={"t_impact": 1.7, "time_unit_us": 11.737, "t_max_compression": 7.0,
+               "param_eps": 0.2, "param_stress_rule": "principal", "param_xsph": 0.5,
+               "param_rotate": 0.0, "param_dp": 0.4})

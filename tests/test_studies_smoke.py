@@ -102,6 +102,7 @@ def test_cross_check_smoke_file(smoke):
     (lambda: _examples.dispersion_example(5), "dispersion_figures", "fig5.nc"),
     (_examples.limits_example, "limits", "limits.nc"),
     (_examples.optimal_n_example, "optimal_n", "optimal_n.nc"),
+    (_examples.rings_example, "rings", "rings_eps0.2_principal_xsph0.5.nc"),
 ])
 def test_figure_stand_ins_match_the_real_files(smoke, example, study, file):
     """What the figures' doctests draw has the layout of what the studies write."""

@@ -4,7 +4,7 @@ Paper units: density ρ₀, length 1 cm, velocity c₀ = 852 m/s, so time 1 cm/c
 11.74 μs and stress ρ₀c₀²; μ = 0.22.  Two rings of inner radius 3 cm and outer
 radius 4 cm; particles on a Cartesian grid of spacing Δp = 0.1 cm (cell centres
 (i + ½)Δp about each ring's centre, so none sits on a circle) inside each annulus —
-2199 particles a ring, 4398 in all; ring 0 starts at negative x and moves at +0.059 c₀,
+2196 particles a ring, 4392 in all; ring 0 starts at negative x and moves at +0.059 c₀,
 ring 1 at −0.059 c₀ (relative speed 0.118 c₀ ≈ 100 m/s).  h = 1.5Δp, cubic spline,
 m = ρ₀Δp², ρ = ρ₀, S = 0 at the start; continuity density (3.2), P = c₀²(ρ − ρ₀)
 (4.7), Hooke's law with the Jaumann rate (4.8)–(4.10) (``trace_factor`` 1/3 as

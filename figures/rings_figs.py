@@ -1,0 +1,170 @@
+"""Figures 12–13 of Monaghan (2000) (the colliding rubber rings) drawn only from saved Datasets.
+
+Each function takes a Dataset or a path to a ``rings`` run written by ``python -m
+simulate rings`` / ``python -m studies.rings``; nothing is simulated.  Particles are
+coloured by the largest principal stress σ₁ of σ = −P I + S (4.6) (tension > 0, in
+ρ₀c₀²), computed here from the saved ``P`` and ``S``; lengths in cm, times in μs after
+impact (1 cm/c₀ = 11.74 μs).
+
+* :func:`fig12` — the rings shortly after maximum compression (the paper: ε = 0,
+  fractured);
+* :func:`fig13` — six moments: impact, 500 and 1000 μs after it (the paper's 13b, c)
+  and three later ones as the rings bounce off and oscillate (13d–f);
+* :func:`fragments_figure` — fragments of the more broken ring against time, one line
+  per run.
+"""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+__all__ = ["load", "sigma1", "fig12", "fig13", "fragments_figure", "caption"]
+
+#: Colour scale of σ₁ (ρ₀c₀²): symmetric about 0, tension red.
+SIGMA_LIM = 0.03
+
+
+def load(ds):
+    """A Dataset from a Dataset or a netCDF path."""
+    if isinstance(ds, xr.Dataset):
+        return ds
+    with xr.open_dataset(ds, engine="scipy") as f:
+        return f.load()
+
+
+def sigma1(P, S):
+    """Largest principal value of σ = −P I + S (2D), per particle.
+
+    Examples
+    --------
+    >>> round(float(sigma1(np.array([0.01]), np.array([[[0.03, 0.0], [0.0, -0.03]]]))[0]), 12)
+    0.02
+    """
+    a, d = S[..., 0, 0] - P, S[..., 1, 1] - P
+    b = 0.5 * (S[..., 0, 1] + S[..., 1, 0])
+    return 0.5 * (a + d) + np.hypot(0.5 * (a - d), b)
+
+
+def caption(ds):
+    """ε, rule, XSPH, rotation and resolution of a rings run.
+
+    Examples
+    --------
+    >>> caption(xr.Dataset(attrs={"param_eps": 0.2, "param_stress_rule": "principal",
+    ...                           "param_xsph": 0.5, "param_rotate": 0.0, "param_dp": 0.1}))
+    'ε = 0.2, principal rule, XSPH 0.5, Δp = 0.1 cm'
+    """
+    a = ds.attrs
+    s = (f"ε = {float(a['param_eps']):g}, {a['param_stress_rule']} rule, "
+         f"XSPH {float(a['param_xsph']):g}, Δp = {float(a['param_dp']):g} cm")
+    rot = float(a.get("param_rotate", 0.0))
+    return s + (f", scene rotated {rot:g}°" if rot else "")
+
+
+def _us(ds, t):
+    return (t - float(ds.attrs["t_impact"])) * float(ds.attrs["time_unit_us"])
+
+
+def _panel(ax, ds, k, norm, size):
+    x = ds.x.values[k]
+    s1 = sigma1(ds.P.values[k], ds.S.values[k])
+    sc = ax.scatter(x[:, 0], x[:, 1], c=s1, s=size, cmap="coolwarm", norm=norm,
+                    linewidths=0, rasterized=True)
+    ax.set_aspect("equal")
+    fr = ds.fragments.values[k]
+    ax.set_title(f"t = {_us(ds, float(ds.time.values[k])):.0f} μs after impact\n"
+                 f"fragments {fr[0]}, {fr[1]}", fontsize=9)
+    return sc
+
+
+def _figure(ds, ks, ncols):
+    nrows = int(np.ceil(len(ks) / ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols + 1.0, 2.9 * nrows + 0.6),
+                             sharex=True, sharey=True, squeeze=False)
+    norm = matplotlib.colors.Normalize(-SIGMA_LIM, SIGMA_LIM)
+    size = 2.0 * (float(ds.attrs["param_dp"]) / 0.1) ** 2
+    sc = None
+    for ax, k in zip(axes.flat, ks):
+        sc = _panel(ax, ds, k, norm, size)
+    for ax in axes.flat[len(ks):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("x [cm]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("y [cm]")
+    cb = fig.colorbar(sc, ax=axes, shrink=0.8, extend="both")
+    cb.set_label("largest principal stress σ₁ [ρ₀c₀²] (tension > 0)")
+    return fig
+
+
+def fig12(ds):
+    """The rings shortly after maximum compression (the snapshot after the largest E_el).
+
+    Examples
+    --------
+    >>> from figures._examples import rings_example
+    >>> fig = fig12(rings_example())
+    >>> len(fig.axes)          # one panel and the colour bar
+    2
+    """
+    ds = load(ds)
+    t = ds.time.values
+    k = int(np.searchsorted(t, float(ds.attrs["t_max_compression"])))
+    k = min(k + 1, t.size - 1)
+    fig = _figure(ds, [k], 1)
+    fig.suptitle(f"Fig. 12 analogue: shortly after maximum compression; {caption(ds)}",
+                 fontsize=9)
+    return fig
+
+
+def fig13(ds):
+    """Six moments: impact, 500 and 1000 μs after it, and three later ones to the end.
+
+    Examples
+    --------
+    >>> from figures._examples import rings_example
+    >>> fig = fig13(rings_example())
+    >>> len(fig.axes)          # six panels and the colour bar
+    7
+    """
+    ds = load(ds)
+    t = ds.time.values
+    ti, us = float(ds.attrs["t_impact"]), float(ds.attrs["time_unit_us"])
+    t5, t10 = ti + 500 / us, ti + 1000 / us
+    wanted = [ti, t5, t10] + list(np.linspace(t10, t[-1], 4)[1:])
+    ks = [int(np.argmin(np.abs(t - w))) for w in wanted]
+    fig = _figure(ds, ks, 3)
+    fig.suptitle(f"Fig. 13 analogue: (a) impact, (b, c) 500 and 1000 μs after it, (d–f) "
+                 f"rebound; {caption(ds)}", fontsize=9)
+    return fig
+
+
+def fragments_figure(paths):
+    """Fragments of the more broken ring against time after impact, one line per run.
+
+    Examples
+    --------
+    >>> from figures._examples import rings_example
+    >>> fig = fragments_figure([rings_example()])
+    >>> fig.axes[0].get_xlabel()
+    'time after impact [μs]'
+    """
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for p in paths:
+        ds = load(p)
+        a = ds.attrs
+        ls = "-" if a["param_stress_rule"] == "component" else "--"
+        alpha = 1.0 if float(a["param_xsph"]) > 0 else 0.45
+        ax.plot(_us(ds, ds.time.values), ds.fragments.values.max(axis=1), ls, alpha=alpha,
+                label=f"ε={float(a['param_eps']):g} {a['param_stress_rule'][:4]} "
+                      f"X{float(a['param_xsph']):g}")
+    ax.set_xlabel("time after impact [μs]")
+    ax.set_ylabel("fragments of the more broken ring (dimensionless)")
+    ax.legend(fontsize=6, ncol=3)
+    ax.set_title("solid: component rule, dashed: principal; faint: no XSPH", fontsize=9)
+    fig.tight_layout()
+    return fig
