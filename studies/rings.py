@@ -39,7 +39,7 @@ from dispersion.io import atomic_to_netcdf, atomic_write_text
 from ._common import add_common_args, closing, compute_chunks, connect, fail, output_dir, save
 
 __all__ = ["SMOKE", "jobs", "main", "run_job", "summarise", "rotation_distance",
-           "principal_stresses", "claims"]
+           "principal_stresses", "claims", "stops_fracturing"]
 
 #: A tiny run for the smoke test of every study.
 SMOKE = ["--quick", "--quiet", "--scheduler", "sync", "--cases", "key"]
@@ -406,7 +406,73 @@ def main(argv=None):
          comment="one run per row; each run's own Dataset is the file named in 'file'; "
                  "units of the rings scene (cm, c0 = 852 m/s, rho0; 1 cm/c0 = 11.74 us)")
     _figures(folder, rows)
+    text = _explain(folder, rows, quick=args.quick, argv=argv)
+    if text:
+        print(text)
+        atomic_write_text(text + "\n", folder / "rings_explained.txt")
     return rows
+
+
+def stops_fracturing(rows, rule, xsph=0.5):
+    """The smallest ε of the sweep from which on (every larger ε too) no ring breaks
+    (NaN if none)."""
+    rs = sorted((r for r in rows if r["stress_rule"] == rule and r["xsph"] == xsph
+                 and r["rotate"] == 0.0), key=lambda r: r["eps"])
+    out = float("nan")
+    for r in reversed(rs):
+        if r["fragments_max"] > 1:
+            break
+        out = r["eps"]
+    return out
+
+
+def _explain(folder, rows, *, quick, argv):
+    """Issue 13 item 5: ε_c at the tension states of the ε = 0.2, XSPH 0.5 runs."""
+    from ._rings_explain import EPS_GROWTH, explain
+
+    parts, lines = [], []
+    for rule in (("principal",) if quick else RULES):
+        r = [r for r in rows if r["stress_rule"] == rule and r["eps"] == 0.2
+             and r["xsph"] == 0.5 and r["rotate"] == 0.0]
+        if not r:
+            continue
+        with xr.open_dataset(folder / r[0]["file"], engine="scipy") as ds:
+            ex = explain(ds.load(), quick=quick)
+        parts.append(ex)
+        dp = float(ds.attrs["param_dp"])
+        lines.append(f"run eps=0.2 {rule} rule, XSPH 0.5, t = {ex.attrs['t_state']:.1f} "
+                     f"(maximum compression): {ex.attrs['tension_share']:.0%} of the "
+                     f"particles in tension (sigma1 > 0.005), of these "
+                     f"{ex.attrs['axis_share']:.0%} within 15 deg of a grid axis, "
+                     f"{ex.attrs['diagonal_share']:.0%} within 15 deg of a diagonal")
+        for a, q in enumerate(ex["quantile"].values):
+            for b, ang in enumerate(ex.angle.values):
+                cells = []
+                for c, ru in enumerate(ex.rule.values):
+                    g = ex.growth_max.values[a, b, c]
+                    cells.append(f"{ru}: eps_c {ex.eps_crit.values[a, b, c]:.3g}, growth "
+                                 + "/".join(f"{v:.3f}" for v in g))
+                lines.append(f"  q{q * 100:.0f} sigma1 {ex.sigma1.values[a]:.4f} sigma2 "
+                             f"{ex.sigma2.values[a]:+.4f} @{ang:.0f} deg: " + "; ".join(cells))
+        lines.append(f"  (growth in c0/dp at eps = {'/'.join(f'{e:g}' for e in EPS_GROWTH)}; "
+                     f"1 cm/c0 = {1 / dp:g} dp/c0)")
+    for rule in RULES:
+        lines.append(f"the sweep stops fracturing from eps = {stops_fracturing(rows, rule)} "
+                     f"({rule} rule, XSPH 0.5)")
+    if parts:
+        ds = xr.concat(parts, dim="run", combine_attrs="drop")
+        ds = ds.assign_coords(run=("run", [p.attrs["run_stress_rule"] for p in parts],
+                                   {"long_name": "stress rule of the eps = 0.2 run"}))
+        ds["t_state"] = ("run", [p.attrs["t_state"] for p in parts],
+                         {"units": "cm/c0", "long_name": "time of the state (maximum "
+                                                         "compression)"})
+        for k in ("tension_share", "axis_share", "diagonal_share"):
+            ds[k] = ("run", [p.attrs[k] for p in parts], {"units": "1", "long_name": k})
+        save(ds, folder / "rings_explained.nc", source="python -m studies.rings", argv=argv,
+             title="rings explained: elastic critical eps at the rings' tension states",
+             params={"quick": quick, "lattice": "square", "h_over_dp": 1.5, "n": 4.0,
+                     "growth_tol": 1e-3})
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
