@@ -6,8 +6,8 @@ coloured by the largest principal stress σ₁ of σ = −P I + S (4.6) (tension
 ρ₀c₀²), computed here from the saved ``P`` and ``S``; lengths in cm, times in μs after
 impact (1 cm/c₀ = 11.74 μs).
 
-* :func:`fig12` — the rings shortly after maximum compression (the paper: ε = 0,
-  fractured);
+* :func:`fig12` — the rings at maximum compression, at the first fracture after it (the
+  paper's "shortly after maximum compression", ε = 0) and at the end;
 * :func:`fig13` — six moments: impact, 500 and 1000 μs after it (the paper's 13b, c)
   and three later ones as the rings bounce off and oscillate (13d–f);
 * :func:`fragments_figure` — fragments of the more broken ring against time, one line
@@ -76,48 +76,65 @@ def _panel(ax, ds, k, norm, size):
                     linewidths=0, rasterized=True)
     ax.set_aspect("equal")
     fr = ds.fragments.values[k]
-    ax.set_title(f"t = {_us(ds, float(ds.time.values[k])):.0f} μs after impact\n"
+    ax.set_title(f"{_us(ds, float(ds.time.values[k])):.0f} μs after impact, "
                  f"fragments {fr[0]}, {fr[1]}", fontsize=9)
     return sc
 
 
-def _figure(ds, ks, ncols):
+def _figure(ds, ks, ncols, labels=None):
     nrows = int(np.ceil(len(ks) / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols + 1.0, 2.9 * nrows + 0.6),
+    x = ds.x.values
+    lo, hi = x.min(axis=(0, 1)), x.max(axis=(0, 1))
+    w, h = hi - lo
+    pw = 4.2
+    ph = pw * h / w + 0.7
+    fig, axes = plt.subplots(nrows, ncols, figsize=(pw * ncols + 1.4, ph * nrows + 0.9),
                              sharex=True, sharey=True, squeeze=False)
     norm = matplotlib.colors.Normalize(-SIGMA_LIM, SIGMA_LIM)
-    size = 2.0 * (float(ds.attrs["param_dp"]) / 0.1) ** 2
+    size = 1.2 * (float(ds.attrs["param_dp"]) / 0.1) ** 2
     sc = None
-    for ax, k in zip(axes.flat, ks):
+    for n, (ax, k) in enumerate(zip(axes.flat, ks)):
         sc = _panel(ax, ds, k, norm, size)
+        if labels:
+            ax.set_title(f"({labels[n]}) " + ax.get_title(), fontsize=9)
+        ax.set_xlim(lo[0] - 0.2, hi[0] + 0.2)
+        ax.set_ylim(lo[1] - 0.2, hi[1] + 0.2)
     for ax in axes.flat[len(ks):]:
         ax.set_visible(False)
     for ax in axes[-1]:
         ax.set_xlabel("x [cm]")
     for ax in axes[:, 0]:
         ax.set_ylabel("y [cm]")
-    cb = fig.colorbar(sc, ax=axes, shrink=0.8, extend="both")
-    cb.set_label("largest principal stress σ₁ [ρ₀c₀²] (tension > 0)")
+    fig.subplots_adjust(left=0.07, right=0.86, bottom=0.09, top=0.86, wspace=0.08,
+                        hspace=0.3)
+    cax = fig.add_axes([0.885, 0.15, 0.018, 0.65])
+    cb = fig.colorbar(sc, cax=cax, extend="both")
+    cb.set_label("σ₁ [ρ₀c₀²]")
     return fig
 
 
 def fig12(ds):
-    """The rings shortly after maximum compression (the snapshot after the largest E_el).
+    """Maximum compression (the largest E_el), the first snapshot after it with a ring
+    in pieces (the paper's "shortly after maximum compression" for ε = 0; if none, the
+    next snapshot) and the end of the run.
 
     Examples
     --------
     >>> from figures._examples import rings_example
     >>> fig = fig12(rings_example())
-    >>> len(fig.axes)          # one panel and the colour bar
-    2
+    >>> len(fig.axes)          # three panels and the colour bar
+    4
     """
     ds = load(ds)
     t = ds.time.values
-    k = int(np.searchsorted(t, float(ds.attrs["t_max_compression"])))
-    k = min(k + 1, t.size - 1)
-    fig = _figure(ds, [k], 1)
-    fig.suptitle(f"Fig. 12 analogue: shortly after maximum compression; {caption(ds)}",
-                 fontsize=9)
+    k0 = int(np.argmin(np.abs(t - float(ds.attrs["t_max_compression"]))))
+    broken = np.flatnonzero((ds.fragments.values.max(axis=1) > 1) & (np.arange(t.size) > k0))
+    k1 = int(broken[0]) if broken.size else min(k0 + 1, t.size - 1)
+    fig = _figure(ds, [k0, k1, t.size - 1], 3,
+                  labels=["maximum compression", "first fracture" if broken.size
+                          else "after it", "end"])
+    fig.suptitle(f"Fig. 12 analogue; {caption(ds)}; colour: largest principal stress "
+                 f"(tension > 0)", fontsize=9)
     return fig
 
 
@@ -137,9 +154,10 @@ def fig13(ds):
     t5, t10 = ti + 500 / us, ti + 1000 / us
     wanted = [ti, t5, t10] + list(np.linspace(t10, t[-1], 4)[1:])
     ks = [int(np.argmin(np.abs(t - w))) for w in wanted]
-    fig = _figure(ds, ks, 3)
+    fig = _figure(ds, ks, 3, labels=list("abcdef"))
     fig.suptitle(f"Fig. 13 analogue: (a) impact, (b, c) 500 and 1000 μs after it, (d–f) "
-                 f"rebound; {caption(ds)}", fontsize=9)
+                 f"rebound; {caption(ds)}; colour: largest principal stress (tension > 0)",
+                 fontsize=9)
     return fig
 
 
