@@ -162,7 +162,9 @@ def fig13(ds):
 
 
 def fragments_figure(paths):
-    """Fragments of the more broken ring against time after impact, one line per run.
+    """Left: fragments of the more broken ring against time after impact (XSPH runs, one
+    line per ε and rule); right: the most fragments over the run against ε, per rule and
+    XSPH.
 
     Examples
     --------
@@ -171,18 +173,34 @@ def fragments_figure(paths):
     >>> fig.axes[0].get_xlabel()
     'time after impact [μs]'
     """
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    for p in paths:
-        ds = load(p)
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12.0, 4.4), width_ratios=[1.6, 1])
+    runs = [load(p) for p in paths]
+    eps_all = sorted({float(d.attrs["param_eps"]) for d in runs})
+    cmap = plt.get_cmap("viridis")
+    colour = {e: cmap(i / max(len(eps_all) - 1, 1)) for i, e in enumerate(eps_all)}
+    summary = {}
+    for ds in runs:
         a = ds.attrs
-        ls = "-" if a["param_stress_rule"] == "component" else "--"
-        alpha = 1.0 if float(a["param_xsph"]) > 0 else 0.45
-        ax.plot(_us(ds, ds.time.values), ds.fragments.values.max(axis=1), ls, alpha=alpha,
-                label=f"ε={float(a['param_eps']):g} {a['param_stress_rule'][:4]} "
-                      f"X{float(a['param_xsph']):g}")
+        e, rule, xs = float(a["param_eps"]), a["param_stress_rule"], float(a["param_xsph"])
+        fr = ds.fragments.values.max(axis=1)
+        summary.setdefault((rule, xs), []).append((e, int(fr.max())))
+        if xs > 0:
+            ax.plot(_us(ds, ds.time.values), fr + (0.04 if rule == "principal" else 0.0),
+                    "-" if rule == "component" else "--", color=colour[e],
+                    label=f"ε = {e:g}, {rule}")
     ax.set_xlabel("time after impact [μs]")
     ax.set_ylabel("fragments of the more broken ring (dimensionless)")
-    ax.legend(fontsize=6, ncol=3)
-    ax.set_title("solid: component rule, dashed: principal; faint: no XSPH", fontsize=9)
+    ax.legend(fontsize=6, ncol=2)
+    ax.set_title("XSPH 0.5; solid: component rule, dashed: principal (offset 0.04)",
+                 fontsize=9)
+    for (rule, xs), pts in sorted(summary.items()):
+        pts.sort()
+        ax2.plot([p[0] for p in pts], [p[1] for p in pts],
+                 ("o-" if rule == "component" else "s--"), alpha=1.0 if xs > 0 else 0.5,
+                 label=f"{rule}, XSPH {xs:g}")
+    ax2.set_xlabel("ε (dimensionless)")
+    ax2.set_ylabel("most fragments of a ring (dimensionless)")
+    ax2.legend(fontsize=7)
+    ax2.set_title("1 = no fracture", fontsize=9)
     fig.tight_layout()
     return fig
