@@ -63,8 +63,8 @@ _ROW = {  # (units, long_name) of the summary variables, on dim "case"
     "crack_opening_max": ("cm", "largest crack opening over the run and both rings"),
     "t_fracture_start": ("cm/c0", "first snapshot with a ring in more than one fragment"),
     "t_fracture_end": ("cm/c0", "last snapshot with a ring in more than one fragment"),
-    "t_contact_end": ("cm/c0", "first snapshot after maximum compression with the rings "
-                               f"farther apart than {CONTACT_DP:g} dp"),
+    "t_contact_end": ("cm/c0", "first snapshot after maximum compression with the rings' "
+                               f"fragments farther apart than {CONTACT_DP:g} dp"),
     "t_max_compression": ("cm/c0", "time of maximum compression (largest E_el)"),
     "rebound_speed": ("c0", "mean speed of the rings' centres of mass at the end"),
     "restitution": ("1", "relative speed after / before"),
@@ -124,13 +124,20 @@ def rotation_distance(ds, ref):
 
 
 def _contact_end(ds, t_mc):
+    """First snapshot after ``t_mc`` with the two rings' fragments (debris excluded: a
+    particle one ring leaves on the other) farther apart than CONTACT_DP × Δp."""
+    from simulate.scenes._rings_analysis import ring_fragments
+
     ring = ds.ring.values
-    dp = float(ds.attrs["param_dp"])
+    a = ds.attrs
+    dp = float(a["param_dp"])
     for k, t in enumerate(ds.time.values):
         if t <= t_mc:
             continue
         x = ds.x.values[k]
-        d = cKDTree(x[ring == 0]).query(x[ring == 1], k=1)[0].min()
+        _, _, keep = ring_fragments(x, ring, 2, float(a["param_link"]), dp,
+                                    int(a["param_min_fragment"]))
+        d = cKDTree(x[keep & (ring == 0)]).query(x[keep & (ring == 1)], k=1)[0].min()
         if d > CONTACT_DP * dp:
             return float(t)
     return float("nan")
@@ -368,6 +375,8 @@ def main(argv=None):
     ap.add_argument("--dp", type=float, default=None, help="grid spacing (cm; default 0.1)")
     ap.add_argument("--t-end", type=float, default=None, help="end time (cm/c0; default 140)")
     ap.add_argument("--threads", type=int, default=1, help="threads of each run (default 1)")
+    ap.add_argument("--no-explain", action="store_true",
+                    help="skip the critical-eps evaluation at the rings' stress states")
     ap.add_argument("--reuse", action="store_true",
                     help="read a case's rings_<case>.nc instead of running it if it exists "
                          "with the same parameters (wall time then NaN)")
@@ -406,7 +415,7 @@ def main(argv=None):
          comment="one run per row; each run's own Dataset is the file named in 'file'; "
                  "units of the rings scene (cm, c0 = 852 m/s, rho0; 1 cm/c0 = 11.74 us)")
     _figures(folder, rows)
-    text = _explain(folder, rows, quick=args.quick, argv=argv)
+    text = "" if args.no_explain else _explain(folder, rows, quick=args.quick, argv=argv)
     if text:
         print(text)
         atomic_write_text(text + "\n", folder / "rings_explained.txt")
