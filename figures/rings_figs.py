@@ -11,7 +11,8 @@ impact (1 cm/c₀ = 11.74 μs).
 * :func:`fig13` — six moments: impact, 500 and 1000 μs after it (the paper's 13b, c)
   and three later ones as the rings bounce off and oscillate (13d–f);
 * :func:`fragments_figure` — fragments of the more broken ring against time, one line
-  per run.
+  per run, and the most fragments against ε;
+* :func:`animation` — a GIF of two runs side by side (matplotlib's pillow writer).
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-__all__ = ["load", "sigma1", "fig12", "fig13", "fragments_figure", "caption"]
+__all__ = ["load", "sigma1", "fig12", "fig13", "fragments_figure", "caption", "animation"]
 
 #: Colour scale of σ₁ (ρ₀c₀²): symmetric about 0, tension red.
 SIGMA_LIM = 0.03
@@ -204,3 +205,62 @@ def fragments_figure(paths):
     ax2.set_title("1 = no fracture", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def animation(ds_a, ds_b, path, *, every=1, fps=8):
+    """GIF of two runs side by side (e.g. ε = 0 and ε = 0.2), one frame per saved snapshot
+    (``every``-th), written with matplotlib's pillow writer to ``path``; returns the path.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from figures._examples import rings_example
+    >>> p = animation(rings_example(), rings_example(), pathlib.Path(tempfile.mkdtemp()) / "a.gif",
+    ...               every=4)
+    >>> p.stat().st_size > 0
+    True
+    """
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    a, b = load(ds_a), load(ds_b)
+    n = min(a.sizes["time"], b.sizes["time"])
+    frames = list(range(0, n, every))
+    lo = np.minimum(a.x.values.min(axis=(0, 1)), b.x.values.min(axis=(0, 1)))
+    hi = np.maximum(a.x.values.max(axis=(0, 1)), b.x.values.max(axis=(0, 1)))
+    w, h = hi - lo
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 10.0 * 0.5 * h / w + 1.2), sharey=True)
+    fig.subplots_adjust(left=0.07, right=0.88, bottom=0.1, top=0.85, wspace=0.05)
+    norm = matplotlib.colors.Normalize(-SIGMA_LIM, SIGMA_LIM)
+    size = 0.8 * (float(a.attrs["param_dp"]) / 0.1) ** 2
+    scs = []
+    for ax, ds in zip(axes, (a, b)):
+        sc = ax.scatter(ds.x.values[0][:, 0], ds.x.values[0][:, 1],
+                        c=sigma1(ds.P.values[0], ds.S.values[0]), s=size, cmap="coolwarm",
+                        norm=norm, linewidths=0)
+        ax.set_xlim(lo[0] - 0.2, hi[0] + 0.2)
+        ax.set_ylim(lo[1] - 0.2, hi[1] + 0.2)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [cm]")
+        scs.append(sc)
+    axes[0].set_ylabel("y [cm]")
+    cb = fig.colorbar(scs[-1], cax=fig.add_axes([0.9, 0.2, 0.015, 0.55]), extend="both")
+    cb.set_label("σ₁ [ρ₀c₀²]")
+
+    def draw(k):
+        for ax, sc, ds in zip(axes, scs, (a, b)):
+            sc.set_offsets(ds.x.values[k])
+            sc.set_array(sigma1(ds.P.values[k], ds.S.values[k]))
+            ax.set_title(f"{caption(ds)}\n{_us(ds, float(ds.time.values[k])):.0f} μs after "
+                         f"impact, fragments {', '.join(map(str, ds.fragments.values[k]))}",
+                         fontsize=8)
+        return scs
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+    from pathlib import Path
+
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.gif")
+    anim.save(tmp, writer=PillowWriter(fps=fps))
+    tmp.replace(path)
+    plt.close(fig)
+    return path

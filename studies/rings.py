@@ -18,8 +18,9 @@ the energy drift, the principal tensile stress at maximum compression and the wa
 the table is saved as ``rings.nc`` (dim ``case``, self-describing) and
 ``rings_table.txt``, followed by the paper's claims checked one by one
 (``rings_claims.txt``) and, for the rotated runs, the distance between the rotated run
-mapped back and the unrotated one.  Figures 12–13 analogues are drawn from the saved
-files (:mod:`figures.rings_figs`).  ``--quick`` runs a coarse version (Δp = 0.4 cm, a
+mapped back and the unrotated one.  Figures 12–13 analogues, the fragments against
+time and ε, and a GIF of ε = 0 and ε = 0.2 side by side (component rule) are drawn from
+the saved files (:mod:`figures.rings_figs`).  ``--quick`` runs a coarse version (Δp = 0.4 cm, a
 short run: smoke test and a sweep that fits in a few minutes: ``--dp 0.2``).
 """
 from __future__ import annotations
@@ -362,6 +363,9 @@ def _figures(folder, rows):
     fig = F.fragments_figure([folder / r["file"] for r in rows if r["rotate"] == 0.0])
     atomic_savefig(fig, folder / "fragments.png")
     plt.close(fig)
+    pair = [files.get((e, "component", 0.5, 0.0)) for e in (0.0, 0.2)]
+    if all(pair):
+        F.animation(*pair, folder / "rings_eps0_eps0.2.gif")
 
 
 def main(argv=None):
