@@ -474,6 +474,9 @@ def _explain(folder, rows, *, quick, argv):
                      f"({rule} rule, XSPH 0.5)")
     if parts:
         ds = xr.concat(parts, dim="run", combine_attrs="drop")
+        for name in ds.variables:                  # concat keeps the first part's attrs
+            if name in parts[0].variables:         # of some variables only: restore all
+                ds[name].attrs = dict(parts[0][name].attrs)
         ds = ds.assign_coords(run=("run", [p.attrs["run_stress_rule"] for p in parts],
                                    {"long_name": "stress rule of the eps = 0.2 run"}))
         ds["t_state"] = ("run", [p.attrs["t_state"] for p in parts],
