@@ -56,7 +56,7 @@ DEFAULTS = {
     "k_points": 64,                           # radial levels of the zone grid
     "n_directions": None,                     # zone grid directions (None: automatic)
     "refine_iters": 20,                       # golden-section iterations of the refinements
-    "chunk": 2,                               # h/Δp values per dask task
+    "chunk": 1,                               # h/Δp values per dask task
     "table_n": 4.0,                           # n of the printed table (nearest computed)
     "h_mode": "fixed",                        # smoothing-length rule (fixed, variable, grad_h)
     "eos": "tait",                            # equation of state
@@ -81,8 +81,11 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
             eos=DEFAULTS["eos"]) -> xr.Dataset:
     """The critical-ε map, computed in chunks of h/Δp through dask.
 
-    Same result for any ``chunk`` and ``scheduler`` (each chunk is an independent call of
-    :func:`dispersion.critical_eps`).
+    Same result for any ``scheduler``, and for any ``chunk`` to rounding (each chunk is an
+    independent call of :func:`dispersion.critical_eps`, whose zero-padded offset sets
+    differ per chunk: the default map's ε ends move by ≤ 1.4e-9, far below the search's
+    1e-4 tolerance).  One h/Δp per task (the default) balances the two local processes
+    best: 48.8 s wall against 58.4 s with two per task (2 cores, load 1).
 
     Examples
     --------
@@ -214,7 +217,8 @@ def main(argv=None):
     p.add_argument("--k-points", type=int, default=DEFAULTS["k_points"])
     p.add_argument("--n-directions", type=int, default=DEFAULTS["n_directions"])
     p.add_argument("--refine-iters", type=int, default=DEFAULTS["refine_iters"])
-    p.add_argument("--chunk", type=int, default=DEFAULTS["chunk"], help="h values per task")
+    p.add_argument("--chunk", type=int, default=DEFAULTS["chunk"],
+                   help="h/Δp values per dask task (default 1: the best balance)")
     p.add_argument("--table-n", type=float, default=DEFAULTS["table_n"],
                    help="n shown in the table and shaded in the map (nearest computed)")
     p.add_argument("--paper-table", action="store_true",
