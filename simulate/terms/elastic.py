@@ -326,9 +326,13 @@ class ElasticMomentum(Term):
             raise ValueError(f"unknown stress_rule {self.stress_rule!r}; choose one of "
                              f"{list(STRESS_RULES)}")
 
-    def __call__(self, ctx):
+    def stresses(self, ctx):
+        """σ_a/ρ_a² and R_a (4.12)–(4.13) per particle, both from the local state."""
         s = ctx.state
-        A, B = ctx.ops.particle_stress(ctx.aux["P"], ctx.rho, s.S, self.eps, self.stress_rule)
+        return ctx.ops.particle_stress(ctx.aux["P"], ctx.rho, s.S, self.eps, self.stress_rule)
+
+    def __call__(self, ctx):
+        A, B = self.stresses(ctx)
         ctx.aux["sigma_over_rho2"], ctx.aux["R_stress"] = A, B
         W_dp = np.ones(1)
         if self.eps > 0:

@@ -14,12 +14,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from .base import register
 from .elastic import ElasticMomentum
-from .fluid import _kernel_at_dp
-from .pairpass import TensorSource
 
 __all__ = ["FrozenElasticMomentum"]
 
@@ -41,16 +37,9 @@ class FrozenElasticMomentum(ElasticMomentum):
     name = "elastic_momentum_frozen_R"
     reads = ("S", "P_R", "rho_R", "S_R")
 
-    def __call__(self, ctx):
+    def stresses(self, ctx):
+        """σ_a/ρ_a² from the local state, R_a from the reference fields."""
         s = ctx.state
         A, _ = ctx.ops.particle_stress(ctx.aux["P"], ctx.rho, s.S, 0.0, self.stress_rule)
         _, B = ctx.ops.particle_stress(s.P_R, s.rho_R, s.S_R, self.eps, self.stress_rule)
-        ctx.aux["sigma_over_rho2"], ctx.aux["R_stress"] = A, B
-        W_dp = np.ones(1)
-        if self.eps > 0:
-            if ctx.uniform_h:
-                W_dp = _kernel_at_dp(ctx.kernel, float(ctx.h[0]), float(self.h_over_dp))
-            else:
-                hp = ctx.h_pair
-                W_dp = ctx.kernel(hp / self.h_over_dp, hp)[0]
-        ctx.add_source("tensor", TensorSource(A, B if self.eps > 0 else None, W_dp, self.n))
+        return A, B
