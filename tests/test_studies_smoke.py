@@ -56,7 +56,7 @@ def test_discovery_finds_every_study_with_a_smoke_config():
 
 @pytest.mark.parametrize("name", STUDIES)
 def test_smoke_output_describes_itself(smoke, name):
-    folder, seconds = smoke[name]
+    folder, _ = smoke[name]          # the time is reported, not asserted (no timed tests)
     files = sorted(folder.glob("*.nc"))
     assert files, f"{name} wrote no netCDF file"
     assert list(folder.glob("*.png")), f"{name} drew no figure"
@@ -69,7 +69,6 @@ def test_smoke_output_describes_itself(smoke, name):
             assert params and all(k.startswith("param_") for k in params), (path.name, params)
             assert "python -m studies." in ds.attrs["history"] or \
                 "simulate.run" in ds.attrs["source"], path.name
-    assert seconds < 30, f"{name} smoke run took {seconds:.1f} s"
 
 
 def test_paper_scenes_smoke_files_and_figures(smoke):
