@@ -12,12 +12,12 @@ Physics asserted (tolerances stated in each test):
 """
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 import xarray as xr
 
+import simulate
 from studies import cross_check as cc
 from studies.cross_check.cases import SCENE_KEYS
 
@@ -175,12 +175,13 @@ def test_sync_and_threads_give_the_same_numbers():
     (lambda: cc.compute([]), "empty"),
     (lambda: cc.dt_cases(steps=(25, 50)), "(25, 50)"),
 ])
-def test_bad_input_raises_naming_the_value(call, needle):
-    t0 = time.perf_counter()
+def test_bad_input_raises_naming_the_value(call, needle, monkeypatch):
+    def no_run(*a, **k):
+        raise AssertionError("a solver run started before the input was checked")
+    monkeypatch.setattr(simulate, "run", no_run)   # before any run: none may start
     with pytest.raises(ValueError, match=None) as err:
         call()
     assert needle in str(err.value), str(err.value)
-    assert time.perf_counter() - t0 < 2.0          # before any run
 
 
 @pytest.mark.parametrize("argv, needle", [
