@@ -192,7 +192,11 @@ def test_cfl_culprit_is_the_particle_with_the_smallest_bound():
 
 
 _CHILD = textwrap.dedent("""
+    import signal
     import sys
+    # as from a terminal: a CI runner or a `cmd &` shell may start us with SIGINT ignored,
+    # which the solver then respects (it never overrides an ignored signal)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     import simulate.solver as s
     orig = s._health
     def health(*a, **k):
