@@ -187,11 +187,16 @@ def main(argv=None):
     """Command line entry point (``python -m studies.critical_eps --help``)."""
     p = argparse.ArgumentParser(prog="python -m studies.critical_eps",
                                 description=__doc__.splitlines()[0])
-    p.add_argument("--kernel", default=DEFAULTS["kernel"])
-    p.add_argument("--lattice", nargs="+", default=DEFAULTS["lattice"])
+    p.add_argument("--kernel", default=DEFAULTS["kernel"],
+                   help=f"kernel name (default {DEFAULTS['kernel']}; "
+                        "dispersion.KERNELS lists them)")
+    p.add_argument("--lattice", nargs="+", default=DEFAULTS["lattice"],
+                   help=f"lattices (default {' '.join(DEFAULTS['lattice'])}; also chain, "
+                        "cubic, bcc, fcc)")
     add_grid_args(p, h="1.0:1.6:13", n=DEFAULTS["n"])
     p.add_argument("--rho", nargs="+", default=[str(v) for v in DEFAULTS["rho_ratio"]],
-                   help="ρ̄/ρ₀ values or start:stop:num")
+                   help="ρ̄/ρ₀ values or start:stop:num (default "
+                        f"{' '.join(str(v) for v in DEFAULTS['rho_ratio'])})")
     p.add_argument("--model", nargs="+", default=None,
                    help="full (every eigenvalue of D(k)), paper ((3.12) as printed), "
                         "longitudinal (k̂·D·k̂, R frozen); the table uses full and paper "
@@ -214,18 +219,30 @@ def main(argv=None):
                         "in degrees from the x axis (2D lattices); the Python API "
                         "(dispersion.critical_eps) takes radians and direction=None instead")
     p.add_argument("--frozen-R", action="store_true", help="full model with R frozen")
-    p.add_argument("--k-points", type=int, default=DEFAULTS["k_points"])
-    p.add_argument("--n-directions", type=int, default=DEFAULTS["n_directions"])
-    p.add_argument("--refine-iters", type=int, default=DEFAULTS["refine_iters"])
+    p.add_argument("--k-points", type=int, default=DEFAULTS["k_points"],
+                   help=f"radial levels of the zone grid (default {DEFAULTS['k_points']})")
+    p.add_argument("--n-directions", type=int, default=DEFAULTS["n_directions"],
+                   help="directions of the zone grid over the wedge (default: automatic, "
+                        "the angular spacing at the zone boundary matching the radial one)")
+    p.add_argument("--refine-iters", type=int, default=DEFAULTS["refine_iters"],
+                   help="golden-section iterations refining each candidate "
+                        f"(default {DEFAULTS['refine_iters']})")
     p.add_argument("--chunk", type=int, default=DEFAULTS["chunk"],
                    help="h/Δp values per dask task (default 1: the best balance)")
     p.add_argument("--table-n", type=float, default=DEFAULTS["table_n"],
-                   help="n shown in the table and shaded in the map (nearest computed)")
+                   help="n shown in the table and shaded in the map (nearest computed; "
+                        f"default {DEFAULTS['table_n']})")
     p.add_argument("--paper-table", action="store_true",
                    help="print the paper's section-3 statements vs our ε_c per model and exit")
     add_common_args(p, name="critical_eps", local="processes")
     a = p.parse_args(argv)
     if a.paper_table:
+        given = [opt for opt in ("kernel", "lattice", "h", "n", "rho", "model", "h_mode",
+                                 "density", "eos", "eps", "direction", "out", "scheduler")
+                 if getattr(a, opt, None) != p.get_default(opt)]
+        if given:
+            fail(p, ValueError("--paper-table prints the paper's fixed cases and takes no map "
+                               f"options; got --{', --'.join(g.replace('_', '-') for g in given)}"))
         print("Monaghan 2000 sec. 3 (cubic spline, square lattice unless 1D, rho/rho0 = 0.95, "
               "x axis): paper values (published) vs our eps_c per model (lo-hi: bounded "
               "stable window; 'inf': no eps stabilises)")
