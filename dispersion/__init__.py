@@ -7,6 +7,7 @@ Lengths in Δp, k in 1/Δp, ω² in (c₀/Δp)², ρ₀ = c₀ = Δp = 1.  See :
 from . import limits, symbolic
 from .api import (
     MODELS,
+    XsphSignWarning,
     dynamical_matrix,
     growth_rate,
     modes,
@@ -25,7 +26,7 @@ from .models import DENSITIES, H_MODES, STRESS_RULES
 
 __version__ = "0.1.0"
 
-__all__ = ["limits", "symbolic", "omega2", "polarised_omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass", "prepare",
+__all__ = ["limits", "symbolic", "XsphSignWarning", "omega2", "polarised_omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass", "prepare",
            "MODELS", "KERNELS", "LATTICES", "EOSES", "Kernel", "get_kernel", "make_kernel",
            "gaussian", "q", "get_lattice", "direction_vector", "get_eos", "particle_R",
            "pair_R", "linearised_R", "critical_eps", "stress_state", "H_MODES", "DENSITIES",

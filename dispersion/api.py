@@ -181,7 +181,19 @@ def _check_xsph(st: Setup):
                       "(the XSPH velocity overshoots the displacement it smooths and the "
                       f"scheme is unstable); xsph < "
                       f"{1.0 / (2.0 * v * total):.3g} keeps chi > 0 at every k (4.14)",
-                      XsphSignWarning, stacklevel=3)
+                      XsphSignWarning, stacklevel=_caller_level())
+
+
+def _caller_level():
+    """``stacklevel`` that points a warning at the first frame outside ``dispersion``."""
+    import os
+    import sys
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(here):
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 class XsphSignWarning(UserWarning):

@@ -1,4 +1,4 @@
-"""Command line: ``python -m simulate SCENE [--param value ...] --out FILE.nc``.
+"""Command line: ``python -m simulate SCENE [--param value ...] [--out FILE.nc]``.
 
 The options of each scene are the fields of its ``Params`` (``--t-end``,
 ``--eps`` …); ``python -m simulate SCENE --help`` lists them with units and
@@ -34,7 +34,8 @@ def build_parser(scene):
         p.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=typ, default=f.default,
                        help=f"{f.metadata.get('help', '')} (default: {f.default!r})")
     p.add_argument("--out", default=None,
-                   help="netCDF output file: written atomically, missing parent folders are "
+                   help="netCDF output file (without it the run is not saved): written "
+                        "atomically, missing parent folders are "
                         "created, and a path that cannot be written is an error before the "
                         "run; a run stopped by a NaN, a CFL violation or Ctrl-C/SIGTERM "
                         "saves its last good state there")
@@ -51,7 +52,7 @@ def build_parser(scene):
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print(f"usage: python -m simulate SCENE [options] --out FILE.nc\nscenes: {', '.join(SCENES)}"
+        print(f"usage: python -m simulate SCENE [options] [--out FILE.nc]\nscenes: {', '.join(SCENES)}"
               "\n(python -m simulate SCENE --help lists a scene's parameters)")
         return 0
     scene = argv[0]
@@ -80,7 +81,8 @@ def main(argv=None):
               file=sys.stderr)
         return 130
     print(f"{scene}: {ds.attrs.get('steps_done')} steps, status {ds.attrs.get('status')}"
-          + (f", saved {out}" if out else "") + (" (+ .pvd/.vtu)" if vtk else ""))
+          + (f", saved {out}" if out else ", not saved (no --out given)")
+          + (" (+ .pvd/.vtu)" if vtk else ""))
     return 0
 
 

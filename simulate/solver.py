@@ -359,8 +359,10 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
     else:
         diag[-1].setdefault("dt", 0.0)
     ds = _dataset(snaps, diag, state.dim, constant, model)
-    ds.attrs.update({"integrator": integrator, "dt_mode": "fixed" if dt is not None else "cfl",
-                     "cfl": float(cfl), "steps_done": np.int32(k), "threads": np.int32(threads),
+    step = ({"dt_mode": "fixed", "dt_fixed": float(dt), "cfl_limit": float(cfl_limit)}
+            if dt is not None else {"dt_mode": "cfl", "cfl": float(cfl)})   # only what was used
+    ds.attrs.update({"integrator": integrator, **step,
+                     "steps_done": np.int32(k), "threads": np.int32(threads),
                      "status": "ok" if message is None else
                      ("interrupted: " if interrupted else "stopped: ") + message,
                      "neighbour_searches": np.int32(model._cache["verlet"].searches)})

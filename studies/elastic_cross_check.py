@@ -1,4 +1,4 @@
-"""Study: the elastic time-domain cross-check (issue 13 item 4; full set ≈ 5 min on one core).
+"""Study: the elastic time-domain cross-check (issue 13 item 4; full set ≈ 141 s in one process).
 
 ``python -m studies.elastic_cross_check`` runs the ``elastic_lattice_mode`` scene (one
 eigenmode of a periodic, prestressed elastic lattice of the rings' material, μ = 0.22,
@@ -389,7 +389,8 @@ def _parser():
     p = argparse.ArgumentParser(
         prog="python -m studies.elastic_cross_check",
         description="Measure omega^2 of prestressed elastic lattice eigenmodes on the solver "
-                    "and compare the elastic D(k) of dispersion.modes (full set ~5 min).")
+                    "and compare the elastic D(k) of dispersion.modes (full set ≈ 141 s; of its 384 "
+                    "cases the near-null and flutter ones are recorded, not run).")
     add_common_args(p, name="elastic_cross_check", local="processes")
     p.add_argument("--set", choices=SETS, default="full", help="full (384 cases) or quick (7)")
     p.add_argument("--max-cases", type=int, default=None,

@@ -427,13 +427,15 @@ def table(ds):
         lines.append(f"  seed {ds.seed.values[i]:8.0e}: {ds.onset.values[i]:6.3f} / "
                      f"{ds.onset_predicted.values[i]:6.3f}  (run to t = {ds.t_stop.values[i]:g})")
     lines.append(f"\nremedies, seed 1e-6, max |rho_c/rho_exact - 1| for t <= {T_HOLD:g} "
-                 f"(holds: <= {HOLD_TOL:g}):")
+                 f"(holds: <= {HOLD_TOL:g} and the run reached t = {T_HOLD:g}):")
     for i in np.flatnonzero(ds.group.values == "remedy"):
         lines.append(f"  {str(ds.label.values[i]):28s} {ds.rho_err.values[i]:10.3e}  "
                      f"{'holds' if ds.holds.values[i] else 'fails'}  onset "
                      f"{ds.onset.values[i]:6.3f}  {ds.status.values[i]}"
                      + (f" at t = {ds.t_stop.values[i]:.3f}" if ds.status.values[i] != "ok"
-                        else ""))
+                        else "")
+                     + (f"  (run only to t = {ds.t_stop.values[i]:g} < {T_HOLD:g})"
+                        if ds.t_stop.values[i] < T_HOLD - 1e-9 else ""))
     lines.append(f"\nsmallest eps of the scan {[float(e) for e in np.atleast_1d(ds.attrs['eps_scan'])]} that holds to t = "
                  f"{T_HOLD:g}: {ds.attrs['eps_holds_measured']:g}; engine's eps_c along the "
                  f"path (max over t <= {T_HOLD:g}): variable {ds.attrs['eps_crit_path_variable']:.4f}"

@@ -373,7 +373,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m studies.rings",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default="all", choices=("all", "key"),
-                    help="all (26 runs) or key (10 runs)")
+                    help="all (26 runs, ≈ 50 min on 2 cores; the default) or key (10 runs)")
     ap.add_argument("--quick", action="store_true",
                     help="coarse and short (dp 0.4 cm, t_end 12 cm/c0): smoke test")
     ap.add_argument("--dp", type=float, default=None, help="grid spacing (cm; default 0.1)")
@@ -406,6 +406,10 @@ def main(argv=None):
                               scheduler=scheduler, progress=not args.quiet)
     text = _table(rows)
     extra = claims(rows) + _rotation_lines(folder, rows)
+    if args.quick or args.dp is not None or args.t_end is not None:
+        warn = ("NOTE: not the paper's run (--quick / --dp / --t-end): the verdicts below "
+                "are for this coarse or short run only, not a test of the paper's claims")
+        extra = [warn] + extra
     print(text)
     print("\n".join(extra))
     atomic_write_text(text + "\n", folder / "rings_table.txt")

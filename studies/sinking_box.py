@@ -315,8 +315,7 @@ def main(argv=None):
     text = _table(rows)
     if bad:
         text += "\nSTOPPED runs: " + "; ".join(f"{d['file']}: {d['status']}" for d in bad)
-    if not args.quiet:
-        print(text)
+    print(text)                                       # --quiet silences the progress bar only
     atomic_write_text(text + "\n", folder / "sinking_box_table.txt")
     save(_summary(rows), folder / "sinking_box.nc", source="python -m studies.sinking_box",
          argv=argv, title="Monaghan (2000) sec. 5: weighted box sinking into a wave tank, "

@@ -125,7 +125,7 @@ class Params:
     xsph: float = shared("xsph", 0.5)
     mu: float = param(0.22, "shear modulus mu (rho0 c0^2)")
     trace_factor: float = param(1 / 3, "t_f of (4.8): 1/3 plane strain (printed), 1/2 2D")
-    rho0: float = shared("rho0", 1.0, "reference density rho0")
+    rho0: float = shared("rho0", 1.0, "reference density rho0 (the unit of density)")
     c0: float = shared("c0", 1.0, "sound speed c0 of (4.7) (c0)")
     r_inner: float = param(3.0, "inner ring radius (cm)")
     r_outer: float = param(4.0, "outer ring radius (cm)")

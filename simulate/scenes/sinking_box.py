@@ -125,9 +125,9 @@ class Params:
     wall_beta: float = param(0.002, "boundary force scale beta_w (units of c0^2)")
     kernel: str = shared("kernel", "cubic_spline")
     integrator: str = shared("integrator", "leapfrog")
-    dt: float = shared("dt", 0.0)
+    dt: float = shared("dt", 0.0, "fixed time step (s); 0 = the CFL step")
     cfl: float = shared("cfl", 0.25)
-    t_end: float = shared("t_end", 0.4)
+    t_end: float = shared("t_end", 0.4, "end time (s)")
     snapshot_dt: float = param(0.02, "interval between snapshots (s); 0.28 s added")
     skin: float = shared("skin", 0.1)
 
