@@ -7,17 +7,17 @@ against dt with a dt² guide, when the Dataset has the ``dt`` group.
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import matplotlib
 import matplotlib.ticker
 
 matplotlib.use("Agg")
+from pathlib import Path  # noqa: E402, F401 (the doctests use it)
+
 import matplotlib.pyplot as plt
 import numpy as np
-import xarray as xr
 
-from dispersion.io import atomic_savefig
+from ._io import load as _open
+from ._io import save
 
 __all__ = ["draw_parity", "parity_plot"]
 
@@ -30,13 +30,6 @@ _SIZES = {"paper": 14, "longitudinal": 16, "full_frozen": 22, "full_local": 12}
 def _select(ds, mask):
     """Cases where ``mask`` holds (isel keeps the string dtypes that where() turns to object)."""
     return ds.isel(case=np.flatnonzero(np.asarray(mask)))
-
-
-def _open(path):
-    if isinstance(path, xr.Dataset):
-        return path
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return ds.load()
 
 
 def parity_plot(nc_path, fig_path):
@@ -65,9 +58,7 @@ def parity_plot(nc_path, fig_path):
     True
     """
     fig = draw_parity(nc_path)
-    atomic_savefig(fig, fig_path)
-    plt.close(fig)
-    return Path(fig_path)
+    return save(fig, fig_path)
 
 
 def draw_parity(data):

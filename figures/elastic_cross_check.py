@@ -8,29 +8,23 @@ with the other trace factor and the other rule), with the ±1 % band.
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import matplotlib
 
 matplotlib.use("Agg")
+from pathlib import Path  # noqa: E402, F401 (the doctests use it)
+
 import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from dispersion.io import atomic_savefig
+from ._io import load as _open
+from ._io import save
 
 __all__ = ["draw_parity", "example", "parity_plot"]
 
 _COLOURS = {("component", 0): "tab:blue", ("component", 1): "tab:cyan",
             ("principal", 0): "tab:red", ("principal", 1): "tab:orange"}
 _MARKERS = {"square": "s", "hexagonal": "h"}
-
-
-def _open(path):
-    if isinstance(path, xr.Dataset):
-        return path
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return ds.load()
 
 
 def example() -> xr.Dataset:
@@ -100,6 +94,4 @@ def parity_plot(nc_path, fig_path):
     """
     ds = _open(nc_path)
     fig = draw_parity(ds)
-    path = atomic_savefig(fig, Path(fig_path), dpi=130)
-    plt.close(fig)
-    return Path(path)
+    return save(fig, fig_path, dpi=130)

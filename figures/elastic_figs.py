@@ -12,21 +12,15 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import xarray as xr  # noqa: E402, F401 (the doctests use it)
 from matplotlib.lines import Line2D  # noqa: E402
 
-from dispersion.io import atomic_savefig  # noqa: E402
+from ._io import load as _open
+from ._io import save
 
 __all__ = ["draw_elastic_eps", "elastic_eps_figure"]
 
 _STYLE = {"component": "-", "principal": "--"}
-
-
-def _open(path):
-    if isinstance(path, xr.Dataset):
-        return path
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return ds.load()
 
 
 def elastic_eps_figure(nc_path, fig_path, *, xsph=None):
@@ -35,9 +29,7 @@ def elastic_eps_figure(nc_path, fig_path, *, xsph=None):
     Returns the path of the figure.
     """
     fig = draw_elastic_eps(_open(nc_path), xsph=xsph)
-    atomic_savefig(fig, fig_path)
-    plt.close(fig)
-    return fig_path
+    return save(fig, fig_path)
 
 
 def draw_elastic_eps(data, *, xsph=None, states=None):

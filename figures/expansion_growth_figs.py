@@ -19,15 +19,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import xarray as xr  # noqa: E402, F401 (the doctests use it)
 
-from dispersion.io import atomic_savefig  # noqa: E402
+from ._io import load as _open
+from ._io import save
 
 __all__ = ["draw_all", "fig_onset", "fig_rates", "fig_remedies", "run_caption"]
-
-
-def _open(data):
-    return data if isinstance(data, xr.Dataset) else xr.load_dataset(data, engine="scipy")
 
 
 def run_caption(ds, i):
@@ -152,7 +149,5 @@ def draw_all(data, folder):
         if fn is fig_rates and "rate_run" not in ds.coords:
             continue
         fig = fn(ds)
-        atomic_savefig(fig, folder / name)
-        plt.close(fig)
-        out.append(folder / name)
+        out.append(save(fig, folder / name))
     return out

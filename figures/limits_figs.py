@@ -7,33 +7,20 @@ studies.optimal_n``).
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import matplotlib
 
 matplotlib.use("Agg")
+from pathlib import Path  # noqa: E402, F401 (the doctests use it)
+
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from dispersion.io import atomic_savefig  # noqa: E402
+from ._io import load as _open
+from ._io import save as _save
 
 __all__ = ["draw_limits", "draw_optimal_n", "limits_figure", "optimal_n_figure"]
-
-
-def _open(path):
-    if isinstance(path, xr.Dataset):
-        return path
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return ds.load()
-
-
-def _save(fig, fig_path):
-    atomic_savefig(fig, fig_path)
-    plt.close(fig)
-    return Path(fig_path)
 
 
 def limits_figure(nc_path, fig_path, *, n=4.0):

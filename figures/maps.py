@@ -8,29 +8,18 @@ other studies' data: see :mod:`figures.limits_figs`.)  Figures only read files.
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import matplotlib
 
 matplotlib.use("Agg")
+from pathlib import Path  # noqa: E402, F401 (the doctests use it)
+
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
 
-from dispersion.io import atomic_savefig  # noqa: E402
+from ._io import load as _open
+from ._io import save as _save
 
 __all__ = ["stability_map", "answer_rows", "answer_table", "fmt_set"]
-
-
-def _open(path):
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return ds.load()
-
-
-def _save(fig, fig_path):
-    atomic_savefig(fig, fig_path)
-    plt.close(fig)
-    return Path(fig_path)
 
 
 def fmt_set(starts, ends, *, digits=4):

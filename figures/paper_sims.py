@@ -22,20 +22,14 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import xarray as xr  # noqa: E402, F401 (the doctests use it)
+
+from ._io import load
 
 __all__ = ["caption", "disk_positions", "fig7", "fig8", "fig9", "fig10", "fig11", "load"]
 
 _EPS_COLOURS = {0.0: "C3", 0.2: "C0"}
 _STYLES = {"leapfrog": "-", "midpoint": "--", "leapfrog1": "-."}
-
-
-def load(ds):
-    """A Dataset from a Dataset or a netCDF path."""
-    if isinstance(ds, xr.Dataset):
-        return ds
-    with xr.open_dataset(ds, engine="scipy") as f:
-        return f.load()
 
 
 def _p(ds, name, default=None):

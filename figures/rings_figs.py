@@ -19,22 +19,18 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
+from pathlib import Path  # noqa: E402, F401 (the doctests use it)
+
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import xarray as xr  # noqa: E402, F401 (the doctests use it)
+
+from ._io import load
 
 __all__ = ["load", "sigma1", "fig12", "fig13", "fragments_figure", "caption", "animation"]
 
 #: Colour scale of σ₁ (ρ₀c₀²): symmetric about 0, tension red.
 SIGMA_LIM = 0.03
-
-
-def load(ds):
-    """A Dataset from a Dataset or a netCDF path."""
-    if isinstance(ds, xr.Dataset):
-        return ds
-    with xr.open_dataset(ds, engine="scipy") as f:
-        return f.load()
 
 
 def sigma1(P, S):
@@ -256,7 +252,6 @@ def animation(ds_a, ds_b, path, *, every=1, fps=8):
         return scs
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
-    from pathlib import Path
 
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp.gif")

@@ -18,7 +18,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from dispersion.io import atomic_savefig
+from ._io import load as _open
+from ._io import save
 
 __all__ = ["draw_all", "draw_dispersion", "draw_expansion", "draw_lattice", "example"]
 
@@ -27,13 +28,6 @@ _MARKERS = {"leapfrog": "o", "leapfrog1": "s", "midpoint": "^"}
 #: Errors below this (exact to round-off) are drawn at it.
 FLOOR = 1e-12
 _TIME = "wall time [s]"
-
-
-def _open(path):
-    if isinstance(path, xr.Dataset):
-        return path
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return ds.load()
 
 
 def _rows(ds, problem, **eq):
@@ -210,8 +204,7 @@ def draw_all(path, out):
         if not any(p in set(ds.problem.values) for p in probs):
             continue
         fig = fn(ds)
-        done.append(atomic_savefig(fig, out / f"speed_vs_error_{name}.png"))
-        plt.close(fig)
+        done.append(save(fig, out / f"speed_vs_error_{name}.png"))
     return done
 
 

@@ -18,19 +18,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import xarray as xr  # noqa: E402, F401 (the doctests use it)
+
+from ._io import load
 
 __all__ = ["load", "fig14", "trajectories", "animation", "caption"]
 
 _KIND = {"fluid": 0, "wall": 1, "box": 2, "lost": 3}
-
-
-def load(ds):
-    """A Dataset from a Dataset or a netCDF path."""
-    if isinstance(ds, xr.Dataset):
-        return ds
-    with xr.open_dataset(ds, engine="scipy") as f:
-        return f.load()
 
 
 def _kind(ds, k):
