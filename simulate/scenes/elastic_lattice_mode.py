@@ -62,7 +62,7 @@ from . import (
     check_positive_int,
     param,
 )
-from ._lattice_plan import NULL_OMEGA2_REL, NullModeError, parse_mode, wavevector
+from ._lattice_plan import NULL_OMEGA2_REL, NullModeError, _direction, parse_mode, wavevector
 from .lattice_mode import SKIN, commensurate_kvectors, lattice_positions, min_cells
 
 __all__ = ["NullModeError", "Params", "SMOKE", "build", "validate", "elastic_prediction", "engine_options",
@@ -169,15 +169,6 @@ def engine_options(p: Params, dim):
                 stress=prestress(p, dim), stress_rule=p.stress_rule,
                 trace_factor=p.trace_factor, xsph=p.xsph, local_R=bool(p.local_R),
                 switch_slope=p.switch_slope)
-
-
-def _direction(kvec):
-    dim = kvec.size
-    if dim == 1:
-        return 0.0 if kvec[0] > 0 else np.pi
-    if dim == 2:
-        return float(np.arctan2(kvec[1], kvec[0]))
-    return kvec / np.linalg.norm(kvec)
 
 
 def elastic_prediction(p: Params, kvec):
