@@ -154,7 +154,10 @@ def paper_table():
         out = [label, paper]
 
         def fmt(lo, hi, grow):
-            txt = f"{lo:.4f}" + (f"-{hi:.4f}" if np.isfinite(lo) and np.isfinite(hi) else "")
+            if not np.isfinite(lo):                 # no ε stabilises: said in words
+                txt = "never"
+            else:
+                txt = f"{lo:.4f}" + (f"-{hi:.4f}" if np.isfinite(hi) else "")
             if show_stable:
                 txt += " (stable)" if grow == 0 else " (unstable)"
             return txt
@@ -245,7 +248,7 @@ def main(argv=None):
                                f"options; got --{', --'.join(g.replace('_', '-') for g in given)}"))
         print("Monaghan 2000 sec. 3 (cubic spline, square lattice unless 1D, rho/rho0 = 0.95, "
               "x axis): paper values (published) vs our eps_c per model (lo-hi: bounded "
-              "stable window; 'inf': no eps stabilises)")
+              "stable window; 'never': no eps stabilises)")
         print_table(paper_table(), ["statement", "paper value (published)",
                                     "paper model (3.12)", "longitudinal model",
                                     "full: compressional (R local)", "full: every branch"])
