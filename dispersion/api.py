@@ -12,23 +12,64 @@ import numpy as np
 import xarray as xr
 
 from . import operator as op
-from .checks import check_flag as _flag
 from .checks import check_memory, reject_bool
 from .checks import check_param as _param
+from .elastic import SolidModel
 from .eos import get_eos
 from .kernels import get_kernel
 from .lattice_sums import lattice_sums
 from .lattices import direction_vector, get_lattice
-from .models import build_model, check_dp_f, physics
+from .models import FluidModel, check_dp_f
+from .physics import FIELDS, Physics, Resolved, merge
+from .variable_h import HModeModel
 
 __all__ = ["omega2", "modes", "dynamical_matrix", "growth_rate", "summation_mass",
-           "polarised_omega2", "MODELS", "Setup", "XsphSignWarning", "prepare"]
+           "polarised_omega2", "MODELS", "Setup", "XsphSignWarning", "prepare", "build_model",
+           "check_model"]
 
 #: Dispersion models: ``paper`` ((3.12)–(3.15) as printed), ``longitudinal``
 #: (k̂·D·k̂, R frozen) and ``full`` (every eigenvalue of D).
 MODELS = ("paper", "longitudinal", "full")
 
 _PARAM_DIMS = ("h_over_dp", "n", "eps", "rho_ratio", "gamma")
+#: The defaults of the physics keywords (one declaration: :class:`dispersion.Physics`).
+_P = Physics()
+
+
+def build_model(phys: Resolved):
+    """The operator model of the options: :class:`~dispersion.models.FluidModel`, an h mode
+    (:class:`~dispersion.variable_h.HModeModel`) or a solid
+    (:class:`~dispersion.elastic.SolidModel`)."""
+    if phys.solid:
+        return SolidModel(phys)
+    if phys.h_mode != "fixed":
+        return HModeModel(phys)
+    return FluidModel(phys)
+
+
+def check_model(models, phys: Resolved):
+    """The one-branch models (``paper``, ``longitudinal``) describe the fixed-h fluid only:
+    ValueError naming them otherwise."""
+    bad = [m for m in ([models] if isinstance(models, str) else models) if m != "full"]
+    if bad and (phys.solid or phys.h_mode != "fixed"):
+        raise ValueError(f"model={bad[0]!r} is defined for the fixed-h fluid only; use "
+                         f"model='full' with h_mode={phys.h_mode!r}"
+                         + (" and a solid" if phys.solid else ""))
+
+
+def _call(k, physics, loc):
+    """The checked Setup of one call of :func:`dynamical_matrix`, :func:`modes` or
+    :func:`polarised_omega2` from its locals, and its ``local_R``."""
+    phys = merge(physics, _given(loc))
+    st = setup(k, phys, lattice=loc["lattice"], h_over_dp=loc["h_over_dp"],
+               rho_ratio=loc["rho_ratio"], direction=loc["direction"], mass=loc["mass"])
+    _check_xsph(st)
+    return st, phys.local_R
+
+
+def _given(loc):
+    """The physics keywords of a call (:data:`dispersion.physics.FIELDS`) from its locals."""
+    return {name: loc[name] for name in FIELDS if name in loc}
 
 
 @dataclass(frozen=True)
@@ -48,9 +89,10 @@ class Setup:
     mass: np.ndarray            # (nr,) or, for the h modes, (nh, nr)
     positive_term: bool
     xsph: float
-    model: object = None        # the operator model (dispersion.models.build_model)
+    model: object = None        # the operator model (build_model)
     tables: dict = None         # the radial tables the sums were contracted from
     offsets: np.ndarray = None
+    physics: Physics = None     # the description the call was given
 
     @property
     def dim(self):
@@ -83,22 +125,60 @@ def summation_mass(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, rh
     return float(rho_ratio) / float(total)
 
 
-#: The physics options every entry point takes (:func:`dispersion.models.physics`).
-PHYSICS_OPTIONS = ("h_mode", "density", "dp_follows_h", "dp_f", "mu", "stress",
-                   "stress_rule", "trace_factor", "switch_slope")
+def prepare(k, *, physics=None, lattice="square", h_over_dp=1.3, rho_ratio=0.95,
+            direction=0.0, mass=None, kernel=_P.kernel, n=_P.n, eps=_P.eps,
+            local_R=_P.local_R, gamma=_P.gamma, eos=_P.eos, positive_term=_P.positive_term,
+            xsph=_P.xsph, h_mode=_P.h_mode, density=_P.density, dp_follows_h=_P.dp_follows_h,
+            dp_f=_P.dp_f, mu=_P.mu, stress=_P.stress, stress_rule=_P.stress_rule,
+            trace_factor=_P.trace_factor, switch_slope=_P.switch_slope) -> Setup:
+    """Validate every input (before any work) and compute the lattice sums.
+
+    ``physics`` (a :class:`dispersion.Physics`) or the physics keywords (which build one);
+    the lattice and its state (``lattice``, ``h_over_dp``, ``rho_ratio``, ``direction``,
+    ``mass``) are arguments of the call.
+    """
+    return setup(k, merge(physics, _given(locals())), lattice=lattice, h_over_dp=h_over_dp,
+                 rho_ratio=rho_ratio, direction=direction, mass=mass)
 
 
-def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, eps=0.2,
-            rho_ratio=0.95, direction=0.0, gamma=7.0, eos="tait", positive_term=None,
-            xsph=0.0, mass=None, h_mode="fixed", density=None, dp_follows_h=True, dp_f=1.0,
-            mu=0.0, stress=None, stress_rule=None, trace_factor=1 / 3,
-            switch_slope=0.0) -> Setup:
-    """Validate every input (before any work) and compute the lattice sums."""
-    ker = get_kernel(kernel)
+def check_state(phys: Physics, *, lattice, h_over_dp, rho_ratio):
+    """The checks of one (physics, lattice, state) that need the lattice (cheap, no sums):
+    the kernel's dimension, h/Δp > 1/support, Δp of f, the stress shape.  Returns the
+    kernel, lattice, EOS, the parameter arrays, their scalar flags and the resolved
+    options."""
+    if phys.rho0 != 1.0 or phys.c0 != 1.0:
+        raise ValueError(f"the engine works in units rho0 = c0 = dp = 1: got rho0={phys.rho0!r}"
+                         f", c0={phys.c0!r}")
+    ker = get_kernel(phys.kernel)
     lat = get_lattice(lattice)
-    eo = get_eos(eos)
+    eo = get_eos(phys.eos)
     if lat.dim not in ker.dims:
         raise ValueError(f"kernel {ker.name!r} has no {lat.dim}D form for lattice {lat.name!r}")
+    params, scalar = {}, {}
+    for name in ("h_over_dp", "n", "eps", "rho_ratio", "gamma"):
+        if name in ("h_over_dp", "rho_ratio"):      # the state: checked here
+            val = h_over_dp if name == "h_over_dp" else rho_ratio
+            params[name], scalar[name] = _param(name, val, low=0.0, strict=True)
+        else:                                       # the physics' axes: checked by Physics
+            val = getattr(phys, name)
+            params[name], scalar[name] = np.atleast_1d(np.asarray(val, float)), \
+                not isinstance(val, tuple)
+    hmin = 1.0 / ker.radius
+    if np.any(params["h_over_dp"] <= hmin):
+        bad = float(params["h_over_dp"][params["h_over_dp"] <= hmin][0])
+        raise ValueError(f"h_over_dp={bad!r} is too small for kernel {ker.name!r}: W(Δp) = 0 "
+                         f"unless h/Δp > {hmin:.6g} (support {ker.radius:g}h), so f = W/W(Δp) "
+                         "is undefined")
+    res = phys.resolve(lat.dim)
+    check_dp_f(ker, lat.dim, params["h_over_dp"], res.dp_f)
+    return ker, lat, eo, params, scalar, res
+
+
+def setup(k, phys: Physics, *, lattice="square", h_over_dp=1.3, rho_ratio=0.95,
+          direction=0.0, mass=None) -> Setup:
+    """:func:`prepare` for a :class:`dispersion.Physics` already made (checked once)."""
+    ker, lat, eo, params, scalar, res = check_state(phys, lattice=lattice,
+                                                    h_over_dp=h_over_dp, rho_ratio=rho_ratio)
     reject_bool("k", k)
     try:
         karr = np.asarray(k, dtype=float) if not isinstance(k, (str, bytes)) else None
@@ -108,22 +188,7 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
         raise ValueError(f"k must be a number or a non-empty 1-D array (units 1/Δp), got {k!r}")
     if not np.all(np.isfinite(karr)):
         raise ValueError(f"k must be finite, got {k!r}")
-    params, scalar = {}, {"k": karr.ndim == 0}
-    for name, val, low, strict in (("h_over_dp", h_over_dp, 0.0, True), ("n", n, 0.0, False),
-                                   ("eps", eps, 0.0, False), ("rho_ratio", rho_ratio, 0.0, True),
-                                   ("gamma", gamma, 0.0, True)):
-        params[name], scalar[name] = _param(name, val, low=low, strict=strict)
-    hmin = 1.0 / ker.radius
-    if np.any(params["h_over_dp"] <= hmin):
-        bad = float(params["h_over_dp"][params["h_over_dp"] <= hmin][0])
-        raise ValueError(f"h_over_dp={bad!r} is too small for kernel {ker.name!r}: W(Δp) = 0 "
-                         f"unless h/Δp > {hmin:.6g} (support {ker.radius:g}h), so f = W/W(Δp) "
-                         "is undefined")
-    phys = physics(dim=lat.dim, h_mode=h_mode, density=density, dp_follows_h=dp_follows_h,
-                   dp_f=dp_f, mu=mu, stress=stress, stress_rule=stress_rule,
-                   trace_factor=trace_factor, switch_slope=switch_slope,
-                   positive_term=positive_term, xsph=xsph)
-    check_dp_f(ker, lat.dim, params["h_over_dp"], phys.dp_f)
+    scalar["k"] = karr.ndim == 0
     if mass is not None:
         marr = np.asarray(mass, dtype=float) if not isinstance(
             mass, (str, bytes, bool, np.bool_)) else np.asarray(np.nan)
@@ -134,7 +199,7 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
                          "got None (the whole Brillouin zone, direction=None, is "
                          "dispersion.critical_eps's)")
     khat, scalar["direction"] = direction_vector(direction, lat.dim)
-    model = build_model(phys)
+    model = build_model(res)
     _check_size(ker, lat, karr, khat, params)
     m = model.mass(ker, lat, params, mass)           # checks a summation mass (cheap)
     # --- work starts here -------------------------------------------------------------
@@ -147,7 +212,7 @@ def prepare(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, e
     sums = s.map(lambda a: a.reshape(shp + a.shape[2:]))
     return Setup(ker, lat, eo, np.atleast_1d(karr), khat,
                  np.asarray(direction, dtype=float), params, scalar, sums, m,
-                 phys.positive_term, phys.xsph, model, tables, offsets)
+                 res.positive_term, res.xsph, model, tables, offsets, phys)
 
 
 def _check_size(ker, lat, karr, khat, params):
@@ -278,17 +343,22 @@ def _attrs(st, model, local_R):
 _DIMS7 = ("direction", "k") + _PARAM_DIMS
 
 
-def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, eps=0.2,
-           rho_ratio=0.95, direction=0.0, model="full", local_R=True, gamma=7.0,
-           eos="tait", positive_term=None, xsph=0.0, mass=None, h_mode="fixed",
-           density=None, dp_follows_h=True, dp_f=1.0, mu=0.0, stress=None, stress_rule=None,
-           trace_factor=1 / 3, switch_slope=0.0) -> xr.DataArray:
+def omega2(k, *, physics=None, lattice="square", h_over_dp=1.3, rho_ratio=0.95,
+           direction=0.0, model="full", mass=None, kernel=_P.kernel, n=_P.n, eps=_P.eps,
+           local_R=_P.local_R, gamma=_P.gamma, eos=_P.eos, positive_term=_P.positive_term,
+           xsph=_P.xsph, h_mode=_P.h_mode, density=_P.density, dp_follows_h=_P.dp_follows_h,
+           dp_f=_P.dp_f, mu=_P.mu, stress=_P.stress, stress_rule=_P.stress_rule,
+           trace_factor=_P.trace_factor, switch_slope=_P.switch_slope) -> xr.DataArray:
     """ω²(k) of small oscillations of a perfect SPH lattice with artificial pressure.
 
     Parameters
     ----------
     k : float or 1-D array
         Wavenumber in units of 1/Δp (Δp = nearest-neighbour spacing).
+    physics : Physics, optional
+        The physics (:class:`dispersion.Physics`: kernel, EOS, smoothing, artificial
+        pressure/stress, XSPH, material).  Without it the keywords below build one; with
+        it a keyword that differs from both its default and the Physics is an error.
     kernel : str, Kernel or sympy expression
         ``cubic_spline``, ``quintic``, ``wendland_c2``/``c4``/``c6``, ``gaussian``.
     lattice : str
@@ -311,7 +381,7 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
     local_R : bool
         ``full`` only: R linearised from the local pressure (stress), as the algorithm
         computes it (D is then non-symmetric and ω² complex dtype).
-    eos : {"tait", "linear"}
+    eos : {"tait", "linear", "polytropic" (alias "ideal_gas"), "isothermal"}
     positive_term : None or bool
         The 0.01 positive-pressure term (2.9) (None: on for a fluid; a solid's
         artificial-stress rules have no such term, so True is refused there).
@@ -332,7 +402,7 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
         (h and ρ solved together, Ω_a terms; docs/variable_h.md).
     density : {None, "continuity", "summation"}
         None: ``summation`` for the fixed-h fluid and grad-h, ``continuity`` for
-        ``variable`` and solids (:func:`dispersion.models.physics`).
+        ``variable`` and solids (:attr:`dispersion.Physics.density_rule`).
     dp_follows_h, dp_f : bool, float
         Δp of f = W/W(Δp) (2.3) follows h (h modes), and its value at the unperturbed
         lattice in lattice spacings (default 1).
@@ -371,20 +441,11 @@ def omega2(k, *, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4, ep
     """
     if not isinstance(model, str) or model not in MODELS:
         raise ValueError(f"unknown model {model!r}; choose one of {MODELS}")
-    _flag("local_R", local_R)
-    if model != "full":                       # the one-branch models: the fixed-h fluid only
-        ph = physics(dim=get_lattice(lattice).dim, h_mode=h_mode, mu=mu, stress=stress,
-                     stress_rule=stress_rule)
-        if ph.solid or ph.h_mode != "fixed":
-            raise ValueError(f"model={model!r} is defined for the fixed-h fluid only; use "
-                             f"model='full' with h_mode={ph.h_mode!r}"
-                             + (" and a solid" if ph.solid else ""))
-    st = prepare(k, kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, eps=eps,
-                 rho_ratio=rho_ratio, direction=direction, gamma=gamma, eos=eos,
-                 positive_term=positive_term, xsph=xsph, mass=mass, h_mode=h_mode,
-                 density=density, dp_follows_h=dp_follows_h, dp_f=dp_f, mu=mu, stress=stress,
-                 stress_rule=stress_rule, trace_factor=trace_factor, switch_slope=switch_slope)
-    return _omega2(st, model, local_R)
+    phys = merge(physics, _given(locals()))
+    check_model(model, phys.resolve(get_lattice(lattice).dim))
+    st = setup(k, phys, lattice=lattice, h_over_dp=h_over_dp, rho_ratio=rho_ratio,
+               direction=direction, mass=mass)
+    return _omega2(st, model, phys.local_R)
 
 
 def _omega2(st: Setup, model: str, local_R: bool):
@@ -405,7 +466,13 @@ def _omega2(st: Setup, model: str, local_R: bool):
     return _finish(st, w2 * chi, _DIMS7, attrs, "omega2")
 
 
-def dynamical_matrix(k, *, local_R=True, **kwargs) -> xr.DataArray:
+def dynamical_matrix(k, *, physics=None, lattice="square", h_over_dp=1.3, rho_ratio=0.95,
+                     direction=0.0, mass=None, kernel=_P.kernel, n=_P.n, eps=_P.eps,
+                     local_R=_P.local_R, gamma=_P.gamma, eos=_P.eos, positive_term=_P.positive_term,
+                     xsph=_P.xsph, h_mode=_P.h_mode, density=_P.density,
+                     dp_follows_h=_P.dp_follows_h, dp_f=_P.dp_f, mu=_P.mu, stress=_P.stress,
+                     stress_rule=_P.stress_rule, trace_factor=_P.trace_factor,
+                     switch_slope=_P.switch_slope) -> xr.DataArray:
     """D(k) itself (dims ``…, i, j``), so that ``ξ̈ = −D ξ``; same options as :func:`omega2`
     (for a solid, and with XSPH, ξ is ξ̃ = ∫δv dt: docs/elastic_dispersion.md).
 
@@ -415,15 +482,19 @@ def dynamical_matrix(k, *, local_R=True, **kwargs) -> xr.DataArray:
     >>> bool(abs(D.sel(i=0, j=1) - D.sel(i=1, j=0)) < 1e-14)     # symmetric for frozen R
     True
     """
-    _flag("local_R", local_R)
-    st = prepare(k, **kwargs)
-    _check_xsph(st)
+    st, local_R = _call(k, physics, locals())
     D = _matrix(st, local_R)
     attrs = _attrs(st, "full", local_R)
     return _finish(st, D, _DIMS7 + ("i", "j"), attrs, "D")
 
 
-def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
+def modes(k, *, physics=None, lattice="square", h_over_dp=1.3, rho_ratio=0.95,
+          direction=0.0, mass=None, kernel=_P.kernel, n=_P.n, eps=_P.eps,
+          local_R=_P.local_R, gamma=_P.gamma, eos=_P.eos, positive_term=_P.positive_term,
+          xsph=_P.xsph, h_mode=_P.h_mode, density=_P.density,
+          dp_follows_h=_P.dp_follows_h, dp_f=_P.dp_f, mu=_P.mu, stress=_P.stress,
+          stress_rule=_P.stress_rule, trace_factor=_P.trace_factor,
+          switch_slope=_P.switch_slope) -> xr.Dataset:
     """Eigenvalues ω² and polarisations of D(k) (the ``full`` model).
 
     Returns a Dataset with ``omega2`` (…, branch) and ``polarisation`` (…, branch, dim),
@@ -435,9 +506,7 @@ def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
     >>> [round(abs(float(x)), 6) for x in m.polarisation.real.isel(branch=1)]
     [1.0, 0.0]
     """
-    _flag("local_R", local_R)
-    st = prepare(k, **kwargs)
-    _check_xsph(st)
+    st, local_R = _call(k, physics, locals())
     D = _matrix(st, local_R)
     w, v = op.eig(D, symmetric=st.model.symmetric(local_R))
     v = np.swapaxes(v, -1, -2)                     # (..., branch, dim)
@@ -447,7 +516,13 @@ def modes(k, *, local_R=True, **kwargs) -> xr.Dataset:
     return xr.Dataset({"omega2": da_w, "polarisation": da_v}, attrs=attrs)
 
 
-def polarised_omega2(k, *, local_R=True, **kwargs) -> xr.DataArray:
+def polarised_omega2(k, *, physics=None, lattice="square", h_over_dp=1.3, rho_ratio=0.95,
+                     direction=0.0, mass=None, kernel=_P.kernel, n=_P.n, eps=_P.eps,
+                     local_R=_P.local_R, gamma=_P.gamma, eos=_P.eos, positive_term=_P.positive_term,
+                     xsph=_P.xsph, h_mode=_P.h_mode, density=_P.density,
+                     dp_follows_h=_P.dp_follows_h, dp_f=_P.dp_f, mu=_P.mu, stress=_P.stress,
+                     stress_rule=_P.stress_rule, trace_factor=_P.trace_factor,
+                     switch_slope=_P.switch_slope) -> xr.DataArray:
     """ω² of the ``full`` D(k) by polarisation: dim ``branch`` = ("transverse",
     "longitudinal") in 2D, ("transverse_1", "transverse_2", "longitudinal") in 3D, the
     longitudinal-like branch being the eigenvector with the largest overlap |X·k̂|²/|X|²
@@ -463,10 +538,8 @@ def polarised_omega2(k, *, local_R=True, **kwargs) -> xr.DataArray:
     >>> bool((w.sel(branch="longitudinal").real > 0).all())
     True
     """
-    from .eps_window import polarisation_labels
-    _flag("local_R", local_R)
-    st = prepare(k, **kwargs)
-    _check_xsph(st)
+    from .critical.eps_window import polarisation_labels
+    st, local_R = _call(k, physics, locals())
     D = _matrix(st, local_R)
     w, v = op.eig(D, symmetric=st.model.symmetric(local_R))
     w, v = np.asarray(w, complex), np.asarray(v, complex)         # columns: eigenvectors

@@ -37,19 +37,87 @@ Everything is linear in ε: the functions here return the ε = 1 values.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["STRESS_RULES", "SWITCH_TOL", "particle_R_stress", "linearised_R_stress"]
+from .checks import check_choice
 
-#: Artificial-stress rules.
-STRESS_RULES = ("component", "principal")
+__all__ = ["STRESS_RULES", "StressRule", "SWITCH_TOL", "particle_R_stress",
+           "linearised_R_stress"]
+
 #: Relative size below which a stress component / principal stress counts as a switch point.
 SWITCH_TOL = 1e-12
 
 
-def _check_rule(rule):
-    if not isinstance(rule, str) or rule not in STRESS_RULES:
-        raise ValueError(f"unknown stress_rule {rule!r}; choose one of {list(STRESS_RULES)}")
+@dataclass(frozen=True)
+class StressRule:
+    """One artificial-stress rule: R_a = −ε ℛ(σ_a)/ρ_a² and its linearisation.
+
+    ``part(sigma)`` gives ℛ(σ) (..., d, d); ``linearised(sigma_bar, scale, switch_slope,
+    inv_r2)`` gives (R̄, 𝓛) at ε = 1: R̄ = −ℛ(σ̄)/ρ̄² and 𝓛 = ∂R/∂σ at fixed ρ (..., d, d, d,
+    d), ``scale`` = max|σ̄| (keepdims) for the switch points, ``inv_r2`` = 1/ρ̄² (..., 1, 1).
+    A new rule is one entry of :data:`STRESS_RULES` (its name is then a valid
+    ``stress_rule`` of :class:`dispersion.Physics` and of the engine).
+    """
+
+    name: str
+    part: Callable
+    linearised: Callable
+    reference: str = ""
+
+
+def _heaviside(x, scale, switch_slope):
+    tol = SWITCH_TOL * scale
+    return np.where(np.abs(x) <= tol, switch_slope, np.where(x > 0, 1.0, 0.0))
+
+
+def _component_part(sigma):
+    return np.where(sigma > 0, sigma, 0.0)
+
+
+def _component_linearised(sigma_bar, scale, sl, inv_r2):
+    eye = np.eye(sigma_bar.shape[-1])
+    H = _heaviside(sigma_bar, scale, sl)
+    Rbar = -H * np.where(np.abs(sigma_bar) <= SWITCH_TOL * scale, 0.0, sigma_bar) * inv_r2
+    L = -(H * inv_r2)[..., :, :, None, None] * eye[:, None, :, None] * eye[None, :, None, :]
+    return Rbar, L
+
+
+def _principal_part(sigma):
+    lam, Q = np.linalg.eigh(sigma)
+    return np.einsum("...ik,...k,...jk->...ij", Q, np.maximum(lam, 0.0), Q)
+
+
+def _principal_linearised(sigma_bar, scale, sl, inv_r2):
+    lam, Q = np.linalg.eigh(sigma_bar)
+    sc = scale[..., 0]
+    tol = SWITCH_TOL * sc
+    g = np.where(np.abs(lam) <= tol, 0.0, np.maximum(lam, 0.0))
+    Hl = _heaviside(lam, sc, sl)
+    dl = lam[..., :, None] - lam[..., None, :]
+    close = np.abs(dl) <= tol[..., None]
+    dd = np.where(close, 0.5 * (Hl[..., :, None] + Hl[..., None, :]),
+                  (g[..., :, None] - g[..., None, :]) / np.where(close, 1.0, dl))
+    Rbar = -np.einsum("...ik,...k,...jk->...ij", Q, g, Q) * inv_r2
+    L = -np.einsum("...ik,...jl,...kl,...pk,...ql->...ijpq", Q, Q, dd, Q, Q) \
+        * inv_r2[..., None, None]
+    return Rbar, L
+
+
+#: The artificial-stress rules of a solid, by name: (4.13) as printed, or principal axes
+#: (Gray, Monaghan & Swift 2001).  The one declaration of the choice.
+STRESS_RULES = {
+    "component": StressRule("component", _component_part, _component_linearised,
+                            "Monaghan 2000 (4.13)"),
+    "principal": StressRule("principal", _principal_part, _principal_linearised,
+                            "Gray, Monaghan & Swift 2001"),
+}
+
+
+def _rule(rule):
+    return STRESS_RULES[check_choice("stress_rule", rule, STRESS_RULES)]
 
 
 def particle_R_stress(sigma, rho, eps, *, rule="component"):
@@ -63,7 +131,8 @@ def particle_R_stress(sigma, rho, eps, *, rule="component"):
         Density ρ_a.
     eps : float
         ε of (4.13).
-    rule : {"component", "principal"}
+    rule : str
+        A name of :data:`STRESS_RULES` (``component``, ``principal``).
 
     Returns
     -------
@@ -77,18 +146,10 @@ def particle_R_stress(sigma, rho, eps, *, rule="component"):
     >>> (particle_R_stress(s, 1.0, 0.2, rule="principal").round(12) + 0.0).tolist()
     [[-0.1, -0.1], [-0.1, -0.1]]
     """
-    _check_rule(rule)
+    r = _rule(rule)
     sigma = np.asarray(sigma, dtype=float)
     rho = np.asarray(rho, dtype=float)[..., None, None]
-    if rule == "component":
-        return -eps * np.where(sigma > 0, sigma, 0.0) / rho**2
-    lam, Q = np.linalg.eigh(sigma)
-    return -eps * np.einsum("...ik,...k,...jk->...ij", Q, np.maximum(lam, 0.0), Q) / rho**2
-
-
-def _heaviside(x, scale, switch_slope):
-    tol = SWITCH_TOL * scale
-    return np.where(np.abs(x) <= tol, switch_slope, np.where(x > 0, 1.0, 0.0))
+    return -eps * r.part(sigma) / rho**2
 
 
 def linearised_R_stress(sigma_bar, rho_bar, *, rule="component", switch_slope=0.0):
@@ -99,7 +160,8 @@ def linearised_R_stress(sigma_bar, rho_bar, *, rule="component", switch_slope=0.
     sigma_bar : array (..., d, d)
         Uniform total stress σ̄ (symmetric).
     rho_bar : array (...)
-    rule : {"component", "principal"}
+    rule : str
+        A name of :data:`STRESS_RULES`.
     switch_slope : float in [0, 1]
         Slope H(0) of the rule at a switch point (see the module docstring).
 
@@ -121,31 +183,13 @@ def linearised_R_stress(sigma_bar, rho_bar, *, rule="component", switch_slope=0.
     >>> float(L[0, 1, 0, 1])          # rotation of the axes: −g[σ1, σ2] = −0.03/0.04
     -0.75
     """
-    _check_rule(rule)
+    r = _rule(rule)
     sl = float(switch_slope)
     if not 0.0 <= sl <= 1.0:
         raise ValueError(f"switch_slope must be in [0, 1], got {switch_slope!r}")
     sigma_bar = np.asarray(sigma_bar, dtype=float)
     rho = np.asarray(rho_bar, dtype=float)
-    d = sigma_bar.shape[-1]
     scale = np.max(np.abs(sigma_bar), axis=(-2, -1), keepdims=True)
     inv_r2 = (1.0 / rho**2)[..., None, None]
-    eye = np.eye(d)
-    if rule == "component":
-        H = _heaviside(sigma_bar, scale, sl)
-        Rbar = -H * np.where(np.abs(sigma_bar) <= SWITCH_TOL * scale, 0.0, sigma_bar) * inv_r2
-        L = -(H * inv_r2)[..., :, :, None, None] * eye[:, None, :, None] * eye[None, :, None, :]
-    else:
-        lam, Q = np.linalg.eigh(sigma_bar)
-        sc = scale[..., 0]
-        tol = SWITCH_TOL * sc
-        g = np.where(np.abs(lam) <= tol, 0.0, np.maximum(lam, 0.0))
-        Hl = _heaviside(lam, sc, sl)
-        dl = lam[..., :, None] - lam[..., None, :]
-        close = np.abs(dl) <= tol[..., None]
-        dd = np.where(close, 0.5 * (Hl[..., :, None] + Hl[..., None, :]),
-                      (g[..., :, None] - g[..., None, :]) / np.where(close, 1.0, dl))
-        Rbar = -np.einsum("...ik,...k,...jk->...ij", Q, g, Q) * inv_r2
-        L = -np.einsum("...ik,...jl,...kl,...pk,...ql->...ijpq", Q, Q, dd, Q, Q) \
-            * inv_r2[..., None, None]
+    Rbar, L = r.linearised(sigma_bar, scale, sl, inv_r2)
     return Rbar, L, -2.0 * Rbar / rho[..., None, None]

@@ -7,10 +7,11 @@ A switch must be a bool (a string such as "no" is not), a number is never a bool
 from __future__ import annotations
 
 import os
+from numbers import Real
 
 import numpy as np
 
-__all__ = ["MAX_BYTES", "check_flag", "check_memory", "check_param", "has_bool", "max_bytes",
+__all__ = ["MAX_BYTES", "check_choice", "check_flag", "check_number", "check_memory", "check_param", "has_bool", "max_bytes",
            "reject_bool"]
 
 #: Default ceiling of one call's estimated working memory (bytes); the environment
@@ -35,6 +36,40 @@ def check_flag(name, value):
                                                and value in (0, 1)):
         return bool(value)
     raise ValueError(f"{name} must be True or False, got {value!r}")
+
+
+def check_number(name, value, *, low=None, high=None, strict_low=False):
+    """A finite real number (never a bool or a string) within the bounds.
+
+    Examples
+    --------
+    >>> check_number("mu", 0.22, low=0.0)
+    0.22
+    >>> check_number("mu", True, low=0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: mu must be a number, got True
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (Real, np.number)) \
+            or isinstance(value, complex):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not np.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    if low is not None and (v <= low if strict_low else v < low):
+        raise ValueError(f"{name} must be {'>' if strict_low else '>='} {low}, got {value!r}")
+    if high is not None and v > high:
+        raise ValueError(f"{name} must be <= {high}, got {value!r}")
+    return v
+
+
+def check_choice(name, value, options, *, allow_none=False):
+    """``value`` one of ``options`` (names; a registry's keys), else a one-line ValueError."""
+    if allow_none and value is None:
+        return None
+    if not isinstance(value, str) or value not in options:
+        raise ValueError(f"unknown {name} {value!r}; choose one of {list(options)}")
+    return value
 
 
 def has_bool(value):

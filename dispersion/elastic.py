@@ -1,12 +1,12 @@
 """Elastic D(k): small oscillations of a prestressed SPH solid lattice with artificial stress.
 
-Derivation, limits and proof: ``docs/elastic_dispersion.md`` (issue 13).  In the engine the
+Derivation, limits and proof: ``docs/elastic_dispersion.md``.  In the engine the
 solid is an operator model (:class:`SolidModel`) of :mod:`dispersion.models`, selected by
 the elastic options ``mu``, ``stress``, ``stress_rule``, ``trace_factor`` of
 :func:`dispersion.omega2`, ``dynamical_matrix``, ``modes``, ``polarised_omega2`` and
 :func:`dispersion.critical_eps`.
 
-The solid (COMMON.md conventions): momentum (4.11) with ∇_a, σ = −P I + S (4.6), P from
+The solid (the solver's conventions, docs/solver_core.md): momentum (4.11) with ∇_a, σ = −P I + S (4.6), P from
 the EOS (P = c₀²(ρ − ρ₀), (4.7), or Tait), continuity density (3.2), S by (4.8)–(4.10)
 with the SPH velocity gradient Σ_b (m_b/ρ_b)(v_b − v_a) ⊗ ∇_a W_ab and the trace factor
 t_f, artificial stress R_ab f^n (4.12)–(4.13) by :mod:`dispersion.artificial_stress`,
@@ -41,7 +41,8 @@ from .eos import get_eos
 from .kernels import get_kernel
 from .lattice_sums import radial_tables
 from .lattices import get_lattice
-from .models import OperatorModel, check_number
+from .models import OperatorModel
+from .physics import check_number
 
 __all__ = ["SolidCoefficients", "SolidModel", "SOLID_TERMS", "stress_state",
            "long_wave_moments", "eigvals_sorted"]
@@ -220,8 +221,9 @@ class SolidModel(OperatorModel):
 
     Examples
     --------
-    >>> from dispersion.models import build_model, physics
-    >>> m = build_model(physics(dim=2, mu=0.22))
+    >>> from dispersion import Physics
+    >>> from dispersion.api import build_model
+    >>> m = build_model(Physics(mu=0.22).resolve(2))
     >>> [t.name for t in m.terms(local_R=True)]
     ['geometric', 'artificial_stress', 'density', 'local_artificial_stress', 'deviatoric_stress']
     """
@@ -330,7 +332,12 @@ def stress_state(principal, angle=0.0, *, mu=0.22, trace_factor=1 / 3, eos="line
         raise ValueError(f"angle must be a number or a 1-D array, got shape {ang.shape}")
     if d == 3 and np.any(ang != 0):
         raise ValueError("in 3D the principal axes are the coordinate axes: angle must be 0")
-    ns = np.broadcast_shapes(p.shape[:1], np.atleast_1d(ang).shape)
+    try:
+        ns = np.broadcast_shapes(p.shape[:1], np.atleast_1d(ang).shape)
+    except ValueError:
+        raise ValueError(f"principal ({p.shape[0]} states) and angle ({ang.size} angles) "
+                         "must have the same length, or one of them one entry") from None
+    single = single and ns == (1,)              # one principal state at several angles: all
     p = np.broadcast_to(p, ns + (d,))
     ang = np.broadcast_to(np.atleast_1d(ang), ns)
     muv = check_number("mu", mu, low=0.0)
@@ -349,6 +356,11 @@ def stress_state(principal, angle=0.0, *, mu=0.22, trace_factor=1 / 3, eos="line
 
         def f(e, tr=tr):
             return -d * float(eo.pressure(1.0 - e, gamma=gam)) + 2 * muv * (1 - d * tf) * e - tr
+        if f(-0.5) * f(0.5) > 0:
+            raise ValueError(f"principal={p[i].tolist()!r} (state {i}): no density in "
+                             "(0.5, 1.5) rho0 carries this mean stress with this eos/mu "
+                             f"(|stress| must be well below rho0 c0^2; mean stress "
+                             f"{tr / d:.4g} rho0 c0^2)")
         rho[i] = 1.0 - scipy.optimize.brentq(f, -0.5, 0.5, xtol=1e-15, rtol=1e-15)
     P = eo.pressure(rho, gamma=gam)
     S = sig + P[:, None, None] * np.eye(d)

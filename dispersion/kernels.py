@@ -12,12 +12,18 @@ References
 ----------
 * cubic spline M4: Monaghan & Lattanzio (1985), A&A 149, 135; the form of
   Monaghan (2000) section 2 (support 2h).
+* quartic M5: Monaghan & Lattanzio (1985); Price (2012), J. Comput. Phys. 231, 759,
+  eq. (8) (support 2.5h).
 * quintic M6: Morris, Fox & Zhu (1997), J. Comput. Phys. 136, 214 (support 3h).
 * Wendland C2, C4, C6: Wendland (1995), Adv. Comput. Math. 4, 389; the
   q = r/h, support-2h forms of Dehnen & Aly (2012), MNRAS 425, 1068
   (psi_{3,k} for 2D/3D, psi_{1,k} for 1D).
 * Gaussian: Monaghan (2000) (3.23), truncated at ``q = truncate`` and
   renormalised exactly over the truncated support.
+
+:func:`kernel_fourier` gives each kernel's d-dimensional Fourier transform
+(:mod:`dispersion.fourier`), whose sign decides the pairing instability in the
+continuum limit (Dehnen & Aly 2012, sec. 3.2).
 """
 from __future__ import annotations
 
@@ -150,8 +156,48 @@ class Kernel:
                 self.w(qq, dim=dim, derivative=1) / h ** (dim + 1),
                 self.w(qq, dim=dim, derivative=2) / h ** (dim + 2))
 
+    def pieces(self, dim: int):
+        """The exact polynomial pieces ``[(a, b, sympy.Poly in q), ...]`` of w(q) on
+        [0, support) (normalisation not included), or None when w is not a piecewise
+        polynomial (the Gaussian)."""
+        self._check_dim(dim)
+        key = ("pieces", dim)
+        if key not in self._cache:
+            self._cache[key] = _exact_pieces(self.shapes[dim], 0, self.support)
+        return self._cache[key]
+
     def __repr__(self):
         return f"Kernel({self.name!r}, support={self.support}h, dims={self.dims})"
+
+
+def _exact_pieces(expr, lower, upper):
+    """Polynomial pieces of a (nested) Piecewise in q on [lower, upper), or None."""
+    args = expr.args if isinstance(expr, sp.Piecewise) else ((expr, sp.true),)
+    out, lo = [], lower
+    for e, cond in args:
+        if lo >= upper:
+            break
+        if cond == sp.true:
+            up = upper
+        elif isinstance(cond, (sp.StrictLessThan, sp.LessThan)) and cond.lhs == q:
+            up = cond.rhs if cond.rhs < upper else upper
+        else:
+            return None
+        if isinstance(e, sp.Piecewise):
+            inner = _exact_pieces(e, lo, up)
+            if inner is None:
+                return None
+            out.extend(inner)
+        else:
+            try:
+                poly = sp.Poly(sp.expand(e), q)
+            except sp.PolynomialError:
+                return None
+            if not all(c.is_number for c in poly.all_coeffs()):
+                return None
+            out.append((sp.nsimplify(lo), sp.nsimplify(up), poly))
+        lo = up
+    return out
 
 
 def make_kernel(expr, support, *, name: str = "custom", dims=(1, 2, 3), reference: str = ""):
@@ -231,6 +277,15 @@ def _cubic():
                        reference="Monaghan & Lattanzio 1985; Monaghan 2000 sec. 2")
 
 
+def _quartic():
+    h = sp.Rational(1, 2)
+    w = sp.Piecewise(((5 * h - q) ** 4 - 5 * (3 * h - q) ** 4 + 10 * (h - q) ** 4, q < h),
+                     ((5 * h - q) ** 4 - 5 * (3 * h - q) ** 4, q < 3 * h),
+                     ((5 * h - q) ** 4, True))
+    return make_kernel(w, sp.Rational(5, 2), name="quartic",
+                       reference="Monaghan & Lattanzio 1985; Price 2012 (8) (M5)")
+
+
 def _quintic():
     w = sp.Piecewise(((3 - q) ** 5 - 6 * (2 - q) ** 5 + 15 * (1 - q) ** 5, q < 1),
                      ((3 - q) ** 5 - 6 * (2 - q) ** 5, q < 2),
@@ -272,6 +327,7 @@ def gaussian(truncate=3):
 #: Registry of named kernels (built lazily by :func:`get_kernel`).
 KERNELS = {
     "cubic_spline": _cubic,
+    "quartic": _quartic,
     "quintic": _quintic,
     "wendland_c2": functools.partial(_wendland, 2),
     "wendland_c4": functools.partial(_wendland, 4),

@@ -117,6 +117,72 @@ def radial_tables(kernel, dim, offsets, h, n):
     }
 
 
+def h_tables(kernel, dim, offsets, h, n, *, dp_f=1.0, dp_follows_h=True):
+    """Per-offset h-derivative tables on the (h, n) × offsets layout of
+    :func:`dispersion.lattice_sums.radial_tables`.
+
+    With W = σ h^{-d} w(r/h) and W′ = ∂W/∂r:
+    ∂_hW = −(dW + rW′)/h, ∂_hW′ = −((d+1)W′ + rW″)/h,
+    ∂²_hW = [d(d+1)W + 2(d+1) rW′ + r²W″]/h², and for f = W(r, h)/W(Δp(h), h)
+    ∂_h f = [∂_hW(r) − f (∂_hW(Δp) + W′(Δp) dΔp/dh)]/W(Δp), dΔp/dh = Δp/h if Δp follows
+    h (then ∂_h f = −rW′/(h W(Δp))), else 0.
+
+    Parameters
+    ----------
+    kernel : Kernel
+    dim : int
+    offsets : (M, d) array
+    h, n : (Np,) arrays
+        Unperturbed smoothing length h̄ (units of the lattice spacing) and exponent n.
+    dp_f : float
+        Δp of f at the unperturbed lattice, in lattice spacings (1: today's f̄).
+    dp_follows_h : bool
+
+    Returns
+    -------
+    dict: ``Wh``, ``Whh`` (Np, M); ``W0h``, ``W0hh`` (Np,) (the r = 0 self terms);
+    ``gWh`` = ∂_h∇W, ``gWfh`` = ∂_h(f^n∇W) (Np, M, d); and the base tables with this
+    ``dp_f``: ``HR`` (Np, M, d, d) = Hess[W^{n+1}/((n+1)W(Δp)^n)], ``gWf`` = f^n∇W.
+
+    Examples
+    --------
+    >>> from dispersion.kernels import get_kernel
+    >>> ker = get_kernel("cubic_spline")
+    >>> tab = h_tables(ker, 1, np.array([[1.0], [-1.0]]), np.array([1.5]), np.array([4.0]))
+    >>> e = 1e-6                      # ∂_hW at r = 1 against a central difference in h
+    >>> fd = (ker.W(1.0, 1.5 + e, dim=1) - ker.W(1.0, 1.5 - e, dim=1)) / (2 * e)
+    >>> bool(abs(tab["Wh"][0, 0] - fd) < 1e-8)
+    True
+    """
+    h = np.asarray(h, dtype=float)[:, None]
+    n = np.asarray(n, dtype=float)[:, None]
+    d = float(dim)
+    r = np.linalg.norm(offsets, axis=1)[None, :]
+    rhat = offsets / r[0][:, None]
+    W, W1, W2 = kernel.all_derivatives(r, h, dim=dim)
+    W0 = kernel.W(0.0, h[:, 0], dim=dim)
+    Wdp, Wdp1, _ = kernel.all_derivatives(float(dp_f), h, dim=dim)
+    f = W / Wdp
+    fn = f**n
+    fnm1 = np.where(f > 0, f ** np.where(f > 0, n - 1, 0.0), 0.0)
+    Wh = -(d * W + r * W1) / h
+    W1h = -((d + 1) * W1 + r * W2) / h
+    Whh = (d * (d + 1) * W + 2 * (d + 1) * r * W1 + r**2 * W2) / h**2
+    Wdp_h = -(d * Wdp + dp_f * Wdp1) / h + (Wdp1 * dp_f / h if dp_follows_h else 0.0)
+    fh = (Wh - f * Wdp_h) / Wdp
+    psi1 = fn * W1                                   # f^n W′
+    psi1h = n * fnm1 * fh * W1 + fn * W1h            # ∂_h (f^n W′)
+    psi2 = n * fnm1 * W1**2 / Wdp + fn * W2          # (f^n W′)′ = ψ″
+    outer = rhat[:, :, None] * rhat[:, None, :]
+    eye = np.eye(dim)
+    HR = (psi2 - psi1 / r)[..., None, None] * outer + (psi1 / r)[..., None, None] * eye
+    return {"Wh": Wh, "Whh": Whh, "W0h": -d * W0 / h[:, 0],
+            "W0hh": d * (d + 1) * W0 / h[:, 0] ** 2,
+            "gWh": W1h[..., None] * rhat, "gWfh": psi1h[..., None] * rhat,
+            "HR": HR, "gWf": psi1[..., None] * rhat}
+
+
+
 def lattice_sums(kvec, offsets, tables, spec=None) -> LatticeSums:
     """Contract trigonometric factors (Nk, M) with radial tables (Np, M, ...).
 

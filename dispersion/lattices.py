@@ -84,6 +84,48 @@ class Lattice:
         ball = {1: 2.0, 2: np.pi, 3: 4.0 * np.pi / 3.0}[self.dim] * float(radius) ** self.dim
         return ball / self.volume
 
+    @property
+    def number_density(self) -> float:
+        """Particles per unit volume (area, length), n = 1/V, in 1/Δp^d."""
+        return 1.0 / self.volume
+
+    def neighbour_number(self, H, *, count=False):
+        """The neighbour number N_H: how many particles lie inside the support radius H
+        (in Δp; H = support × h), the particle itself included.
+
+        ``count=False`` gives the continuum formula N_H = c_d H^d n (c_d = 2, π, 4π/3 in
+        1D, 2D, 3D; n the number density; (4π/3)H³n is the N_H of Dehnen & Aly 2012,
+        sec. 2); ``count=True`` counts the lattice points with |r| < H (points on the
+        sphere excluded, as the kernel vanishes there).  Both broadcast over an array H.
+
+        Examples
+        --------
+        >>> fcc = get_lattice("fcc")
+        >>> int(fcc.neighbour_number(1.01, count=True)), round(float(fcc.neighbour_number(1.01)), 3)
+        (13, 6.103)
+        """
+        H = np.asarray(H, dtype=float)
+        if np.any(~np.isfinite(H)) or np.any(H <= 0):
+            raise ValueError(f"support radius H must be positive and finite (units dp), got {H!r}")
+        if not count:
+            return self.offset_count(1.0) * H ** self.dim
+        r = np.sort(np.linalg.norm(self.offsets(float(H.max())), axis=1))
+        return 1 + np.searchsorted(r, H * (1 - 1e-12), side="left")
+
+    def support_for_neighbours(self, N_H):
+        """The support radius H (in Δp) whose continuum neighbour number is N_H (the
+        inverse of :meth:`neighbour_number`); h/Δp = H / kernel support.
+
+        Examples
+        --------
+        >>> round(float(get_lattice("cubic").support_for_neighbours(4 * np.pi / 3 * 8)), 12)
+        2.0
+        """
+        N_H = np.asarray(N_H, dtype=float)
+        if np.any(~np.isfinite(N_H)) or np.any(N_H <= 0):
+            raise ValueError(f"neighbour number N_H must be positive and finite, got {N_H!r}")
+        return (N_H / self.offset_count(1.0)) ** (1.0 / self.dim)
+
     def _integer_points(self, radius):
         inv = np.linalg.inv(self.vectors)
         nmax = int(np.ceil(radius * np.max(np.linalg.norm(inv, axis=0)))) + 1

@@ -1,4 +1,4 @@
-"""D(k) of SPH with a density-dependent smoothing length: ``variable`` and ``grad_h`` (issue 10).
+"""D(k) of SPH with a density-dependent smoothing length: ``variable`` and ``grad_h``.
 
 Derivation and proof: ``docs/variable_h.md``.  With h_a = η (m/ρ_a)^{1/d} every particle's
 h follows its density, δh_a = −λ δρ_a with λ = h̄/(d ρ̄), and every pair term responds
@@ -42,77 +42,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import operator as op
-from .lattice_sums import LATTICE_SUMS, radial_tables
-from .models import DENSITIES, H_MODES, OperatorModel
+from .lattice_sums import LATTICE_SUMS, h_tables, radial_tables
+from .models import OperatorModel
+from .physics import Physics
 
-__all__ = ["H_MODES", "DENSITIES", "HSums", "h_tables", "h_sums", "hmode_matrix", "delta_D",
+__all__ = ["HSums", "h_tables", "h_sums", "hmode_matrix", "delta_D",
            "eta_of", "hmode_mass", "HCoefficients", "HModeModel", "HMODE_SUMS"]
-
-
-# --------------------------------------------------------------------------- radial tables
-def h_tables(kernel, dim, offsets, h, n, *, dp_f=1.0, dp_follows_h=True):
-    """Per-offset h-derivative tables on the (h, n) × offsets layout of
-    :func:`dispersion.lattice_sums.radial_tables`.
-
-    With W = σ h^{-d} w(r/h) and W′ = ∂W/∂r:
-    ∂_hW = −(dW + rW′)/h, ∂_hW′ = −((d+1)W′ + rW″)/h,
-    ∂²_hW = [d(d+1)W + 2(d+1) rW′ + r²W″]/h², and for f = W(r, h)/W(Δp(h), h)
-    ∂_h f = [∂_hW(r) − f (∂_hW(Δp) + W′(Δp) dΔp/dh)]/W(Δp), dΔp/dh = Δp/h if Δp follows
-    h (then ∂_h f = −rW′/(h W(Δp))), else 0.
-
-    Parameters
-    ----------
-    kernel : Kernel
-    dim : int
-    offsets : (M, d) array
-    h, n : (Np,) arrays
-        Unperturbed smoothing length h̄ (units of the lattice spacing) and exponent n.
-    dp_f : float
-        Δp of f at the unperturbed lattice, in lattice spacings (1: today's f̄).
-    dp_follows_h : bool
-
-    Returns
-    -------
-    dict: ``Wh``, ``Whh`` (Np, M); ``W0h``, ``W0hh`` (Np,) (the r = 0 self terms);
-    ``gWh`` = ∂_h∇W, ``gWfh`` = ∂_h(f^n∇W) (Np, M, d); and the base tables with this
-    ``dp_f``: ``HR`` (Np, M, d, d) = Hess[W^{n+1}/((n+1)W(Δp)^n)], ``gWf`` = f^n∇W.
-
-    Examples
-    --------
-    >>> from dispersion.kernels import get_kernel
-    >>> ker = get_kernel("cubic_spline")
-    >>> tab = h_tables(ker, 1, np.array([[1.0], [-1.0]]), np.array([1.5]), np.array([4.0]))
-    >>> e = 1e-6                      # ∂_hW at r = 1 against a central difference in h
-    >>> fd = (ker.W(1.0, 1.5 + e, dim=1) - ker.W(1.0, 1.5 - e, dim=1)) / (2 * e)
-    >>> bool(abs(tab["Wh"][0, 0] - fd) < 1e-8)
-    True
-    """
-    h = np.asarray(h, dtype=float)[:, None]
-    n = np.asarray(n, dtype=float)[:, None]
-    d = float(dim)
-    r = np.linalg.norm(offsets, axis=1)[None, :]
-    rhat = offsets / r[0][:, None]
-    W, W1, W2 = kernel.all_derivatives(r, h, dim=dim)
-    W0 = kernel.W(0.0, h[:, 0], dim=dim)
-    Wdp, Wdp1, _ = kernel.all_derivatives(float(dp_f), h, dim=dim)
-    f = W / Wdp
-    fn = f**n
-    fnm1 = np.where(f > 0, f ** np.where(f > 0, n - 1, 0.0), 0.0)
-    Wh = -(d * W + r * W1) / h
-    W1h = -((d + 1) * W1 + r * W2) / h
-    Whh = (d * (d + 1) * W + 2 * (d + 1) * r * W1 + r**2 * W2) / h**2
-    Wdp_h = -(d * Wdp + dp_f * Wdp1) / h + (Wdp1 * dp_f / h if dp_follows_h else 0.0)
-    fh = (Wh - f * Wdp_h) / Wdp
-    psi1 = fn * W1                                   # f^n W′
-    psi1h = n * fnm1 * fh * W1 + fn * W1h            # ∂_h (f^n W′)
-    psi2 = n * fnm1 * W1**2 / Wdp + fn * W2          # (f^n W′)′ = ψ″
-    outer = rhat[:, :, None] * rhat[:, None, :]
-    eye = np.eye(dim)
-    HR = (psi2 - psi1 / r)[..., None, None] * outer + (psi1 / r)[..., None, None] * eye
-    return {"Wh": Wh, "Whh": Whh, "W0h": -d * W0 / h[:, 0],
-            "W0hh": d * (d + 1) * W0 / h[:, 0] ** 2,
-            "gWh": W1h[..., None] * rhat, "gWfh": psi1h[..., None] * rhat,
-            "HR": HR, "gWf": psi1[..., None] * rhat}
 
 
 @dataclass(frozen=True)
@@ -201,13 +136,7 @@ def hmode_matrix(GW, GR, t, tf, hs, *, A, Rb, B, kappa, m, rho, h, dim, h_mode,
     >>> float(D[0, 0, 0])
     1.5
     """
-    if h_mode not in H_MODES:
-        raise ValueError(f"unknown h_mode {h_mode!r}; choose one of {H_MODES}")
-    if density not in DENSITIES:
-        raise ValueError(f"unknown density {density!r}; choose one of {DENSITIES}")
-    if h_mode == "grad_h" and density != "summation":
-        raise ValueError("h_mode='grad_h' solves h and the summation density together: "
-                         f"density must be 'summation', got {density!r}")
+    Physics(h_mode=h_mode, density=density)          # the choices and their rules, checked
     A, Rb, B, kappa, m, rho, h = (np.asarray(c, dtype=float)
                                   for c in (A, Rb, B, kappa, m, rho, h))
 
@@ -377,8 +306,9 @@ class HModeModel(OperatorModel):
 
     Examples
     --------
-    >>> from dispersion.models import build_model, physics
-    >>> m = build_model(physics(dim=1, h_mode="variable"))
+    >>> from dispersion import Physics
+    >>> from dispersion.api import build_model
+    >>> m = build_model(Physics(h_mode="variable").resolve(1))
     >>> [t.name for t in m.terms(local_R=False)]
     ['pressure', 'artificial_pressure', 'density', 'h_pressure', 'h_artificial_pressure']
     """

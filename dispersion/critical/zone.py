@@ -13,53 +13,52 @@ Units: k in 1/Δp, D in (c₀/Δp)².
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import api
-from . import operator as op
-from .lattice_sums import LatticeSums, lattice_sums
-from .lattices import get_lattice
+from .. import api
+from .. import operator as op
+from ..lattice_sums import LatticeSums, lattice_sums
+from ..lattices import get_lattice
 
 __all__ = ["Sampler", "ZoneGrid", "golden", "refine", "S0"]
 
-#: The smallest |k|/k_BZ of the grids: the long-wavelength limit (D ∝ k² there, so roots
-#: in ε are those of k → 0 to O(S0²)).
-S0 = 1e-3
+#: The smallest |k|/k_BZ of the grids: the long-wavelength limit.  D = O(k²) there and
+#: D/k² = C + O(k²), so its roots in ε are those of k → 0 to O(S0²) ≈ 1e-12; the lattice
+#: sums are Taylor-safe (1 − cos(k·r) is evaluated as 2 sin²(k·r/2), sin(k·r) directly),
+#: so D/k² keeps full relative precision at this |k| (checked against a Richardson
+#: extrapolation of D/k² in tests/test_critical_witness.py).
+S0 = 1e-6
 _GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
 
 
 class Sampler:
     """D₀(k) and D₁(k) of one model, kernel and lattice at P parameter points.
 
-    The parameter points are the flattened (h/Δp, n, ρ̄, γ) grid of ``params`` (in that
-    order), ``P = nh·nn·nr·ng``.  ``options`` are the physics options of
-    :func:`dispersion.models.physics` (h mode, solid, XSPH, …): the operator model of
-    :mod:`dispersion.models` is assembled the same way as by :func:`dispersion.omega2`.
-    ``growth_tol`` γ shifts D₀ by γ²I, so that a real ω² ≥ −γ² counts as stable (D + γ²I =
-    (D₀ + γ²I) + εD₁ is still affine in ε); :attr:`shift` = γ² is what the growth rates
-    subtract again.
+    The parameter points are the flattened (h/Δp, n, ρ̄, γ) grid (in that order) of the
+    state arrays ``h_over_dp``, ``rho_ratio`` and the ``physics``' ``n`` and ``gamma``,
+    ``P = nh·nn·nr·ng``.  The operator model of :mod:`dispersion.models` is assembled
+    from the :class:`dispersion.Physics` the same way as by :func:`dispersion.omega2`
+    (its ``eps`` is replaced by the two points 0 and 1).  ``growth_tol`` γ shifts D₀ by
+    γ²I, so that a real ω² ≥ −γ² counts as stable (D + γ²I = (D₀ + γ²I) + εD₁ is still
+    affine in ε); :attr:`shift` = γ² is what the growth rates subtract again.
 
     Examples
     --------
-    >>> s = Sampler("cubic_spline", "square", "full", True, dict(h_over_dp=[1.3], n=[4.0],
-    ...             rho_ratio=[0.95], gamma=[7.0]))
+    >>> from dispersion import Physics
+    >>> s = Sampler(Physics(), "square", "full", h_over_dp=[1.3], rho_ratio=[0.95])
     >>> D0, D1 = s.grid(np.array([[np.pi, 0.0]]))
     >>> D0.shape, bool(np.allclose(s.points(np.array([[np.pi, 0.0]]), np.array([0]))[0], D0[0]))
     ((1, 1, 2, 2), True)
     """
 
-    def __init__(self, kernel, lattice, model, local_R, params, *, eos="tait",
-                 positive_term=None, options=None, growth_tol=0.0):
-        opts = dict(options or {})
-        if positive_term is not None:
-            opts["positive_term"] = positive_term
-        st = api.prepare(1.0, kernel=kernel, lattice=lattice, h_over_dp=params["h_over_dp"],
-                         n=params["n"], eps=[0.0, 1.0], rho_ratio=params["rho_ratio"],
-                         gamma=params["gamma"], eos=eos,
-                         direction=0.0 if get_lattice(lattice).dim < 3 else [1.0, 0, 0],
-                         **opts)
+    def __init__(self, physics, lattice, model, *, h_over_dp, rho_ratio, growth_tol=0.0):
+        st = api.setup(1.0, dataclasses.replace(physics, eps=(0.0, 1.0)), lattice=lattice,
+                       h_over_dp=h_over_dp, rho_ratio=rho_ratio,
+                       direction=0.0 if get_lattice(lattice).dim < 3 else [1.0, 0, 0])
+        local_R = physics.local_R
         self.setup = st
         self.model = model
         self.op = st.model

@@ -1,15 +1,17 @@
 """Input checks of :func:`dispersion.critical_eps` (every value, before any work)."""
 from __future__ import annotations
 
+import dataclasses
 from numbers import Integral
 
 import numpy as np
 
-from . import api
-from .checks import check_param
-from .kernels import get_kernel
-from .lattices import direction_vector, get_lattice
-from .models import check_number
+from .. import api
+from ..kernels import get_kernel
+from ..lattices import direction_vector, get_lattice
+from ..physics import Physics, check_number, merge
+
+_P = Physics()
 
 __all__ = ["check_critical_args"]
 
@@ -31,7 +33,7 @@ def _check_kernels(kernel):
     """Kernel names, :class:`~dispersion.kernels.Kernel` objects (``make_kernel``,
     ``gaussian(5)``) or sympy expressions, one or a list: the Kernel objects and whether a
     single one was given."""
-    from .kernels import Kernel
+    from ..kernels import Kernel
     single = not isinstance(kernel, (list, tuple, np.ndarray))
     vals = [kernel] if single else list(kernel)
     if len(vals) == 0:
@@ -48,28 +50,39 @@ def _check_kernels(kernel):
     return kers, single
 
 
-def check_critical_args(*, kernel, lattice, h_over_dp, n, rho_ratio, model, direction,
-                        gamma, eps, eos, positive_term, k_points, n_directions, refine_iters,
-                        growth_tol=0.0, **options):
-    """Validate every input of :func:`critical_eps` (cheaply, before any work).
+def check_critical_args(*, physics=None, kernel=_P.kernel, lattice="square", h_over_dp=1.3,
+                        rho_ratio=0.95, model="full", direction=None, k_points=64,
+                        n_directions=None, refine_iters=20, growth_tol=0.0, n=_P.n,
+                        gamma=_P.gamma, eps=_P.eps, eos=_P.eos,
+                        positive_term=_P.positive_term, local_R=_P.local_R, xsph=_P.xsph,
+                        h_mode=_P.h_mode, density=_P.density, dp_follows_h=_P.dp_follows_h,
+                        dp_f=_P.dp_f, mu=_P.mu, stress=_P.stress, stress_rule=_P.stress_rule,
+                        trace_factor=_P.trace_factor, switch_slope=_P.switch_slope):
+    """Validate every input of :func:`critical_eps` (cheaply, before any work; no lattice
+    sum is computed).
 
-    ``options``: the physics options of :func:`dispersion.models.physics` (``h_mode``,
-    ``mu``, ``stress``, ``xsph``, …).  Raises ValueError naming the offending value;
-    returns the normalised lists/arrays.
+    ``physics`` (a :class:`dispersion.Physics`) or the physics keywords, as for
+    :func:`dispersion.omega2`; ``kernel`` may also be a list (a dim ``kernel``: each
+    replaces the Physics' kernel).  Raises ValueError naming the offending value; returns
+    the kernels (Kernel objects), lattices, models, the parameter arrays (name -> (array,
+    scalar)), the scalar flags of kernel/lattice/model and the :class:`~dispersion.Physics`.
 
     Examples
     --------
-    >>> check_critical_args(kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
-    ...     rho_ratio=0.95, model="nope", direction=None, gamma=7.0, eps=0.2, eos="tait",
-    ...     positive_term=True, k_points=8, n_directions=2, refine_iters=0)
+    >>> check_critical_args(model="nope", k_points=8, n_directions=2, refine_iters=0)
     Traceback (most recent call last):
     ...
     ValueError: unknown model 'nope'; choose one of ['full', 'longitudinal', 'paper']
     """
-    from . import MODELS
-    from .lattices import LATTICES
+    from .. import MODELS
+    from ..lattices import LATTICES
 
-    kernels, k_scalar = _check_kernels(kernel)
+    given = api._given(locals())
+    sweep = isinstance(kernel, (list, tuple, np.ndarray))
+    if sweep:
+        given.pop("kernel")
+    kernels, k_scalar = _check_kernels(kernel if sweep or physics is None
+                                       else merge(physics, {"kernel": kernel}).kernel)
     lattices, l_scalar = _check_names("lattice", lattice, LATTICES)
     models, m_scalar = _check_names("model", model, MODELS)
     for name, v, lo in (("k_points", k_points, 2), ("n_directions", n_directions, 1),
@@ -79,32 +92,22 @@ def check_critical_args(*, kernel, lattice, h_over_dp, n, rho_ratio, model, dire
         if isinstance(v, bool) or not isinstance(v, Integral) or v < lo:
             raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
     check_number("growth_tol", growth_tol, low=0.0)
-    unknown = set(options) - set(api.PHYSICS_OPTIONS) - {"xsph"}
-    if unknown:
-        raise ValueError(f"unknown option(s) {sorted(unknown)}")
-    arrays = {}
-    for name, val in (("h_over_dp", h_over_dp), ("n", n), ("rho_ratio", rho_ratio),
-                      ("gamma", gamma), ("eps", eps)):
-        arr, scalar = check_param(name, val, low=0.0, strict=name not in ("n", "eps"))
-        arrays[name] = (arr, scalar)
+    phys = merge(physics, given)
     if direction is not None:
         darr = np.asarray(direction, dtype=float)
         if darr.size == 0:
             raise ValueError(f"direction is empty: {direction!r}")
-    # validate every (kernel, lattice) combination before any work (prepare checks it all)
+    # every (kernel, lattice) combination, before any work
+    arrays = None
     for ker in kernels:
         for lat in lattices:
             lt = get_lattice(lat)
             if direction is not None:
                 direction_vector(direction, lt.dim)
-            st = api.prepare(1.0, kernel=ker, lattice=lat, h_over_dp=arrays["h_over_dp"][0],
-                             n=arrays["n"][0], eps=arrays["eps"][0],
-                             rho_ratio=arrays["rho_ratio"][0], gamma=arrays["gamma"][0],
-                             eos=eos, positive_term=positive_term,
-                             direction=0.0 if lt.dim < 3 else [1.0, 0.0, 0.0], **options)
-            if not st.model.projected and any(m != "full" for m in models):
-                raise ValueError(f"model {[m for m in models if m != 'full']} is defined for "
-                                 "the fixed-h fluid only; use model='full' with "
-                                 f"h_mode={st.phys.h_mode!r}"
-                                 + (" and a solid" if st.phys.solid else ""))
-    return kernels, lattices, models, arrays, (k_scalar, l_scalar, m_scalar)
+            *_, params, scalar, res = api.check_state(
+                dataclasses.replace(phys, kernel=ker), lattice=lat, h_over_dp=h_over_dp,
+                rho_ratio=rho_ratio)
+            api.check_model(models, res)
+            arrays = {name: (params[name], scalar[name])
+                      for name in ("h_over_dp", "n", "rho_ratio", "gamma", "eps")}
+    return kernels, lattices, models, arrays, (k_scalar, l_scalar, m_scalar), phys

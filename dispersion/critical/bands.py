@@ -1,4 +1,4 @@
-"""Complex bands and the small helpers of the whole-zone search (:mod:`dispersion.search`).
+"""Complex bands and the small helpers of the whole-zone search (:mod:`dispersion.critical.search`).
 
 With R from the local pressure a complex pair is often confined to a band that is thin in
 ε and moves with k (a *sheet*: :func:`_sheets`) or thin in k, along a curve where the
@@ -200,7 +200,9 @@ def _sheets(sampler, grid, ivg, pool, iters):
         id_lo = np.where(la <= lb, ida[:, None], idb[:, None])
         id_hi = np.where(ha >= hb, ida[:, None], idb[:, None])
         prow = np.broadcast_to(pe[:, None], L.shape)
-        pool.add_bands(prow[ok], L[ok], H[ok], id_lo[ok], id_hi[ok])
+        pool.add_bands(prow[ok], L[ok], H[ok], id_lo[ok], id_hi[ok],
+                       np.broadcast_to(ida[:, None], L.shape)[ok],
+                       np.broadcast_to(idb[:, None], L.shape)[ok])
     if sampler.dim != 2 or not (grid.scan or grid.ndir == 1):
         return stats
     # ends of the (first) complex run: local extrema among neighbours that carry one
@@ -224,7 +226,7 @@ def _sheets(sampler, grid, ivg, pool, iters):
             H = np.fmax(seed_hi, ref["hi"])
             sid = rr[ref["seed"]] * K + cc[ref["seed"]]
             pool.add_bands(ref["p"], L, H, np.where(ref["lo"] <= seed_lo, ref["ids"], sid),
-                           np.where(ref["hi"] >= seed_hi, ref["ids"], sid))
+                           np.where(ref["hi"] >= seed_hi, ref["ids"], sid), sid, ref["ids"])
         stats[f"sheet_{which}"] = int(rr.size)
     return stats
 

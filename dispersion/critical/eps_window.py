@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import operator as op
+from .. import operator as op
 
 __all__ = ["eps_intervals", "stable_window", "next_stable", "run_end", "classify",
            "labelled_eigvals",
@@ -185,11 +185,7 @@ def eps_intervals(D0, D1, *, symmetric):
     roots = [_nonneg_real_roots(p) for p in _polys(D0, D1, symmetric)]
     c = np.concatenate([np.zeros(D0.shape[:-2] + (1,))] + roots, axis=-1)
     c = np.sort(np.where(np.isnan(c), np.inf, c), axis=-1)
-    right = np.concatenate([c[..., 1:], np.full(c.shape[:-1] + (1,), np.inf)], axis=-1)
-    with np.errstate(invalid="ignore"):
-        point = np.isfinite(c) & ~(right - c > 1e-12 * (1 + np.abs(c)))
-    test = np.where(np.isfinite(right), 0.5 * (c + right), 2 * c + 1)
-    test = np.where(np.isfinite(c), test, 0.0)
+    right, point, test = _between(c)
     D = D0[..., None, :, :] + test[..., None, None] * D1[..., None, :, :]
     lam = op.eigvals(D, symmetric)                                   # (..., nc, d)
     ok = ~_unstable(lam, D)
@@ -384,6 +380,18 @@ def _swap_poly(D0, D1, khat):
     return np.stack(out, axis=-1)
 
 
+def _between(c):
+    """For sorted breakpoints ``c`` (…, nc; inf padded): the next breakpoint ``right``,
+    whether ``[c, right)`` is a single point (a double root), and the ε at which each
+    window is tested (its midpoint; ``2c + 1`` beyond the last breakpoint; 0 for padding)."""
+    right = np.concatenate([c[..., 1:], np.full(c.shape[:-1] + (1,), np.inf)], axis=-1)
+    with np.errstate(invalid="ignore"):
+        point = np.isfinite(c) & ~(right - c > 1e-12 * (1 + np.abs(c)))
+    test = np.where(np.isfinite(right), 0.5 * (c + right), 2 * c + 1)
+    test = np.where(np.isfinite(c), test, 0.0)
+    return right, point, test
+
+
 def classify(D0, D1, khat, *, symmetric, exact_labels=True) -> Intervals:
     """Exact classification of the ε ≥ 0 axis per polarisation of D₀ + εD₁.
 
@@ -440,11 +448,7 @@ def classify(D0, D1, khat, *, symmetric, exact_labels=True) -> Intervals:
     order = np.argsort(c, axis=-1, kind="stable")
     c = np.take_along_axis(c, order, -1)
     kind = np.take_along_axis(kind, order, -1)
-    right = np.concatenate([c[..., 1:], np.full(c.shape[:-1] + (1,), np.inf)], axis=-1)
-    with np.errstate(invalid="ignore"):
-        point = np.isfinite(c) & ~(right - c > 1e-12 * (1 + np.abs(c)))
-    test = np.where(np.isfinite(right), 0.5 * (c + right), 2 * c + 1)
-    test = np.where(np.isfinite(c), test, 0.0)
+    right, point, test = _between(c)
     D = D0[..., None, :, :] + test[..., None, None] * D1[..., None, :, :]
     lam, u, ov, cplx = _sorted_overlaps(D, None if d == 1 else khat[..., None, :], symmetric)
     pos, mixed = _labels(ov)                                         # (..., nc, nb)

@@ -2,7 +2,7 @@
 
 * :func:`labelled_eig` — eigenvalues and eigenvectors of D by polarisation (the
   longitudinal-like one has the largest |X·k̂|²/|X|², as in
-  :func:`dispersion.eps_window.classify`);
+  :func:`dispersion.critical.eps_window.classify`);
 * :func:`growth` — the largest growth rate |Im √ω²| over the zone at given ε, per
   polarisation: the grid maximum refined in |k| and direction, and every other sampled
   wavevector (refinements, complex-band points) taken into account;
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import operator as op
+from .. import operator as op
 from .eps_window import STABLE_TOL, classify, labelled_eigvals
 from .zone import refine
 
@@ -30,7 +30,7 @@ N_GROWTH = 2
 def labelled_eig(D0, D1, khat, eps, symmetric):
     """Eigenvalues (..., nb) and unit eigenvectors (..., nb, d) of D₀ + εD₁ by
     polarisation (transverse-like first, the longitudinal-like one last), with the labels
-    of :func:`dispersion.eps_window.classify`.
+    of :func:`dispersion.critical.eps_window.classify`.
 
     Examples
     --------
@@ -78,7 +78,7 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
     Parameters
     ----------
     sampler, grid
-        :class:`~dispersion.zone.Sampler` and :class:`~dispersion.zone.ZoneGrid`.
+        :class:`~dispersion.critical.zone.Sampler` and :class:`~dispersion.critical.zone.ZoneGrid`.
     D0, D1 : (P, K, d, d)
         D on the grid.
     eps : (P, E)
@@ -86,7 +86,7 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
     extra : (kvec (S, d), param (S,)), optional
         Other wavevectors to include (the search's refinements, complex-band points).
     iv : Intervals (P, K, ...), optional
-        The grid's classification (:func:`dispersion.eps_window.classify` of D₀, D₁).
+        The grid's classification (:func:`dispersion.critical.eps_window.classify` of D₀, D₁).
 
     Returns
     -------
@@ -164,6 +164,14 @@ def sound_speed_error(sampler, eps):
     wl = w[..., -1].real - sampler.shift                              # (P, E + 1)
     cs2 = sampler.cs2[:, None]
     return wl[:, 1:] / (K_LONG**2 * cs2) - 1, (wl[:, 1:] - wl[:, :1]) / (K_LONG**2 * cs2)
+
+
+def sound_speed_change(cs2_error, cs2_error_ap):
+    """c(ε)/c(0) − 1 of the long-wave longitudinal sound speed, from
+    :func:`sound_speed_error`'s two parts: ω²(ε)/ω²(0) = (1 + e)/(1 + e − e_ap)."""
+    e, ap = np.asarray(cs2_error, float), np.asarray(cs2_error_ap, float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.sqrt((1 + e) / (1 + e - ap)) - 1
 
 
 def critical_polarisation(sampler, kv, p, eps, label):

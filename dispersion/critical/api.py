@@ -2,21 +2,21 @@
 
 D(k; ε) = D₀(k) + εD₁(k) exactly (R̄ and κ are linear in ε, also with R from the local
 pressure: :func:`dispersion.artificial_pressure.linearised_R`), so at every wavevector the ε axis is classified exactly, with no
-bisection in ε (:func:`dispersion.eps_window.classify`): the eigenvalues cross zero only
+bisection in ε (:func:`dispersion.critical.eps_window.classify`): the eigenvalues cross zero only
 at the roots of det(D₀ + εD₁), turn complex only at the roots of the discriminant, and
 (2D) exchange their polarisation labels only at the root of k̂ᵀDk̂ − k̂⊥ᵀDk̂⊥.
 
 Over the whole irreducible Brillouin zone — the wedge of directions and |k| up to the zone
 boundary, an area in 2D and a volume in 3D, the k → 0 limit included — the stable set in
 ε of each polarisation is the complement of the union of the unstable ε of every
-wavevector; :func:`dispersion.search.search` makes that union complete (a grid, the
+wavevector; :func:`dispersion.critical.search.search` makes that union complete (a grid, the
 complex bands along degeneracy curves and sheets, bubbles between grid points, and every
 end of every stable interval refined in |k| and direction).  Reported are all stable
 intervals (``stable_start``/``stable_end``, a union when there are several), ε_c = the
 smallest stable ε, and ε_max = the end of the interval that starts there.  Ends are
-accurate to :data:`dispersion.eps_window.EPS_TOL` × max(1, ε) (checked against a brute
+accurate to :data:`dispersion.critical.eps_window.EPS_TOL` × max(1, ε) (checked against a brute
 force of the zone in ``tests/test_critical_zone.py``); "stable" means Re ω² ≥ −τ max|D|
-and |Im ω²| ≤ τ max|D|, τ = :data:`dispersion.eps_window.STABLE_TOL`.
+and |Im ω²| ≤ τ max|D|, τ = :data:`dispersion.critical.eps_window.STABLE_TOL`.
 
 Branches are identified by polarisation: the longitudinal-like branch is the eigenvector
 with the largest overlap |X·k̂|², the others transverse-like; the one-branch models
@@ -26,17 +26,14 @@ Units: Δp = ρ₀ = c₀ = 1, k in 1/Δp, growth rates in c₀/Δp.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import xarray as xr
 
-from .checks import check_flag
-from .critical_args import check_critical_args
-from .critical_modes import (
-    K_LONG,
-    critical_polarisation,
-    growth,
-    sound_speed_error,
-)
+from ..lattices import get_lattice
+from ..physics import Physics
+from .args import check_critical_args
 from .eps_window import (
     EPS_CAP,
     EPS_TOL,
@@ -45,15 +42,21 @@ from .eps_window import (
     polarisation_labels,
     stable_window,
 )
-from .lattices import get_lattice
+from .modes import (
+    K_LONG,
+    critical_polarisation,
+    growth,
+    sound_speed_change,
+    sound_speed_error,
+)
 from .search import search
-from .zone import Sampler, ZoneGrid
+from .witness import witnesses
+from .zone import S0, Sampler, ZoneGrid
 
 __all__ = ["critical_eps", "eps_intervals", "stable_window", "brillouin_kmax",
            "wedge_directions", "check_critical_args", "EPS_CAP", "K_LONG"]
 
-#: Most stable intervals reported per polarisation (``interval`` dim).
-MAX_INTERVALS = 6
+_P = Physics()
 
 
 # --------------------------------------------------------------------------------------
@@ -97,11 +100,15 @@ def _pad3(v):
 # --------------------------------------------------------------------------------------
 def _search_one(sampler, grid, eps_user, refine_iters):
     """Search, critical modes, growth and sound speed for the P points of ``sampler``."""
-    res = search(sampler, grid, refine_iters=refine_iters, max_intervals=MAX_INTERVALS)
+    res = search(sampler, grid, refine_iters=refine_iters)
     P, ncol = res.count.shape
     nb = ncol - 1
-    start = np.where(res.count[..., None] > np.arange(MAX_INTERVALS), res.start, np.nan)
-    end = np.where(res.count[..., None] > np.arange(MAX_INTERVALS), res.end, np.nan)
+    n_i = res.start.shape[-1]               # every stable interval: no cap
+    start = np.where(res.count[..., None] > np.arange(n_i), res.start, np.nan)
+    end = np.where(res.count[..., None] > np.arange(n_i), res.end, np.nan)
+    wit = witnesses(sampler, res, res.hulls, grid)
+    res.stats.update({f"witness_{k}": v for k, v in wit["stats"].items()})
+    slot = (np.arange(n_i) < res.count[..., None])[..., None]         # used interval slots
     e_c = np.where(res.count > 0, start[..., 0], np.inf)                 # (P, ncol)
     e_m = np.where(res.count > 0, end[..., 0], np.nan)
     kv_c = np.where((e_c > 0)[..., None], res.kv_start[:, :, 0], np.nan)
@@ -143,16 +150,17 @@ def _search_one(sampler, grid, eps_user, refine_iters):
             "kv_start": res.kv_start, "kv_end": res.kv_end,
             "kv_c": kv_c, "kv_m": kv_m, "b_crit": b_crit, "pol": pol, "lf": lf,
             "rec": np.where(rec_ok, rec, np.nan), "g": g, "kv_g": kv_g, "cs_err": cs_err,
-            "cs_ap": cs_ap, "stats": res.stats}
+            "cs_ap": cs_ap, "stats": res.stats, "w_kvec": wit["kvec"],
+            "w_growth": np.where(slot, wit["growth"], np.nan), "w_eps": wit["eps"],
+            "w_ok": np.where(slot, wit["witnessed"].astype(float), np.nan)}
 
 
-def _block(kernel, lattice, model, *, h_over_dp, n, rho_ratio, gamma, eps, direction,
-           local_R, eos, positive_term, k_points, n_directions, refine_iters, options=None,
-           growth_tol=0.0):
-    """All outputs for one (kernel, lattice, model) over the parameter arrays."""
-    params = dict(h_over_dp=h_over_dp, n=n, rho_ratio=rho_ratio, gamma=gamma)
-    sampler = Sampler(kernel, lattice, model, local_R, params, eos=eos,
-                      positive_term=positive_term, options=options, growth_tol=growth_tol)
+def _block(physics, lattice, model, *, h_over_dp, rho_ratio, direction, k_points,
+           n_directions, refine_iters, growth_tol=0.0):
+    """All outputs for one (physics' kernel, lattice, model) over the parameter arrays."""
+    sampler = Sampler(physics, lattice, model, h_over_dp=h_over_dp, rho_ratio=rho_ratio,
+                      growth_tol=growth_tol)
+    eps = physics.eps
     eps_user = np.atleast_1d(np.asarray(eps, dtype=float))
     lat = sampler.lattice
     scan = direction is None
@@ -182,6 +190,15 @@ def _dataset(sampler, outs, eps_user, dirs, model):
     """The Dataset of one (kernel, lattice, model)."""
     st, dim = sampler.setup, sampler.dim
     nb = outs[0]["e_c"].shape[1] - 1
+    n_int = max(o["start"].shape[2] for o in outs)
+    for o in outs:                          # one interval axis for every direction
+        for name, fill in (("start", np.nan), ("end", np.nan), ("kv_start", np.nan),
+                           ("kv_end", np.nan), ("w_kvec", np.nan), ("w_growth", np.nan),
+                           ("w_eps", np.nan), ("w_ok", np.nan)):
+            a = o[name]
+            pad = [(0, 0)] * a.ndim
+            pad[2] = (0, n_int - a.shape[2])
+            o[name] = np.pad(a, pad, constant_values=fill)
     labels = polarisation_labels(nb)
     E = eps_user.size
     pdims = ("h_over_dp", "n", "rho_ratio", "gamma")
@@ -198,7 +215,7 @@ def _dataset(sampler, outs, eps_user, dirs, model):
     coords = {p: st.params[p] for p in pdims}
     coords["eps"] = eps_user
     coords["branch"] = np.array(labels)
-    coords["interval"] = ("interval", np.arange(MAX_INTERVALS),
+    coords["interval"] = ("interval", np.arange(n_int),
                           {"units": "1", "long_name": "index of a stable ε interval"})
     coords["xyz"] = np.array(["x", "y", "z"])
     if not scan:
@@ -231,6 +248,30 @@ def _dataset(sampler, outs, eps_user, dirs, model):
         efold = np.where(g_rec > 0, 1.0 / (np.where(g_rec > 0, g_rec, 1.0) * h), np.inf)
     efold = np.where(np.isfinite(rec), efold, np.nan)
     bd, ebd, ibd = ld + ("branch",), ld + ("eps", "branch"), ld + ("branch", "interval")
+    w_kv, w_g, w_e, w_ok = arr("w_kvec"), arr("w_growth"), arr("w_eps"), arr("w_ok")
+    ied, iedb = ld + ("interval", "side"), ld + ("branch", "interval", "side")
+    coords["side"] = ("side", np.array(["start", "end"]),
+                      {"long_name": "which end of the stable interval"})
+    w_attrs = {
+        "kvec": {"units": "1/Δp", "long_name": "witness: a wavevector where the lattice is "
+                 "unstable at witness_eps, just outside the end (NaN: none needed or found)"},
+        "growth": {"units": "c0/Δp", "long_name": "growth rate at the witness wavevector and "
+                   "witness_eps (0: no witness or none needed; NaN: unused interval slot)"},
+        "eps": {"units": "1", "long_name": "ε just outside the end: end − eps_tolerance "
+                "max(1, end) for a start, end + eps_tolerance max(1, end) for an end"},
+        "ok": {"units": "1", "long_name": "1: the end is witnessed (or needs none: ε = 0, "
+               "inf); 0: no witness found — the end is not reported as exact; NaN: unused "
+               "interval slot"}}
+    witness_vars = {
+        "witness_kvec": (ied + ("xyz",), _pad3(w_kv[..., nb, :, :, :]), w_attrs["kvec"]),
+        "witness_growth": (ied, w_g[..., nb, :, :], w_attrs["growth"]),
+        "witness_eps": (ied, w_e[..., nb, :, :], w_attrs["eps"]),
+        "end_witnessed": (ied, w_ok[..., nb, :, :], w_attrs["ok"]),
+        "witness_kvec_branch": (iedb + ("xyz",), _pad3(w_kv[..., B, :, :, :]), w_attrs["kvec"]),
+        "witness_growth_branch": (iedb, w_g[..., B, :, :], w_attrs["growth"]),
+        "witness_eps_branch": (iedb, w_e[..., B, :, :], w_attrs["eps"]),
+        "end_witnessed_branch": (iedb, w_ok[..., B, :, :], w_attrs["ok"]),
+    }
     no = "inf: no ε ≥ 0 stabilises it"
     ds = xr.Dataset(
         {
@@ -295,6 +336,9 @@ def _dataset(sampler, outs, eps_user, dirs, model):
                 "long_name": "ω²/(k²c_s²) − 1 of the longitudinal branch at k = K_LONG along x"}),
             "cs2_error_ap": (ld + ("eps",), cs_ap[..., :E], {
                 "long_name": "artificial-pressure part: (ω²(ε) − ω²(0))/(k²c_s²)"}),
+            "sound_speed_change": (ld + ("eps",), sound_speed_change(cs_err, cs_ap)[..., :E], {
+                "units": "1", "long_name": "c(ε)/c(0) − 1: the artificial pressure's change of "
+                "the long-wave longitudinal sound speed (k = K_LONG along x)"}),
             "eps_recommended": (ld, rec, {
                 "long_name": "recommended ε: eps_crit if finite, else the longitudinal "
                              "branch's eps_crit_branch (NaN: neither exists)"}),
@@ -313,25 +357,36 @@ def _dataset(sampler, outs, eps_user, dirs, model):
                              "eps_recommended"}),
             "cs2_error_ap_recommended": (ld, cs_ap[..., E], {
                 "long_name": "its artificial-pressure part (ω²(ε) − ω²(0))/(k²c_s²)"}),
+            **witness_vars,
+            "sound_speed_change_recommended": (ld, sound_speed_change(cs_err, cs_ap)[..., E], {
+                "units": "1", "long_name": "c(ε)/c(0) − 1 (long-wave longitudinal) at "
+                "eps_recommended"}),
         },
         coords=coords,
     )
     return ds
 
 
-def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
-                 rho_ratio=0.95, model="full", direction=None, local_R=True, gamma=7.0,
-                 eps=0.2, eos="tait", positive_term=None, k_points=64, n_directions=None,
-                 refine_iters=20, xsph=0.0, growth_tol=0.0, h_mode="fixed", density=None,
-                 dp_follows_h=True, dp_f=1.0, mu=0.0, stress=None, stress_rule=None,
-                 trace_factor=1 / 3, switch_slope=0.0) -> xr.Dataset:
+def critical_eps(*, physics=None, kernel=_P.kernel, lattice="square", h_over_dp=1.3,
+                 rho_ratio=0.95, model="full", direction=None, k_points=64, n_directions=None,
+                 refine_iters=20, growth_tol=0.0, n=_P.n, gamma=_P.gamma, eps=_P.eps,
+                 eos=_P.eos, positive_term=_P.positive_term, local_R=_P.local_R,
+                 xsph=_P.xsph, h_mode=_P.h_mode, density=_P.density,
+                 dp_follows_h=_P.dp_follows_h, dp_f=_P.dp_f, mu=_P.mu, stress=_P.stress,
+                 stress_rule=_P.stress_rule, trace_factor=_P.trace_factor,
+                 switch_slope=_P.switch_slope) -> xr.Dataset:
     """Every stable ε of every polarisation of a perfect SPH lattice, over parameter maps.
 
     Parameters
     ----------
+    physics : Physics, optional
+        The physics (:class:`dispersion.Physics`), or the keywords below build one (as for
+        :func:`dispersion.omega2`; a keyword that differs from both its default and the
+        Physics is an error).  Its ``eps``, ``n``, ``gamma`` may be 1-D arrays.
     kernel : name, Kernel or sympy expression, or a list of them
         As in :func:`dispersion.omega2` (``make_kernel(...)``, ``gaussian(5)``); a list
-        gives a dim ``kernel`` (the kernels' names, which must differ).
+        gives a dim ``kernel`` (the kernels' names, which must differ; each replaces the
+        Physics' kernel).
     lattice, model : str or list of str
         As in :func:`dispersion.omega2`; a list gives a dim of that name.
     h_over_dp, n, rho_ratio, gamma : float or 1-D array
@@ -349,7 +404,7 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
     eps : float or 1-D array
         The ε ≥ 0 at which growth rates, the most unstable mode and the long-wavelength
         sound-speed error are reported (an array gives a dim ``eps``).
-    eos : {"tait", "linear"}
+    eos : {"tait", "linear", "polytropic" (alias "ideal_gas"), "isothermal"}
     positive_term : None or bool
         Include the 0.01 positive-pressure term (2.9) (None: yes for a fluid; a solid has
         none).
@@ -367,7 +422,7 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
         ``rho_ratio``, artificial-stress rule).  Only ``model="full"`` for those.
     k_points : int
         Radial grid levels, |k| = k_BZ(k̂) j/k_points (j = 1 … k_points, plus the k → 0
-        level :data:`dispersion.zone.S0`).
+        level :data:`dispersion.critical.zone.S0`).
     n_directions : int or None
         Directions of the zone grid: angles over the wedge (2D) or points per edge of the
         irreducible spherical triangle (3D); None: the angular spacing at the zone
@@ -398,17 +453,9 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
     >>> round(float(ds.eps_crit), 3), round(float(ds.k_crit), 3)   # paper: ≈ 0.19 at k = π
     (0.191, 3.142)
     """
-    from . import __version__
-
-    options = dict(xsph=xsph, h_mode=h_mode, density=density, dp_follows_h=dp_follows_h,
-                   dp_f=dp_f, mu=mu, stress=stress, stress_rule=stress_rule,
-                   trace_factor=trace_factor, switch_slope=switch_slope)
-    kernels, lattices, models, arrays, flags = check_critical_args(
-        kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, rho_ratio=rho_ratio,
-        model=model, direction=direction, gamma=gamma, eps=eps, eos=eos,
-        positive_term=positive_term, k_points=k_points, n_directions=n_directions,
-        refine_iters=refine_iters, growth_tol=growth_tol, **options)
-    check_flag("local_R", local_R)
+    kernels, lattices, models, arrays, flags, phys = check_critical_args(**locals())
+    from .. import __version__
+    local_R = phys.local_R
     k_scalar, l_scalar, m_scalar = flags
     # --- work ----------------------------------------------------------------------------
     dir_scalar = direction is not None and np.ndim(direction) == (1 if any(
@@ -419,13 +466,11 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
     for ker in kernels:
         for lat in lattices:
             for mod in models:
-                ds = _block(ker, lat, mod, h_over_dp=arrays["h_over_dp"][0],
-                            n=arrays["n"][0], rho_ratio=arrays["rho_ratio"][0],
-                            gamma=arrays["gamma"][0], eps=arrays["eps"][0],
-                            direction=direction, local_R=local_R, eos=eos,
-                            positive_term=positive_term, k_points=k_points,
-                            n_directions=n_directions, refine_iters=refine_iters,
-                            options=options, growth_tol=growth_tol)
+                ds = _block(dataclasses.replace(phys, kernel=ker), lat, mod,
+                            h_over_dp=arrays["h_over_dp"][0],
+                            rho_ratio=arrays["rho_ratio"][0], direction=direction,
+                            k_points=k_points, n_directions=n_directions,
+                            refine_iters=refine_iters, growth_tol=growth_tol)
                 stats[f"{ker.name}/{lat}/{mod}"] = ds.attrs.pop("search_stats")
                 zones.add(ds.attrs.pop("zone"))
                 if physics_attrs is None:
@@ -457,7 +502,8 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
         "title": "critical artificial-pressure coefficient (Monaghan 2000, sec. 3)",
         "software": "tensile dispersion", "version": __version__,
         "kernel": ",".join(names), "lattice": ",".join(lattices), "model": ",".join(models),
-        "local_R": int(bool(local_R)), "eos": str(eos),
+        "local_R": int(bool(local_R)),
+        "eos": phys.eos if isinstance(phys.eos, str) else phys.eos.name,
         "positive_term": int(physics_attrs.pop("positive_term")),
         "direction": (("whole Brillouin zone (every direction modulo inversion: the operator "
                        "lacks the lattice's point symmetry)" if "whole" in zones else
@@ -476,7 +522,8 @@ def critical_eps(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, n=4,
         "stable_meaning": "Re omega2 >= -tau max|D| and |Im omega2| <= tau max|D|",
         "branches": "by polarisation: longitudinal = largest |X.khat|^2 (eigenvector X)",
         "search_stats": " | ".join(f"{k}: {v}" for k, v in stats.items()),
-        "k_grid": "|k| = k_BZ(khat) * j / k_points, j = 1..k_points, plus |k|/k_BZ = 1e-3",
+        "k_grid": "|k| = k_BZ(khat) * j / k_points, j = 1..k_points, plus |k|/k_BZ = "
+                  f"{S0:g} (the k -> 0 limit to O({S0 ** 2:g}))",
         "units": "k in 1/dp, growth rates in c0/dp, efold_time in h/c0, rho0 = c0 = dp = 1",
         "reference": "Monaghan 2000, J. Comput. Phys. 159, sec. 3; docs/critical_eps.md",
     }

@@ -1,0 +1,297 @@
+"""The linearised SPH equations of motion of any particle configuration: a sparse D.
+
+Off the lattice the linearisation of the solver's equations about a frozen configuration
+is a sparse dN × dN matrix, ``ξ̈ = −D ξ``, built here analytically, vectorised over the
+pairs of one neighbour search (:class:`scipy.spatial.cKDTree`, periodic through
+``boxsize``).  The fluid with h fixed per particle (pair mean h_ab = (h_a + h_b)/2):
+
+* momentum (2.1) with artificial pressure (2.3)–(2.9): the pair force of particle b on a
+  is −m_b ∇Φ_ab with Φ_ab(r) = (A_a + A_b) W(r) + R_ab W^{n+1}/((n+1) W(Δp)^n),
+  A = P/ρ², f = W(r, h_ab)/W(Δp, h_ab); its position Hessian
+  H = Φ'' r̂r̂ᵀ + (Φ'/r)(I − r̂r̂ᵀ) gives the block K_x (the background force is kept:
+  a disordered state is not an equilibrium, the analysis is frozen-state);
+* the density response δρ_a = Σ_b m_b ∇_aW_ab·(δx_a − δx_b) — summation density, and
+  continuity (3.2) integrated about a state at rest, alike — times ∂a/∂ρ: B = d(P/ρ²)/dρ
+  of :mod:`dispersion.eos` and, with ``local_R``, ∂R_ab/∂ρ of the rule (2.7)–(2.9)
+  (:mod:`dispersion.artificial_pressure`: −εB_a where P_a < 0, 0.01 B_a on the positive
+  branch, 0 at P = 0 exactly, as :func:`dispersion.linearised_R`);
+* XSPH (4.14): ẋ = v + ε_X Σ_b m_b W_ab/ρ̄_ab (v_b − v_a) = M v, so with ξ = ∫δv dt
+  (the engine's ξ̃) δx = M ξ and D = (K_x + K_ρC) M (summation) or K_x M + K_ρ C
+  (continuity: δρ follows v, not the XSPH velocity), as the solver integrates.
+
+On a perfect lattice supercell this is the engine's D(k) at every commensurate k
+(``tests/test_particle_modes.py``).  The viscosity does not enter (it is ∝ v, zero in a
+state at rest); the elastic solid and h following the density are not covered
+(``docs/particle_modes.md``).
+
+Units: those of the inputs (positions, c₀, ρ₀); with Δp = ρ₀ = c₀ = 1, D is in (c₀/Δp)².
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sps
+from scipy.spatial import cKDTree
+
+from .artificial_pressure import indexed_pair_R, linearised_R
+from .eos import get_eos
+from .kernels import get_kernel
+from .physics import Physics, check_number, merge
+
+__all__ = ["particle_physics", "physics_attrs", "Configuration", "configuration",
+           "particle_dynamical_matrix"]
+
+
+def particle_physics(physics=None, **given) -> Physics:
+    """The :class:`dispersion.Physics` of :func:`dispersion.particle_modes`: ``physics``
+    itself, or one made from the keyword values ``given`` (checked when it is made, as for
+    every entry point: :func:`dispersion.physics.merge`), and then what this operator
+    covers: a fluid (no shear modulus, prestress or stress rule), each particle's h held
+    fixed (``h_mode="fixed"``), one value of ``eps``, ``n`` and ``gamma``.
+
+    Examples
+    --------
+    >>> particle_physics(eps=0.3).eps
+    0.3
+    >>> particle_physics(density="sph")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown density 'sph'; choose one of ['continuity', 'summation']
+    """
+    ph = merge(physics, given)
+    if ph.solid:
+        raise ValueError(f"the elastic solid (mu={ph.mu!r}, stress given: "
+                         f"{ph.stress is not None}, stress_rule={ph.stress_rule!r}) is not "
+                         "covered by the particle operator yet; it is the fluid's (mu=0, "
+                         "stress=None, stress_rule=None)")
+    if ph.h_mode != "fixed":
+        raise ValueError(f"h_mode={ph.h_mode!r}: the particle operator holds each particle's "
+                         "h fixed (give h per particle and h_mode='fixed')")
+    for name in ("eps", "n", "gamma"):
+        if isinstance(getattr(ph, name), tuple):
+            raise ValueError(f"{name} must be one number for particle_modes, got "
+                             f"{getattr(ph, name)!r}")
+    return ph
+
+
+def physics_attrs(ph: Physics) -> dict:
+    """The options of ``ph`` that the particle operator uses, as netCDF-safe attributes."""
+    return {"kernel": get_kernel(ph.kernel).name, "n": ph.n, "eps": ph.eps,
+            "eos": get_eos(ph.eos).name, "rho0": ph.rho0, "c0": ph.c0, "gamma": ph.gamma,
+            "positive_term": int(ph.positive_term is not False), "local_R": int(ph.local_R),
+            "density": ph.density_rule, "xsph": ph.xsph}
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """A checked particle configuration: positions (wrapped into the box), masses,
+    smoothing lengths, Δp of f, the box (None: open) and the state density (or None)."""
+
+    x: np.ndarray
+    m: np.ndarray
+    h: np.ndarray
+    dp: float
+    box: np.ndarray | None
+    rho: np.ndarray | None
+
+    @property
+    def n(self):
+        return self.x.shape[0]
+
+    @property
+    def dim(self):
+        return self.x.shape[1]
+
+
+def _per_particle(name, value, N, *, positive=True):
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise ValueError(f"{name} must be a number or an array of N = {N} numbers, "
+                         f"got {value!r}")
+    a = np.asarray(value)
+    if a.dtype == object or not np.issubdtype(a.dtype, np.number) \
+            or np.issubdtype(a.dtype, np.complexfloating) or a.dtype == bool:
+        raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
+    a = a.astype(float)
+    if a.ndim == 0:
+        a = np.full(N, float(a))
+    if a.shape != (N,):
+        raise ValueError(f"{name} has shape {a.shape}; it must be a scalar or ({N},) for "
+                         f"N = {N} particles")
+    if not np.all(np.isfinite(a)):
+        k = int(np.flatnonzero(~np.isfinite(a))[0])
+        raise ValueError(f"{name}[{k}] = {a[k]!r} is not finite")
+    if positive and np.any(a <= 0):
+        k = int(np.flatnonzero(a <= 0)[0])
+        raise ValueError(f"{name}[{k}] = {a[k]!r} must be > 0")
+    return a
+
+
+def configuration(x, *, mass, h, dp, box=None, rho=None, kernel, density) -> Configuration:
+    """Check a configuration before any work (one-line ValueError naming the problem):
+    shapes and lengths, NaN, h ≤ 0, a box smaller than twice the kernel support, and a
+    state density given where it is not a state (summation) or missing (continuity).
+    Overlapping particles (r = 0) are found with the pairs (:func:`_pairs`)."""
+    xa = np.asarray(x)
+    if xa.dtype == object or not np.issubdtype(xa.dtype, np.number) or xa.dtype == bool:
+        raise ValueError(f"x must be an (N, d) array of real numbers, got dtype {xa.dtype}")
+    if xa.ndim == 1:
+        xa = xa[:, None]
+    if xa.ndim != 2 or xa.shape[1] not in (1, 2, 3) or xa.shape[0] < 2:
+        raise ValueError(f"x must have shape (N, d) with N >= 2 and d in 1, 2, 3; got "
+                         f"{np.shape(x)}")
+    xa = xa.astype(float)
+    N, d = xa.shape
+    bad = ~np.all(np.isfinite(xa), axis=1)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"x[{k}] = {xa[k].tolist()} is not finite")
+    m = _per_particle("mass", mass, N)
+    hh = _per_particle("h", h, N)
+    dp = check_number("dp", dp, low=0.0, strict_low=True)
+    ker = get_kernel(kernel)
+    ker._check_dim(d)
+    support = ker.radius * float(hh.max())
+    if not float(ker.W(dp, float(hh.min()), dim=d)) > 0:
+        raise ValueError(f"dp={dp!r} is beyond the kernel support at h = {hh.min():.4g}: "
+                         "W(dp, h) = 0, f = W(r)/W(dp) undefined")
+    if box is not None:
+        bx = np.atleast_1d(np.asarray(box, dtype=float))
+        if bx.shape != (d,):
+            raise ValueError(f"box must give {d} lengths for {d}D positions, got {box!r}")
+        if not np.all(np.isfinite(bx)) or np.any(bx <= 2 * support):
+            raise ValueError(f"box={bx.tolist()} must exceed twice the kernel support "
+                             f"{2 * support:.4g} = 2 x {ker.radius:g} h_max in every direction")
+        xa = np.mod(xa, bx)
+        xa[xa >= bx] -= bx[np.nonzero(xa >= bx)[1]]
+    else:
+        bx = None
+    if density == "continuity":
+        if rho is None:
+            raise ValueError("density='continuity' needs rho, the state's density per particle")
+        rr = _per_particle("rho", rho, N)
+    else:
+        if rho is not None:
+            raise ValueError("rho is the state of density='continuity'; with summation "
+                             "density it follows from x (leave rho=None)")
+        rr = None
+    return Configuration(xa, m, hh, dp, bx, rr)
+
+
+def _pairs(cf: Configuration, radius):
+    """Pairs i < j closer than ``radius`` (minimum image), their separation x_i − x_j and
+    distance; ValueError on overlapping particles (r = 0)."""
+    x, box = cf.x, cf.box
+    tree = cKDTree(x, boxsize=box)
+    ij = tree.query_pairs(r=radius, output_type="ndarray")
+    i, j = ij[:, 0].astype(np.intp), ij[:, 1].astype(np.intp)
+    dx = x[i] - x[j]
+    if box is not None:
+        dx -= box * np.round(dx / box)
+    r = np.sqrt(np.einsum("pk,pk->p", dx, dx))
+    if np.any(r == 0):
+        p = int(np.flatnonzero(r == 0)[0])
+        raise ValueError(f"particles {int(i[p])} and {int(j[p])} overlap (r = 0 at "
+                         f"{x[i[p]].tolist()}): the SPH force is undefined there")
+    return i, j, dx, r
+
+
+def _blocks(rows, cols, vals, shape):
+    """A sparse matrix from per-pair d×d blocks: rows/cols (P,) block indices, vals
+    (P, d, d)."""
+    d = vals.shape[1]
+    rr = np.broadcast_to(rows[:, None, None] * d + np.arange(d)[None, :, None], vals.shape)
+    cc = np.broadcast_to(cols[:, None, None] * d + np.arange(d)[None, None, :], vals.shape)
+    return sps.coo_matrix((vals.ravel(), (rr.ravel(), cc.ravel())), shape=shape)
+
+
+def _density(cf: Configuration, ker, i, j, W):
+    """ρ_a of summation density, Σ_b m_b W(r_ab, h_ab) + m_a W(0, h_a), as the solver sums."""
+    rho = cf.m * ker.W(0.0, cf.h, dim=cf.dim)
+    rho += np.bincount(i, weights=cf.m[j] * W, minlength=cf.n)
+    rho += np.bincount(j, weights=cf.m[i] * W, minlength=cf.n)
+    return rho
+
+
+def particle_dynamical_matrix(cf: Configuration, ph: Physics):
+    """D (dN × dN, CSR) with ξ̈ = −D ξ for configuration ``cf`` and physics ``ph``, and
+    a dict of the state it was built about (``rho``, ``P``, ``npair``).
+
+    Blocks (module docstring): K_x from the Hessian of the pair potential Φ_ab
+    ((2.1), (2.4)), K_ρ = −∂a/∂ρ (B of (3.8)–(3.9), κ of (2.8)–(2.9) with ``local_R``),
+    C = ∂ρ/∂x (summation, or (3.2) integrated), M the XSPH map (4.14).
+    """
+    ker, d, N = get_kernel(ph.kernel), cf.dim, cf.n
+    density, positive = ph.density_rule, ph.positive_term is not False
+    h = cf.h
+    i, j, dx, r = _pairs(cf, ker.radius * float(h.max()))
+    hp = 0.5 * (h[i] + h[j])
+    W, W1, W2 = ker.all_derivatives(r, hp, dim=d)
+    keep = (W1 != 0) | (W != 0)
+    i, j, dx, r, hp, W, W1, W2 = (a[keep] for a in (i, j, dx, r, hp, W, W1, W2))
+    rho = _density(cf, ker, i, j, W) if density == "summation" else cf.rho
+    eos = get_eos(ph.eos)
+    kw = {"rho0": ph.rho0, "c0": ph.c0, "gamma": ph.gamma}
+    P = eos.pressure(rho, **kw)
+    B = eos.B(rho, **kw)
+    A = P / rho**2
+    R = indexed_pair_R(P, rho, i, j, ph.eps, positive_term=positive)
+    Wdp = ker.W(cf.dp, hp, dim=d)
+    f = W / Wdp
+    n = ph.n
+    fn = f**n
+    fn1 = np.zeros_like(f)
+    np.power(f, n - 1, out=fn1, where=f > 0)          # f^{n−1}, 0 where f = 0
+    cA = A[i] + A[j]
+    dphi = (cA + R * fn) * W1
+    d2phi = cA * W2 + R * (fn * W2 + n * fn1 * W1**2 / Wdp)
+    e = dx / r[:, None]
+    ee = e[:, :, None] * e[:, None, :]
+    eye = np.eye(d)[None]
+    H = d2phi[:, None, None] * ee + (dphi / r)[:, None, None] * (eye - ee)
+    mi, mj = cf.m[i], cf.m[j]
+    shape = (N * d, N * d)
+    rows = np.concatenate([i, i, j, j])
+    cols = np.concatenate([i, j, j, i])
+    vals = np.concatenate([mj[:, None, None] * H, -mj[:, None, None] * H,
+                           mi[:, None, None] * H, -mi[:, None, None] * H])
+    Kx = _blocks(rows, cols, vals, shape).tocsr()
+    # density response: δρ_a = Σ_b m_b g_ab·(δx_a − δx_b), g_ab = ∇_aW_ab = (W'/r) dx_ab
+    g = (W1 / r)[:, None] * dx
+    comp = np.arange(d)
+    crow = np.repeat(np.concatenate([i, i, j, j]), d)
+    ccol = (np.concatenate([i, j, i, j])[:, None] * d + comp[None, :]).ravel()
+    cval = np.concatenate([mj[:, None] * g, -mj[:, None] * g, mi[:, None] * g,
+                           -mi[:, None] * g]).ravel()
+    C = sps.coo_matrix((cval, (crow, ccol)), shape=(N, N * d)).tocsr()
+    # −∂a/∂ρ: B and, with R from the local pressure, ∂R_ab/∂ρ on the rule's branch
+    if ph.local_R:
+        k_neg = linearised_R(P, rho, B, ph.eps, positive_term=False)[1]
+        k_pos = linearised_R(P, rho, B, ph.eps, positive_term=True)[1]
+        both = (P[i] > 0) & (P[j] > 0) if positive else np.zeros(i.size, bool)
+        ki = np.where(both, k_pos[i], k_neg[i])
+        kj = np.where(both, k_pos[j], k_neg[j])
+    else:
+        ki = kj = np.zeros(i.size)
+    si = B[i] + ki * fn                 # ∂(pair coefficient)/∂ρ_i
+    sj = B[j] + kj * fn
+    krow = (np.concatenate([i, i, j, j])[:, None] * d + comp[None, :]).ravel()
+    kcol = np.repeat(np.concatenate([i, j, i, j]), d)
+    kval = np.concatenate([(mj * si)[:, None] * g, (mj * sj)[:, None] * g,
+                           -(mi * si)[:, None] * g, -(mi * sj)[:, None] * g]).ravel()
+    Krho = sps.coo_matrix((kval, (krow, kcol)), shape=(N * d, N)).tocsr()
+    KC = Krho @ C
+    if ph.xsph > 0:
+        s = ph.xsph * W / (0.5 * (rho[i] + rho[j]))
+        diag = 1.0 - (np.bincount(i, weights=mj * s, minlength=N)
+                      + np.bincount(j, weights=mi * s, minlength=N))
+        Ms = sps.coo_matrix((np.concatenate([diag, mj * s, mi * s]),
+                             (np.concatenate([np.arange(N), i, j]),
+                              np.concatenate([np.arange(N), j, i]))), shape=(N, N)).tocsr()
+        M = sps.kron(Ms, sps.identity(d), format="csr")
+        D = (Kx + KC) @ M if density == "summation" else Kx @ M + KC
+    else:
+        D = Kx + KC
+    D = sps.csr_matrix(D)
+    D.sum_duplicates()
+    return D, {"rho": rho, "P": P, "npair": int(i.size)}
