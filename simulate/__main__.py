@@ -45,7 +45,8 @@ def build_parser(scene):
                         "install 'tensile[vtk]')")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=None,
-                   help="threads of the compiled pair loops (default: every core)")
+                   help="threads of the compiled pair loops (default: the cores other "
+                        "processes leave free)")
     return p
 
 

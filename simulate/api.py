@@ -50,7 +50,8 @@ def run(scene, *, out=None, progress=True, threads=None, vtk=False, **params) ->
     progress : bool
         Progress bar on stderr (only when stderr is a terminal).
     threads : int, optional
-        Threads of the compiled pair loops (default: every core).
+        Threads of the compiled pair loops (default: the cores other processes leave free,
+        looked at every half-second; ``$SIMULATE_THREADS`` overrides).
     vtk : bool
         Also write the snapshots for ParaView beside ``out`` (``NAME.pvd`` and
         ``NAME_vtk/*.vtu``, :mod:`simulate.vtk`; needs ``out`` and meshio, both checked

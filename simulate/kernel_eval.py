@@ -20,46 +20,24 @@ import sympy as sp
 
 from dispersion.kernels import get_kernel, q
 
-from .parallel import chunks, jit, variant
+from .parallel import chunk_bounds, chunks, jit, pair_loop
 
-__all__ = ["PairKernel", "kernel_table_eval", "pair_kernel_values", "pair_geometry"]
+__all__ = ["PairKernel", "kernel_table_eval", "table_wdw", "pair_kernel_values",
+           "pair_geometry"]
 
 
-def _pieces(expr, support, upper_bound=None):
-    """[(upper_q, poly coefficients high→low), ...] or None if not polynomial pieces.
-
-    Nested ``Piecewise`` (as :func:`dispersion.make_kernel` builds them) are
-    flattened; pieces beyond the support are dropped.
-    """
-    top = float(support) if upper_bound is None else upper_bound
-    args = expr.args if isinstance(expr, sp.Piecewise) else ((expr, True),)
-    out, lower = [], 0.0
-    for e, cond in args:
-        if lower >= top:
-            break
-        if cond is True or cond == sp.true:
-            upper = top
-        elif isinstance(cond, (sp.StrictLessThan, sp.LessThan)) and cond.lhs == q:
-            upper = min(float(cond.rhs), top)
-        else:
-            return None
-        if isinstance(e, sp.Piecewise):
-            inner = _pieces(e, support, upper)
-            if inner is None:
-                return None
-            out.extend(inner)
-        else:
-            try:
-                # expanded about the piece's upper end: no cancellation near the
-                # support edge, e.g. (2 - q)^3 = -s^3 with s = q - 2
-                poly = sp.Poly(sp.expand(e.subs(q, q + sp.nsimplify(upper))), q)
-            except sp.PolynomialError:
-                return None
-            coeffs = poly.all_coeffs()
-            if not all(c.is_number for c in coeffs):
-                return None
-            out.append((upper, [float(c) for c in coeffs]))
-        lower = upper
+def _pieces(kernel, dim):
+    """[(upper_q, poly coefficients high→low), ...] of w(q) in ``dim`` D, or None if it is
+    not polynomial pieces: the kernel's exact pieces (:meth:`dispersion.Kernel.pieces`),
+    each expanded about its upper end — no cancellation near the support edge, e.g.
+    (2 - q)^3 = -s^3 with s = q - 2."""
+    pieces = kernel.pieces(dim)
+    if pieces is None:
+        return None
+    out = []
+    for _, upper, poly in pieces:
+        shifted = sp.Poly(sp.expand(poly.as_expr().subs(q, q + upper)), q)
+        out.append((float(upper), [float(c) for c in shifted.all_coeffs()]))
     return out
 
 
@@ -101,7 +79,7 @@ def _table_values(r, h, d, breaks, uppers, C, dC):
 
 
 @jit(inline="always")
-def _wdw(qq, breaks, uppers, C, dC):
+def table_wdw(qq, breaks, uppers, C, dC):
     """(w, dw/dq) from a piece table given as tuples (the callers pass compile-time
     constants, so the search and Horner's rule unroll with the coefficients folded in)."""
     k = 0
@@ -131,7 +109,7 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC, has_gv=False):
     the disk cache recognises the compiled code in the next process); with ``has_gv`` it
     also sums the SPH velocity gradient (4.10) into per-thread buffers."""
 
-    @variant(("geometry", d, per, breaks, uppers, C, dC, has_gv))
+    @pair_loop("geometry", d, per, breaks, uppers, C, dC, has_gv, module=__name__)
     def geometry(x, box, i, j, h, uniform, W, F, V, v, nchunk):
         npair = i.size
         n = x.shape[0]
@@ -142,7 +120,7 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC, has_gv=False):
         hd0 = hinv0**d
         hd10 = hd0 * hinv0
         for c in numba.prange(nchunk):
-            lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
+            lo, hi = chunk_bounds(c, npair, nchunk)
             rm = np.inf
             dx = np.empty(d)
             for p in range(lo, hi):
@@ -162,7 +140,7 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC, has_gv=False):
                     hinv = 2.0 / (h[a] + h[b])
                     hd = hinv**d
                     hd1 = hd * hinv
-                w, dw = _wdw(r * hinv, breaks, uppers, C, dC)
+                w, dw = table_wdw(r * hinv, breaks, uppers, C, dC)
                 W[p] = w * hd
                 f = dw * hd1 / r if r > 0 else 0.0
                 F[p] = f
@@ -236,7 +214,7 @@ class PairKernel:
         self.dim = int(dim)
         self.radius = self.kernel.radius
         sig = float(self.kernel.sigma(dim))
-        pieces = _pieces(self.kernel.shape(dim), self.kernel.support)
+        pieces = _pieces(self.kernel, dim)
         self._table = None
         self._tuples = None
         if pieces is not None:

@@ -201,6 +201,34 @@ class Model:
         return self._cache["smoothing"]
 
     @property
+    def ordered_terms(self) -> tuple:
+        """The terms in the order :meth:`rates` runs them (stage order, list order within
+        a stage)."""
+        return self._cache["ordered"]
+
+    @property
+    def potentials(self) -> tuple:
+        """Names of the potential energies of the terms' forces (deferred diagnostics),
+        in run order."""
+        return tuple(t.potential for t in self.ordered_terms if t.potential)
+
+    @property
+    def works(self) -> dict:
+        """Name of the time integral of a term's work -> name of its rate, in run order."""
+        return {t.work[0]: t.work[1] for t in self.ordered_terms if t.work}
+
+    @property
+    def outputs(self) -> tuple:
+        """Per-particle quantities of ``ctx.aux`` the terms save with every snapshot."""
+        return tuple(q for t in self.ordered_terms for q in t.outputs)
+
+    @property
+    def neighbour_list(self):
+        """The :class:`~simulate.neighbours.VerletList` of the current run (None before the
+        first evaluation after :meth:`reset`): its ``searches``, ``radius``, ``n_pairs``."""
+        return self._cache["verlet"]
+
+    @property
     def continuity(self) -> bool:
         return any(t.name == "continuity_density" for t in self.terms)
 
@@ -326,26 +354,24 @@ class Model:
         return ctx
 
     def _apply_pairs(self, ctx):
-        """The pair pass (:func:`simulate.terms.pairpass.pair_pass`): scalar channel with the
-        fluid sources, tensor channel, continuity rate (if asked for) and the rates of work
-        of the declared pair forces, in one loop over the pairs."""
-        ops, s = ctx.ops, ctx.state
-        div = ctx._masks.pop("continuity", False)
-        works = ctx._masks.pop("pair_works", {})
-        src = ctx._masks.pop("sources", {})
-        eps_x = ctx._masks.pop("xsph", None)
+        """The pair pass (:func:`simulate.terms.pairpass.pair_pass`) of what the terms asked
+        for in ``ctx.pair_request`` (:class:`~simulate.terms.PairPassRequest`): scalar
+        channel with the fluid sources, tensor channel, continuity rate and XSPH velocity
+        (if asked for) and the rates of work of the declared pair forces, in one loop over
+        the pairs; its output is ``ctx.pair_result``."""
+        ops, s, req = ctx.ops, ctx.state, ctx.pair_request
+        works = req.works
         out = ops.pair_pass(s.m, s.x, s.v, ctx.box, ctx.i, ctx.j, ctx.W, ctx.F,
-                            coef=ctx.pair_coef, T=ctx.pair_tensor, div=div,
+                            coef=ctx.pair_coef, T=ctx.pair_tensor, div=req.continuity,
                             works=np.stack(list(works.values())) if works else None,
-                            kind=self._kind_codes(ctx.kind), pressure=src.get("pressure"),
-                            viscosity=src.get("viscosity"), tensor=src.get("tensor"),
-                            xsph=eps_x, rho=ctx.rho,
-                            div_mask=ctx._masks.pop("continuity_mask", None),
-                            xsph_mask=ctx._masks.pop("xsph_mask", None))
+                            kind=self._kind_codes(ctx.kind), pressure=req.pressure,
+                            viscosity=req.viscosity, tensor=req.tensor,
+                            xsph=req.xsph, rho=ctx.rho,
+                            div_mask=req.continuity_mask, xsph_mask=req.xsph_mask)
         ctx.add_rate("v", out["acc"])
-        if div:
+        if req.continuity:
             ctx.add_rate("rho", out["drho"])
-        if eps_x is not None:
+        if req.xsph is not None:
             ctx.rates["x"] = out["xsph"]
         for name, value in zip(works, out["works"]):
             ctx.aux[name] = float(value)
@@ -353,7 +379,7 @@ class Model:
             if key in out:
                 ctx.aux[key] = out[key]
         ctx.aux["accel"] = ctx.rates["v"]
-        ctx._masks["pair_pass"] = out
+        ctx.pair_result = out
 
     #: Pair arrays above this many bytes are recycled between evaluations (two sets,
     #: alternating): fresh allocations that large are mmapped and page-faulted each time

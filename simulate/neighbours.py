@@ -294,6 +294,11 @@ class VerletList:
         self.searches = 0
 
     @property
+    def n_pairs(self) -> int:
+        """Pairs of the last search (within radius + skin; 0 before any)."""
+        return 0 if self._pairs is None else int(self._pairs[0].size)
+
+    @property
     def radius(self):
         """Radius of the last search (search radius + skin), None before the first."""
         return self._radius

@@ -11,26 +11,9 @@ from .terms.boundary import boundary_force
 from .terms.elastic import particle_stress, stress_rate
 from .terms.gradh import gradh_density, gradh_momentum
 from .terms.pairpass import pair_pass
-from .terms.pairsums import (
-    continuity_rate,
-    pair_acceleration,
-    pair_power,
-    pair_powers,
-    pair_sum,
-    particle_tensor_acceleration,
-    scatter,
-    scatter_tensor,
-    scatter_vec,
-    summation_density,
-    tensor_pair_acceleration,
-    velocity_gradient,
-    xsph_velocity,
-)
+from .terms.pairsums import continuity_rate, summation_density, velocity_gradient, xsph_velocity
 from .terms.rigid import body_sums
 
 __all__ = ["pair_geometry", "find_pairs", "pair_pass", "gradh_density", "gradh_momentum",
-           "continuity_rate", "pair_acceleration", "pair_power", "pair_powers", "pair_sum",
-           "particle_tensor_acceleration", "scatter",
-           "scatter_tensor", "scatter_vec", "summation_density", "tensor_pair_acceleration",
-           "velocity_gradient", "xsph_velocity", "boundary_force", "body_sums",
-           "particle_stress", "stress_rate"]
+           "continuity_rate", "summation_density", "velocity_gradient", "xsph_velocity",
+           "boundary_force", "body_sums", "particle_stress", "stress_rate"]

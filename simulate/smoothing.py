@@ -139,7 +139,7 @@ class VariableH(SmoothingRule):
     per iteration, ``docs/variable_h.md``), so that every evaluation is the
     self-consistent pair the dispersion engine linearises, whatever dt and integrator.
     ``lagged=True`` is the one-pass form instead (h from the previous evaluation's
-    density: an O(dt) error in growth rates, −1.4 % at dt = 0.02 on the issue-10 chain).
+    density: an O(dt) error in growth rates, −1.4 % at dt = 0.02 on the variable-h chain of docs/variable_h.md).
 
     Parameters
     ----------

@@ -33,10 +33,11 @@ import xarray as xr
 from dispersion.io import netcdf_safe
 
 from .integrators import INTEGRATORS
-from .parallel import jit
+from .parallel import jit, threads_used
 from .parallel import threads as _threads
 from .progress import Progress
 from .state import is_body_field
+from .xsph_check import warn_xsph_sign
 
 __all__ = ["RunInterrupted", "SimulationError", "cfl_bound", "integrate", "netcdf_safe"]
 
@@ -155,11 +156,11 @@ def _kinetic(m, v):
     return 0.5 * e, p
 
 
-def _health(state, ctx, rho_limit, evolving=None):
-    """A message if a field or rate is not finite or the density is non-positive or above
-    ``rho_limit``, else None.  With ``evolving`` (every step after the first) only the rates
-    and derived fields are checked: the state was finite, and it changes only by them
-    (constraints place particles from finite body fields)."""
+def _nonfinite(state, ctx, evolving=None):
+    """A message if a field or rate is not finite, else None.  With ``evolving`` (every
+    step after the first) only the rates and derived fields are checked: the state was
+    finite, and it changes only by them (constraints place particles from finite body
+    fields)."""
     fields = state.fields.items() if evolving is None else ctx.derived.items()
     for name, arr in list(fields) + list(ctx.rates.items()):
         a = np.asarray(arr)
@@ -172,6 +173,11 @@ def _health(state, ctx, rho_limit, evolving=None):
             where = f"body {i}" if is_body_field(name) or i >= len(state.x) else \
                 _where(state, i)
             return f"non-finite {name!r} at {where} (t = {state.t:.6g})"
+    return None
+
+
+def _density_bounds(state, ctx, rho_limit):
+    """A message if the density is non-positive or above ``rho_limit``, else None."""
     rho = ctx.rho
     lo, hi = np.min(rho), np.max(rho)
     if lo <= 0:
@@ -182,6 +188,12 @@ def _health(state, ctx, rho_limit, evolving=None):
         return (f"exploding density rho = {rho[a]:.6g} > {rho_limit:.6g} at "
                 f"{_where(state, a)} (t = {state.t:.6g})")
     return None
+
+
+def _health(state, ctx, rho_limit, evolving=None):
+    """:func:`_nonfinite`, then :func:`_density_bounds`: the first message, else None."""
+    message = _nonfinite(state, ctx, evolving)
+    return message if message is not None else _density_bounds(state, ctx, rho_limit)
 
 
 def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_limit=1.0,
@@ -212,8 +224,10 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     progress : bool
         Progress bar on stderr (only when stderr is a terminal).
     threads : int, optional
-        Threads of the compiled pair loops (default: numba's, every core).  Results with
-        different thread counts agree to round-off (the pair sums are split per thread).
+        Threads of the compiled pair loops (default: the cores other processes leave free,
+        :func:`simulate.parallel.default_threads`; the attrs record the most used).
+        Results with different thread counts agree to round-off (the pair sums are split
+        per thread).
 
     Returns
     -------
@@ -228,8 +242,8 @@ def integrate(model, state, *, integrator="leapfrog", dt=None, cfl=0.25, cfl_lim
     return ds
 
 
-def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, snapshot_times,
-               rho_limit_factor, diagnostics, progress, label, threads, stop=None):
+def _check_run(state, *, integrator, dt, cfl, steps, t_end):
+    """ValueError naming the first bad run option (before any work)."""
     if integrator not in INTEGRATORS:
         raise ValueError(f"unknown integrator {integrator!r}; choose one of {sorted(INTEGRATORS)}")
     if steps is None and t_end is None:
@@ -242,111 +256,209 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
         raise ValueError(f"dt must be positive, got {dt!r}")
     if not np.isfinite(cfl) or cfl <= 0:
         raise ValueError(f"cfl must be positive, got {cfl!r}")
-    step_fn = INTEGRATORS[integrator]
-    stop = {"signal": None} if stop is None else stop
+
+
+def _start(model, state, *, dt, cfl_limit):
+    """The first evaluation: ``(state, ctx, bound)`` with the state's fields checked once
+    (all of them: later steps check only what changes) and a fixed ``dt`` checked against
+    the CFL bound; ValueError if the initial state is unusable."""
     model.check_state(state)
     model.reset()
     state = model.constrain(state)
     ctx = model.rates(state)
     state = state.replace(**ctx.derived)
+    warn_xsph_sign(model, ctx)                               # as dispersion.omega2 warns
     bound = cfl_bound(ctx)
     if dt is not None and dt > cfl_limit * bound:
         raise ValueError(f"dt={dt!r} is above the CFL bound {cfl_limit * bound:.6g} "
                          f"(cfl_limit={cfl_limit} x min h/(c + ...)) of the initial state")
-    rho_limit = rho_limit_factor * float(np.max(ctx.rho))
-    message = _health(state, ctx, np.inf)                   # every field, once
+    message = _health(state, ctx, np.inf)
     if message is not None:
         raise ValueError(f"the initial state is unusable: {message}")
+    return state, ctx, bound
+
+
+class _Energy:
+    """The energy bookkeeping of a run (module docstring): the terms' potentials, the
+    trapezoidal time integrals of their rates of work, ``E_total`` and ``E_budget``."""
+
+    def __init__(self, model):
+        self.terms = [t for t in model.ordered_terms if t.potential or t.work]
+        self.potentials = model.potentials
+        self.rate_of = model.works
+        self.works = {w: 0.0 for w in self.rate_of}         # time integrals of work rates
+
+    def row(self, ctx, e_kin):
+        """The energy columns of one diagnostic row (``ctx.recorded`` set)."""
+        pot = {name: ctx.diagnostic(name) for name in self.potentials}
+        row = dict(pot)
+        row.update(self.works)
+        e_total = e_budget = e_kin
+        for t in self.terms:
+            if t.potential:
+                e_total = e_total + pot[t.potential]
+            elif t.work:
+                e_total = e_total - self.works[t.work[0]]
+            if t.work:
+                e_budget = e_budget - self.works[t.work[0]]
+            elif t.potential:
+                e_budget = e_budget + pot[t.potential]
+        row.update({"E_total": e_total, "E_budget": e_budget})
+        return row
+
+    def rates(self, ctx):
+        """The rates of work at ``ctx`` (the start of a step)."""
+        return {w: ctx.diagnostic(self.rate_of[w]) for w in self.works}
+
+    def advance(self, dt, before, ctx):
+        """Add one step's trapezoid: ``before`` from :meth:`rates`, ``ctx`` its end."""
+        for w in self.works:
+            self.works[w] += 0.5 * dt * (before[w] + ctx.diagnostic(self.rate_of[w]))
+
+
+class _Snapshots:
+    """The saved states: the requested times (the step lands on each), the fields that do
+    not evolve (saved once) and the terms' per-particle outputs."""
+
+    def __init__(self, model, state, ctx, snapshot_times, t_stop):
+        self.evolving = (set(("x", "v", "rho", "h")) | set(ctx.rates) | set(ctx.derived)
+                         | {f for c in model.constraints for f in c.sets})
+        self.constant = {k: np.array(a, copy=True) for k, a in state.fields.items()
+                         if k not in self.evolving}
+        req = sorted(set([state.t] + ([] if snapshot_times is None
+                                      else [float(s) for s in snapshot_times])))
+        self.times = [s for s in req if s <= t_stop + 1e-12]
+        self.outputs = model.outputs
+        self.next = 0
+        self.saved = []
+
+    def take(self, s, c):
+        snap = {"time": s.t}
+        for k, a in s.fields.items():
+            if k not in self.constant:
+                snap[k] = np.array(c.h if k == "h" else a, copy=True)
+        for q in self.outputs:
+            snap[q] = np.array(c.aux[q], copy=True)
+        self.saved.append(snap)
+
+    def take_due(self, s, c):
+        """Save ``s`` for every requested time it has reached."""
+        while self.next < len(self.times) and self.times[self.next] <= s.t + 1e-9 * max(
+                1.0, abs(s.t)):
+            self.take(s, c)
+            self.next += 1
+
+    def take_last(self, s, c):
+        """Save ``s`` unless it is the last saved state."""
+        if not self.saved or self.saved[-1]["time"] != s.t:
+            self.take(s, c)
+
+    def next_time(self):
+        """The next requested time, None if all are saved."""
+        return self.times[self.next] if self.next < len(self.times) else None
+
+
+def _step_check(state, ctx, k, *, bound, rho_limit, evolving, dt, cfl_limit):
+    """``(message or None, bound)``: the health (:func:`_health`) and CFL checks of the
+    state a step starts from.  Step 0 reuses :func:`_start`'s checks of the same state
+    and context; only the density limit is new there."""
+    if k == 0:
+        return _density_bounds(state, ctx, rho_limit), bound
+    message = _health(state, ctx, rho_limit, evolving)
+    if message is not None:
+        return message, bound
+    bound = cfl_bound(ctx)
+    if dt is not None and dt > cfl_limit * bound:
+        message = (f"CFL violation: dt={dt:.6g} > {cfl_limit} x bound {bound:.6g} "
+                   f"at {_cfl_culprit(ctx, state)[1]}, t = {state.t:.6g} (step "
+                   f"{k}, min pair distance {ctx.aux['r_min']:.4g})")
+    return message, bound
+
+
+def _step_size(state, *, dt, cfl, bound, next_snapshot, t_stop):
+    """The fixed ``dt`` or ``cfl`` × bound, shortened to land on the next snapshot time
+    and on ``t_stop``."""
+    h_step = dt if dt is not None else cfl * bound
+    if next_snapshot is not None:
+        h_step = min(h_step, next_snapshot - state.t)
+    return min(h_step, t_stop - state.t)
+
+
+def _run_attrs(model, *, integrator, dt, cfl, cfl_limit, steps_done, threads, status):
+    """The Dataset attrs of a run: step control, status, the model's terms, smoothing,
+    kinds and constraints."""
+    step = ({"dt_mode": "fixed", "dt_fixed": float(dt), "cfl_limit": float(cfl_limit)}
+            if dt is not None else {"dt_mode": "cfl", "cfl": float(cfl)})   # only what was used
+    attrs = {"integrator": integrator, **step,
+             "steps_done": np.int32(steps_done), "threads": np.int32(threads_used()),
+             "status": status,
+             "neighbour_searches": np.int32(model.neighbour_list.searches)}
+    for t in model.terms:
+        attrs.update({a: netcdf_safe(v) for a, v in t.attrs().items()})
+    rule = model.smoothing_rule
+    attrs.update({"model.kernel": model.kernel, "model.h_factor":
+                  netcdf_safe(getattr(rule, "eta", model.h_factor)),
+                  "model.skin": float(model.skin), "model.smoothing": rule.name,
+                  "model.kinds": ",".join(model.kinds)})
+    if model.no_pairs:
+        attrs["model.no_pairs"] = ",".join("-".join(p) for p in model.no_pairs)
+    for c in model.constraints:
+        attrs.update({a: netcdf_safe(v) for a, v in c.attrs().items()})
+    return attrs
+
+
+def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, snapshot_times,
+               rho_limit_factor, diagnostics, progress, label, threads, stop=None):
+    """The time loop: at each state (with its ctx) record a diagnostic row, check health
+    and CFL, save due snapshots, honour a signal, stop or step."""
+    _check_run(state, integrator=integrator, dt=dt, cfl=cfl, steps=steps, t_end=t_end)
+    step_fn = INTEGRATORS[integrator]
+    stop = {"signal": None} if stop is None else stop
+    state, ctx, bound = _start(model, state, dt=dt, cfl_limit=cfl_limit)
+    rho_limit = rho_limit_factor * float(np.max(ctx.rho))
     t_stop = np.inf if t_end is None else float(t_end)
     n_stop = np.inf if steps is None else int(steps)
-    snaps_req = sorted(set([state.t] + ([] if snapshot_times is None
-                                       else [float(s) for s in snapshot_times])))
-    snaps_req = [s for s in snaps_req if s <= t_stop + 1e-12]
-    snaps, diag = [], []
-    next_snap = 0
-    ordered = model._cache["ordered"]
-    potentials = [t.potential for t in ordered if t.potential]
-    works = {t.work[0]: 0.0 for t in ordered if t.work}      # time integrals of work rates
-    rate_of = {t.work[0]: t.work[1] for t in ordered if t.work}
-    outputs = [q for t in ordered for q in t.outputs]
-    evolving = (set(("x", "v", "rho", "h")) | set(ctx.rates) | set(ctx.derived)
-                | {f for c in model.constraints for f in c.sets})
-    constant = {k: np.array(a, copy=True) for k, a in state.fields.items() if k not in evolving}
+    snaps = _Snapshots(model, state, ctx, snapshot_times, t_stop)
+    energy = _Energy(model)
+    diag = []
     bar = Progress(n_stop if t_end is None else t_stop - state.t, label=label,
                    enabled=progress)
     t0 = state.t
     k = 0
     message = None
     interrupted = None
-
-    def snapshot(s, c):
-        snap = {"time": s.t}
-        for k, a in s.fields.items():
-            if k not in constant:
-                snap[k] = np.array(c.h if k == "h" else a, copy=True)
-        for q in outputs:
-            snap[q] = np.array(c.aux[q], copy=True)
-        snaps.append(snap)
-
     while True:
         # ---- state and ctx agree here: record, check, choose dt
-        m = state.m
-        e_kin, mom = _kinetic(m, state.v)
-        row = {"t": state.t, "E_kin": e_kin}
+        e_kin, mom = _kinetic(state.m, state.v)
         ctx.recorded = state
-        pot = {name: ctx.diagnostic(name) for name in potentials}
-        row.update(pot)
-        row.update(works)
-        e_total = e_budget = e_kin
-        for t in ordered:
-            if t.potential:
-                e_total = e_total + pot[t.potential]
-            elif t.work:
-                e_total = e_total - works[t.work[0]]
-            if t.work:
-                e_budget = e_budget - works[t.work[0]]
-            elif t.potential:
-                e_budget = e_budget + pot[t.potential]
-        row.update({"E_total": e_total, "E_budget": e_budget,
-                    "momentum": mom, "r_min": ctx.aux["r_min"]})
+        row = {"t": state.t, "E_kin": e_kin, **energy.row(ctx, e_kin),
+               "momentum": mom, "r_min": ctx.aux["r_min"]}
         if diagnostics is not None:
             row.update(diagnostics(state, ctx))
-        message = _health(state, ctx, rho_limit, evolving)
-        if message is None:
-            bound = cfl_bound(ctx)
-            if dt is not None and dt > cfl_limit * bound:
-                message = (f"CFL violation: dt={dt:.6g} > {cfl_limit} x bound {bound:.6g} "
-                           f"at {_cfl_culprit(ctx, state)[1]}, t = {state.t:.6g} (step "
-                           f"{k}, min pair distance {ctx.aux['r_min']:.4g})")
+        message, bound = _step_check(state, ctx, k, bound=bound, rho_limit=rho_limit,
+                                     evolving=snaps.evolving, dt=dt, cfl_limit=cfl_limit)
         if message is not None:
             break
         diag.append(row)
         good_state, good_ctx = state, ctx                  # recorded and checked
-        while next_snap < len(snaps_req) and snaps_req[next_snap] <= state.t + 1e-9 * max(
-                1.0, abs(state.t)):
-            snapshot(state, ctx)
-            next_snap += 1
+        snaps.take_due(state, ctx)
         if stop["signal"]:                                  # SIGINT / SIGTERM: stop here
             interrupted = stop["signal"]
             message = f"interrupted by {interrupted} at step {k}, t = {state.t:.6g}"
             break
         if k >= n_stop or state.t >= t_stop - 1e-12 * max(1.0, abs(t_stop)):
-            if not snaps or snaps[-1]["time"] != state.t:
-                snapshot(state, ctx)
+            snaps.take_last(state, ctx)
             break
-        h_step = dt if dt is not None else cfl * bound
-        if next_snap < len(snaps_req):
-            h_step = min(h_step, snaps_req[next_snap] - state.t)
-        h_step = min(h_step, t_stop - state.t)
-        p_work = {w: ctx.diagnostic(rate_of[w]) for w in works}
+        h_step = _step_size(state, dt=dt, cfl=cfl, bound=bound,
+                            next_snapshot=snaps.next_time(), t_stop=t_stop)
+        p_work = energy.rates(ctx)
         state, ctx_next = step_fn(model, state, h_step, ctx)
         if ctx_next is None:
             ctx = model.rates(state)
             state = state.replace(**ctx.derived)
         else:
             ctx = ctx_next
-        for w in works:
-            works[w] += 0.5 * h_step * (p_work[w] + ctx.diagnostic(rate_of[w]))
+        energy.advance(h_step, p_work, ctx)
         diag[-1]["dt"] = h_step
         k += 1
         bar.update(k if t_end is None else state.t - t0, f"step {k} t={state.t:.4g}")
@@ -354,29 +466,16 @@ def _integrate(model, state, *, integrator, dt, cfl, cfl_limit, steps, t_end, sn
     if message is not None:
         if diag:
             diag[-1].setdefault("dt", 0.0)
-            if (k > 0 or not snaps) and (not snaps or snaps[-1]["time"] != good_state.t):
-                snapshot(good_state, good_ctx)
+            if k > 0 or not snaps.saved:
+                snaps.take_last(good_state, good_ctx)
     else:
         diag[-1].setdefault("dt", 0.0)
-    ds = _dataset(snaps, diag, state.dim, constant, model)
-    step = ({"dt_mode": "fixed", "dt_fixed": float(dt), "cfl_limit": float(cfl_limit)}
-            if dt is not None else {"dt_mode": "cfl", "cfl": float(cfl)})   # only what was used
-    ds.attrs.update({"integrator": integrator, **step,
-                     "steps_done": np.int32(k), "threads": np.int32(threads),
-                     "status": "ok" if message is None else
-                     ("interrupted: " if interrupted else "stopped: ") + message,
-                     "neighbour_searches": np.int32(model._cache["verlet"].searches)})
-    for t in model.terms:
-        ds.attrs.update({a: netcdf_safe(v) for a, v in t.attrs().items()})
-    rule = model.smoothing_rule
-    ds.attrs.update({"model.kernel": model.kernel, "model.h_factor":
-                     netcdf_safe(getattr(rule, "eta", model.h_factor)),
-                     "model.skin": float(model.skin), "model.smoothing": rule.name,
-                     "model.kinds": ",".join(model.kinds)})
-    if model.no_pairs:
-        ds.attrs["model.no_pairs"] = ",".join("-".join(p) for p in model.no_pairs)
-    for c in model.constraints:
-        ds.attrs.update({a: netcdf_safe(v) for a, v in c.attrs().items()})
+    ds = _dataset(snaps.saved, diag, state.dim, snaps.constant, model)
+    status = "ok" if message is None else \
+        ("interrupted: " if interrupted else "stopped: ") + message
+    ds.attrs.update(_run_attrs(model, integrator=integrator, dt=dt, cfl=cfl,
+                               cfl_limit=cfl_limit, steps_done=k, threads=threads,
+                               status=status))
     if interrupted:
         raise RunInterrupted(message, ds, interrupted)
     if message is not None:

@@ -15,8 +15,6 @@ written to a temporary name and moved into place, like the netCDF output.
 from __future__ import annotations
 
 import importlib.util
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -76,15 +74,12 @@ def _point_data(ds, k):
 
 
 def _replace_atomically(write, path):
+    """Atomic write with the mode the user's umask gives (one writer for every output:
+    :mod:`dispersion.io`; a bare temporary file would stay 0600)."""
+    from dispersion.io import _replace_atomically as replace
+
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.stem + ".", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    replace(write, path, path.suffix)
 
 
 def write_vtk(ds, out):

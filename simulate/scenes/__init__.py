@@ -11,22 +11,31 @@ overrides, rejects unknown keys and checks every shared field (:data:`SHARED`).
 Fields that several scenes have (``eps``, ``n``, ``kernel``, ``integrator``, ``dt``,
 ``cfl``, ``seed`` …) are declared once, in :data:`SHARED` (help text and check), and
 used in a scene's ``Params`` as ``eps: float = shared("eps", 0.2)`` (the default is the
-scene's).
+scene's).  The physics fields take their choices from the one declaration of each
+(:data:`dispersion.H_MODES`, :data:`dispersion.DENSITIES`,
+:data:`dispersion.STRESS_RULES`), and the rules between them are checked by
+:class:`dispersion.Physics` (:func:`check_physics`).  :func:`check_shared` and a scene's
+``validate`` run once per Params value (:func:`checked_once`): :func:`make_params`,
+:func:`simulate.run` and ``build`` share the one check.
 """
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import numbers
 import pkgutil
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from dispersion.artificial_stress import STRESS_RULES
 from dispersion.checks import check_flag, reject_bool
+from dispersion.physics import DENSITIES, H_MODES, Physics
 
 __all__ = ["SCENES", "SHARED", "Built", "get_scene", "make_params", "param", "shared",
-           "check_shared", "check_types", "check_positive", "check_choice", "check_nonneg",
+           "check_shared", "check_physics", "checked_once", "check_types", "check_positive", "check_choice", "check_nonneg",
            "check_optional_positive", "check_positive_int", "check_h_over_dp",
            "check_run_size"]
 
@@ -43,7 +52,8 @@ INTEGRATOR_HELP = ("leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluatio
                    "or midpoint")
 
 #: The Params fields several scenes share: name -> (help, check).  A check is
-#: "positive", "nonneg", "posint", "int", "bool", "kernel" or a tuple of choices.
+#: "positive", "nonneg", "posint", "int", "bool", "kernel", "unit" (a number in [0, 1])
+#: or a tuple of choices.
 SHARED = {
     "eps": ("artificial-pressure coefficient epsilon (2.8)", "nonneg"),
     "n": ("artificial-pressure exponent n (2.4)", "nonneg"),
@@ -55,8 +65,20 @@ SHARED = {
     "gamma": ("Tait exponent gamma (2.2)", "positive"),
     "alpha": ("viscosity alpha", "nonneg"),
     "beta": ("viscosity beta", "nonneg"),
-    "density": ("continuity (3.2) or summation density", ("continuity", "summation")),
+    "density": ("continuity (3.2) or summation density", DENSITIES),
     "xsph": ("XSPH coefficient (4.14); 0 = off", "nonneg"),
+    "rho_ratio": ("lattice density rho_bar/rho0", "positive"),
+    "local_R": ("R from the local pressure (stress), as the algorithm, or frozen", "bool"),
+    "h_mode": ("fixed, variable (h_a = eta (m/rho_a)^(1/d), pair mean h) or grad_h (h, "
+               "summation rho solved together, Omega terms)", H_MODES),
+    "dp_follows_h": ("dp of f = W/W(dp) follows h (h modes; else the lattice spacing)",
+                     "bool"),
+    "mu": ("shear modulus mu (rho0 c0^2)", "nonneg"),
+    "trace_factor": ("t_f of (4.8): 1/3 plane strain, 1/2 strictly 2D", "unit"),
+    "stress_rule": ("artificial-stress rule: component (4.13) or principal",
+                    tuple(STRESS_RULES)),
+    "switch_slope": ("slope of the stress rule where a stress component (principal stress) "
+                     "is exactly 0", "unit"),
     "integrator": (INTEGRATOR_HELP, ("leapfrog", "leapfrog1", "midpoint")),
     "dt": ("fixed time step (time); 0 = CFL step", "nonneg"),
     "cfl": ("Courant number of the CFL step (dt = 0)", "positive"),
@@ -69,14 +91,18 @@ SHARED = {
 }
 
 
-def param(default, help, *, type=None):
+def param(default, help, *, type=None, choices=None):
     """A Params field with its help text (units, meaning) for the command line.
 
-    ``type`` is the command-line type of an optional field whose default is None.
+    ``type`` is the command-line type of an optional field whose default is None;
+    ``choices`` the scene's own choice set of a field named in :data:`SHARED` (checked by
+    :func:`check_shared` instead of the shared one).
     """
     meta = {"help": help}
     if type is not None:
         meta["type"] = type
+    if choices is not None:
+        meta["choices"] = tuple(choices)
     return field(default=default, metadata=meta)
 
 
@@ -147,6 +173,71 @@ def make_params(scene, **overrides):
     return p
 
 
+def checked_once(validate):
+    """A scene's ``validate`` that runs its checks once per Params value: frozen Params
+    that passed are remembered (weakly), so :func:`make_params`, :func:`simulate.run` and
+    ``build`` share one check."""
+    passed = weakref.WeakSet()
+
+    @functools.wraps(validate)
+    def checked(p):
+        try:
+            if p in passed:
+                return
+        except TypeError:                 # an unhashable field value: check every time
+            validate(p)
+            return
+        validate(p)
+        passed.add(p)
+    return checked
+
+
+@checked_once
+def check_shared(p):
+    """Check the type of every field (:func:`check_types`) and every field of ``p`` named
+    in :data:`SHARED` by its rule (ValueError naming the field and value)."""
+    check_types(p)
+    for f in dataclasses.fields(p):
+        if f.name not in SHARED:
+            continue
+        rule = f.metadata.get("choices", SHARED[f.name][1])
+        v = getattr(p, f.name)
+        if v is None and f.default is None:          # an optional field left unset
+            continue
+        if rule == "positive":
+            check_positive(p, f.name)
+        elif rule == "nonneg":
+            check_nonneg(p, f.name)
+        elif rule == "posint":
+            check_positive_int(p, f.name)
+        elif rule == "int":
+            if not _is_int(v) or v < 0:
+                raise ValueError(f"{f.name} must be a non-negative integer, got {v!r}")
+        elif rule == "bool":
+            check_flag(f.name, v)
+        elif rule == "unit":
+            check_nonneg(p, f.name)
+            if v > 1:
+                raise ValueError(f"{f.name} must be in [0, 1], got {v!r}")
+        elif rule == "kernel":
+            import dispersion
+            dispersion.get_kernel(v)
+        else:
+            check_choice(p, f.name, rule)
+
+
+def check_physics(p):
+    """The rules between the physics fields of ``p`` (those it has of ``h_mode``,
+    ``density``, ``mu``, ``stress_rule``, …), checked once by :class:`dispersion.Physics`.
+    A solver-only smoothing rule (``global``) has no engine counterpart and is left to
+    :mod:`simulate.smoothing`."""
+    kw = {f.name: getattr(p, f.name) for f in dataclasses.fields(p)
+          if f.name in ("h_mode", "density", "mu", "stress_rule")}
+    if kw.get("h_mode") not in H_MODES:
+        kw.pop("h_mode", None)
+    Physics(**kw)
+
+
 def _is_number(v):
     return not isinstance(v, bool) and isinstance(v, numbers.Real)
 
@@ -172,35 +263,6 @@ def check_types(p):
             reject_bool(f.name, v)
             if not isinstance(v, numbers.Real):
                 raise ValueError(f"{f.name} must be a number, got {v!r}")
-
-
-def check_shared(p):
-    """Check the type of every field (:func:`check_types`) and every field of ``p`` named
-    in :data:`SHARED` by its rule (ValueError naming the field and value)."""
-    check_types(p)
-    for f in dataclasses.fields(p):
-        if f.name not in SHARED:
-            continue
-        rule = SHARED[f.name][1]
-        v = getattr(p, f.name)
-        if v is None and f.default is None:          # an optional field left unset
-            continue
-        if rule == "positive":
-            check_positive(p, f.name)
-        elif rule == "nonneg":
-            check_nonneg(p, f.name)
-        elif rule == "posint":
-            check_positive_int(p, f.name)
-        elif rule == "int":
-            if not _is_int(v) or v < 0:
-                raise ValueError(f"{f.name} must be a non-negative integer, got {v!r}")
-        elif rule == "bool":
-            check_flag(f.name, v)
-        elif rule == "kernel":
-            import dispersion
-            dispersion.get_kernel(v)
-        else:
-            check_choice(p, f.name, rule)
 
 
 def check_positive(p, *names):
@@ -230,9 +292,10 @@ def check_optional_positive(p, *names):
 
 
 def check_choice(p, name, choices):
+    """``getattr(p, name)`` one of ``choices`` (names, or a registry's keys)."""
     v = getattr(p, name)
-    if v not in choices:
-        raise ValueError(f"{name} must be one of {choices}, got {v!r}")
+    if not isinstance(v, str) or v not in choices:
+        raise ValueError(f"{name} must be one of {tuple(choices)}, got {v!r}")
 
 
 def check_h_over_dp(p):

@@ -1,15 +1,15 @@
 """Run planning of the ``lattice_mode`` scene: the seeded mode, its predictions, the time step.
 
-:func:`plan` returns the mode and run that :func:`simulate.scenes.lattice_mode.build`
+:func:`simulate.scenes.lattice_mode.plan` returns the mode and run that :func:`simulate.scenes.lattice_mode.build`
 sets up, without the particles: the wavevector of ``mode`` in the periodic box
 (:func:`parse_mode`, :func:`wavevector`), the polarisation of the chosen branch and the ω²
 of every dispersion model (:func:`predictions`), the lattice's fastest and fastest-growing
 commensurate modes (:func:`lattice_extremes`) and from them the step and the run length
 (:func:`plan_run`).  The dispersion work is memoised per lattice and per mode.
 
-The scene module imports this one and re-exports its public names; ``plan`` calls the
-scene's ``validate`` (imported when called, since the scene imports this module).
-Parameters are read by attribute from the scene's ``Params``.
+The scene module imports this one and re-exports its public names (its ``plan`` puts
+these together after the scene's ``validate``; this module imports nothing of the
+scene).  Parameters are read by attribute from the scene's ``Params``.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ import xarray as xr
 import dispersion
 
 __all__ = ["DT_SAFETY", "NULL_OMEGA2_REL", "NullModeError", "RunCappedWarning",
-           "branch_index", "hmode_options", "is_null_mode", "lattice_extremes", "parse_mode", "plan",
+           "branch_index", "hmode_options", "is_null_mode", "lattice_extremes", "parse_mode",
            "plan_run", "predictions", "wavevector"]
 
 DT_SAFETY = 0.5      # default dt_max = DT_SAFETY x min(2/omega_max, h/c)
@@ -278,40 +278,3 @@ def _predictions(key, kvec, mass):
         out[f"omega2_{model}"] = (float(dispersion.omega2(kk, model=model, **kw))
                                   if p.h_mode == "fixed" else float("nan"))
     return X, b, out, kk, direction
-
-
-def plan(p) -> dict:
-    """The seeded mode and its run exactly as :func:`build` sets them up, without the
-    particles: for a caller that needs the mode time or the cap before running.
-
-    Returns a dict: ``mode`` (indices), ``kvec``, ``k``, ``direction``, ``mass``,
-    ``polarisation`` X, ``branch_index``, ``predictions`` (``omega2_<model>``),
-    ``omega2`` (the seeded mode's, full model with R as ``local_R``), ``omega_max``,
-    ``growth_max``, ``omega2_scale`` (:func:`lattice_extremes`), ``sound_speed`` c̄
-    and ``run`` (:func:`plan_run`'s dict).  Raises ValueError for bad parameters and
-    :class:`NullModeError` for a null mode without ``t_end``.
-
-    Examples
-    --------
-    >>> from simulate.scenes.lattice_mode import Params
-    >>> r = plan(Params(lattice="square", cells=8, mode="4,0", eps=0.2))
-    >>> round(r["omega2"], 5), r["run"]["steps"], r["run"]["run_capped"]
-    (0.02648, 400, False)
-    """
-    from .lattice_mode import validate  # the scene imports this module
-    validate(p)
-    lat = dispersion.get_lattice(p.lattice)
-    mode = parse_mode(p.mode, lat.dim)
-    kvec = wavevector(mode, lat.supercell(p.cells)[1])
-    mass = dispersion.summation_mass(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp,
-                                     rho_ratio=p.rho_ratio)
-    X, b, pred, kk, direction = predictions(p, kvec, mass)
-    w2 = pred["omega2_full_local" if p.local_R else "omega2_full_frozen"]
-    omega_max, growth_max, w2_scale = lattice_extremes(p, mass=mass)
-    c_bar = float(np.sqrt(dispersion.get_eos("tait").sound_speed2(p.rho_ratio, gamma=p.gamma)))
-    run = plan_run(p, w2, omega_max=omega_max, growth_max=growth_max, omega2_scale=w2_scale,
-                   sound_speed=c_bar)
-    return {"mode": mode, "kvec": kvec, "k": kk, "direction": direction, "mass": mass,
-            "polarisation": X, "branch_index": b, "predictions": pred, "omega2": w2,
-            "omega_max": omega_max, "growth_max": growth_max, "omega2_scale": w2_scale,
-            "sound_speed": c_bar, "run": run}

@@ -32,6 +32,7 @@ from . import (
     check_positive_int,
     check_run_size,
     check_shared,
+    checked_once,
     param,
     shared,
 )
@@ -73,6 +74,7 @@ SMOKE = (dict(grid=10, steps=3),
          dict(grid=10, steps=3, integrator="midpoint", density="summation", xsph=0.5))
 
 
+@checked_once
 def validate(p: Params):
     check_shared(p)
     check_positive(p, "rho_ratio", "radius")

@@ -45,7 +45,6 @@ import numpy as np
 import xarray as xr
 
 import dispersion
-from dispersion.artificial_stress import STRESS_RULES
 
 from ..analysis import fit_omega2
 from ..model import Model, search_radius
@@ -53,14 +52,17 @@ from ..neighbours import minimum_image
 from ..state import State
 from ..terms import XSPH, ContinuityDensity, EquationOfState, VelocityGradient
 from ..terms.elastic import ElasticMomentum, StressRate
-from ..terms.elastic_frozen import FrozenElasticMomentum
 from . import (
     Built,
     check_choice,
-    check_nonneg,
+    check_physics,
     check_positive,
     check_positive_int,
+    check_run_size,
+    check_shared,
+    checked_once,
     param,
+    shared,
 )
 from ._lattice_plan import NULL_OMEGA2_REL, NullModeError, _direction, parse_mode, wavevector
 from .lattice_mode import SKIN, commensurate_kvectors, lattice_positions, min_cells
@@ -79,32 +81,33 @@ class Params:
     """Parameters of the elastic lattice mode (units Δp = ρ₀ = c₀ = 1)."""
 
     lattice: str = param("square", "chain, square, hexagonal or cubic")
-    kernel: str = param("cubic_spline", "kernel name (dispersion.get_kernel)")
-    h_over_dp: float = param(1.5, "smoothing length h/dp")
-    n: float = param(4.0, "exponent n of f in (4.11)")
-    eps: float = param(0.0, "artificial-stress coefficient epsilon (4.13)")
-    stress_rule: str = param("component", "component (4.13) or principal")
-    local_R: bool = param(True, "R from the local stress (the algorithm) or frozen at the "
-                          "prestress")
-    mu: float = param(0.22, "shear modulus mu (rho0 c0^2)")
-    trace_factor: float = param(1 / 3, "t_f of (4.8): 1/3 plane strain, 1/2 strictly 2D")
-    rho_ratio: float = param(1.0, "lattice density rho_bar/rho0 (P_bar = rho_bar - 1)")
+    kernel: str = shared("kernel", "cubic_spline")
+    h_over_dp: float = shared("h_over_dp", 1.5)
+    n: float = shared("n", 4.0, "exponent n of f in (4.11)")
+    eps: float = shared("eps", 0.0, "artificial-stress coefficient epsilon (4.13)")
+    stress_rule: str = shared("stress_rule", "component")
+    local_R: bool = shared("local_R", True, "R from the local stress (the algorithm) or "
+                           "frozen at the prestress")
+    mu: float = shared("mu", 0.22)
+    trace_factor: float = shared("trace_factor", 1 / 3)
+    rho_ratio: float = shared("rho_ratio", 1.0, "lattice density rho_bar/rho0 (P_bar = "
+                              "rho_bar - 1)")
     stress: str = param("0", "deviatoric prestress S_bar: '0' or its upper triangle row by "
                         "row, e.g. 'sxx,sxy,syy' (rho0 c0^2)")
-    xsph: float = param(0.0, "XSPH coefficient (4.14)")
+    xsph: float = shared("xsph", 0.0)
     cells: int = param(16, "particles per side (hexagonal: per row and rows, even)")
     mode: str = param("1", "integer i or 'i,j[,l]': k = 2 pi (i/Lx, j/Ly, l/Lz)")
     branch: str = param("longitudinal", "longitudinal, transverse or a branch index")
     amplitude: float = param(1e-5, "mode amplitude A of xi (units of dp)")
     periods: float = param(2.0, "run length in periods (or e-folding times) of the mode")
-    switch_slope: float = param(0.0, "engine's slope of the rule where a stress component "
-                                "(principal stress) is exactly 0 (the solver's first-harmonic "
-                                "response there is 0.5)")
+    switch_slope: float = shared("switch_slope", 0.0, "engine's slope of the rule where a "
+                                 "stress component (principal stress) is exactly 0 (the "
+                                 "solver's first-harmonic response there is 0.5)")
     max_efold: float = param(12.0, "run at most this many e-foldings of the fastest-growing "
                              "commensurate lattice mode (inf: no cap)")
     steps_per_period: int = param(200, "time steps per period (or e-folding time)")
-    integrator: str = param("leapfrog", "leapfrog (A4-A8) or midpoint")
-    snapshots: int = param(4, "number of snapshot intervals")
+    integrator: str = shared("integrator", "leapfrog", "leapfrog (A4-A8) or midpoint")
+    snapshots: int = shared("snapshots", 4)
 
 
 #: Tiny configurations run by the scene smoke test.
@@ -135,18 +138,14 @@ def prestress(p: Params, dim):
     return S + np.triu(S, 1).T
 
 
+@checked_once
 def validate(p: Params):
+    check_shared(p)                 # types, and the shared fields by their declaration
+    check_physics(p)                # the rules between the physics fields
     check_choice(p, "lattice", LATTICES)
-    check_choice(p, "stress_rule", STRESS_RULES)
     check_choice(p, "integrator", ("leapfrog", "midpoint"))
-    check_positive(p, "h_over_dp", "rho_ratio", "amplitude", "periods")
-    check_nonneg(p, "eps", "n", "mu", "trace_factor", "xsph", "switch_slope")
-    check_positive_int(p, "cells", "steps_per_period", "snapshots")
-    for name in ("trace_factor", "switch_slope"):
-        if getattr(p, name) > 1:
-            raise ValueError(f"{name} must be in [0, 1], got {getattr(p, name)!r}")
-    if not isinstance(p.local_R, (bool, np.bool_)):
-        raise ValueError(f"local_R must be True or False, got {p.local_R!r}")
+    check_positive(p, "amplitude", "periods")
+    check_positive_int(p, "cells", "steps_per_period")
     v = p.max_efold
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
         raise ValueError(f"max_efold must be a positive number (inf: no cap), got {v!r}")
@@ -158,6 +157,10 @@ def validate(p: Params):
         raise ValueError(f"cells={p.cells!r} is too small for h_over_dp={p.h_over_dp!r}: the "
                          f"periodic box must exceed twice the search radius; need cells >= "
                          f"{need}")
+    try:                                   # memory of the run, before the engine's k grid
+        check_run_size(p, float(p.cells) ** dim, dim, p.snapshots)
+    except ValueError as exc:
+        raise ValueError(f"cells={p.cells!r}: {exc}") from None
 
 
 def engine_options(p: Params, dim):
@@ -304,10 +307,10 @@ def build(p: Params) -> Built:
         fields.update(P_R=np.full(N, P_bar), rho_R=np.full(N, p.rho_ratio),
                       S_R=fields["S"].copy())
     state = State(fields, box=box)
-    mom = ElasticMomentum if p.local_R else FrozenElasticMomentum
     terms = [ContinuityDensity(), EquationOfState(eos="linear", rho0=1.0, c0=1.0),
              VelocityGradient(), StressRate(mu=p.mu, trace_factor=p.trace_factor),
-             mom(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, stress_rule=p.stress_rule)]
+             ElasticMomentum(eps=p.eps, n=p.n, h_over_dp=p.h_over_dp, stress_rule=p.stress_rule,
+                             R_from="local" if p.local_R else "frozen")]
     if p.xsph > 0:
         terms.append(XSPH(eps_x=p.xsph))
     model = Model(kernel=p.kernel, dim=dim, terms=tuple(terms), skin=SKIN)

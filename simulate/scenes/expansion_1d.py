@@ -33,22 +33,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Model
-from ..smoothing import get_smoothing
+from ..smoothing import SMOOTHING, get_smoothing
 from ..state import State
 from ..terms import ContinuityDensity, EquationOfState, Momentum, SummationDensity, Viscosity
 from . import (
     Built,
-    check_choice,
     check_h_over_dp,
     check_nonneg,
+    check_physics,
     check_positive,
     check_run_size,
     check_shared,
+    checked_once,
     param,
     shared,
 )
 
-__all__ = ["H_MODES", "Params", "SMOKE", "build", "validate", "exact_zeta", "exact_rho", "exact_pressure"]
+__all__ = ["Params", "SMOKE", "build", "validate", "exact_zeta", "exact_rho", "exact_pressure"]
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ class Params:
     positive_term: bool = shared("positive_term", True)
     h_mode: str = param("variable", "fixed, variable (h = (h/dp) m/rho_a), grad_h (h and "
                         "summation rho solved together, Omega terms) or global (one h from "
-                        "the mean m/rho)")
+                        "the mean m/rho)", choices=SMOOTHING)   # the solver's h rules
     dp_follows_h: bool = param(True, "dp of f = W/W(dp) follows h (else the initial dp)")
     density: str = shared("density", "continuity")
     kernel: str = shared("kernel", "cubic_spline")
@@ -89,9 +90,6 @@ SMOKE = (dict(half_length=1.0, t_end=0.1),
               dp_follows_h=False),
          dict(half_length=1.0, t_end=0.1, h_mode="global"))
 
-#: The scene's h modes (:mod:`simulate.smoothing`).
-H_MODES = ("fixed", "variable", "grad_h", "global")
-
 
 def exact_zeta(t, zeta0=1.0):
     """ζ(t) = ζ₀/(1 + ζ₀t), (4.2)."""
@@ -109,17 +107,15 @@ def exact_pressure(t, rho0=10.0, zeta0=1.0, c0=1.0):
     return -c0**2 * rho0 * zeta0 * t / (1.0 + zeta0 * t)
 
 
+@checked_once
 def validate(p: Params):
     check_shared(p)
     check_positive(p, "dp", "half_length", "snapshot_dt")
     check_nonneg(p, "zeta0")
-    check_choice(p, "h_mode", H_MODES)
     for name in ("visc_always_on", "dp_follows_h"):
         if not isinstance(getattr(p, name), (bool, np.bool_)):
             raise ValueError(f"{name} must be True or False, got {getattr(p, name)!r}")
-    if p.h_mode == "grad_h" and p.density != "summation":
-        raise ValueError(f"h_mode='grad_h' solves h with the summation density: it needs "
-                         f"density='summation', got density={p.density!r}")
+    check_physics(p)
     check_h_over_dp(p)
     if 2 * p.half_length / p.dp < 4:
         raise ValueError(f"dp={p.dp!r} gives fewer than 4 particles on -L < x < L")

@@ -84,12 +84,14 @@ from . import (
     Built,
     check_choice,
     check_h_over_dp,
-    check_nonneg,
     check_optional_positive,
+    check_physics,
     check_positive,
     check_run_size,
-    check_types,
+    check_shared,
+    checked_once,
     param,
+    shared,
 )
 from ._lattice_plan import (  # noqa: F401  (the scene's run planning, re-exported)
     DT_SAFETY,
@@ -101,19 +103,17 @@ from ._lattice_plan import (  # noqa: F401  (the scene's run planning, re-export
     is_null_mode,
     lattice_extremes,
     parse_mode,
-    plan,
     plan_run,
     predictions,
     wavevector,
 )
 
-__all__ = ["H_MODES", "NullModeError", "Params", "RunCappedWarning", "SMOKE", "branch_index",
+__all__ = ["NullModeError", "Params", "RunCappedWarning", "SMOKE", "branch_index",
            "build", "check_mode", "hmode_options",
            "commensurate_kvectors", "is_null_mode", "lattice_extremes", "lattice_positions",
            "min_cells", "parse_mode", "plan", "plan_run", "predictions", "wavevector"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
-H_MODES = ("fixed", "variable", "grad_h")   # the engine's h modes (simulate.smoothing)
 UNIT_SYSTEM = "reduced"   # outputs in dp = rho0 = c0 = 1 (dispersion.io.units_of)
 SKIN = 0.05          # Verlet skin, fraction of the kernel support (Model(skin=SKIN))
 
@@ -123,14 +123,14 @@ class Params:
     """Parameters of the lattice-mode scene (units Δp = ρ₀ = c₀ = 1)."""
 
     lattice: str = param("square", "chain, square, hexagonal or cubic")
-    kernel: str = param("cubic_spline", "kernel name (dispersion.get_kernel)")
-    h_over_dp: float = param(1.3, "smoothing length h/dp")
-    n: float = param(4.0, "artificial-pressure exponent n (2.4)")
-    eps: float = param(0.0, "artificial-pressure coefficient epsilon (2.8)")
-    rho_ratio: float = param(0.95, "lattice density rho_bar/rho0")
-    gamma: float = param(7.0, "Tait exponent gamma (2.2)")
-    local_R: bool = param(True, "R from the local pressure (the algorithm) or frozen")
-    positive_term: bool = param(True, "0.01 positive-pressure term (2.9)")
+    kernel: str = shared("kernel", "cubic_spline")
+    h_over_dp: float = shared("h_over_dp", 1.3)
+    n: float = shared("n", 4.0)
+    eps: float = shared("eps", 0.0)
+    rho_ratio: float = shared("rho_ratio", 0.95)
+    gamma: float = shared("gamma", 7.0)
+    local_R: bool = shared("local_R", True)
+    positive_term: bool = shared("positive_term", True)
     cells: int = param(16, "particles per side (hexagonal: per row and rows, even)")
     mode: str = param("4", "integer i or 'i,j[,l]': k = 2 pi (i/Lx, j/Ly, l/Lz)")
     branch: str = param("longitudinal", "longitudinal, transverse or a branch index")
@@ -143,12 +143,11 @@ class Params:
                                  "h/c) of the lattice's fastest mode", type=float)
     max_efold: float = param(12.0, "run at most this many e-foldings of the fastest-growing "
                              "commensurate lattice mode (inf: no cap)")
-    density: str = param("summation", "summation or continuity (3.2)")
-    h_mode: str = param("fixed", "fixed, variable (h_a = eta (m/rho_a)^(1/d), pair mean h) "
-                        "or grad_h (h, summation rho solved together, Omega terms)")
-    dp_follows_h: bool = param(True, "dp of f follows h (h modes; else the lattice spacing)")
-    integrator: str = param("leapfrog", "leapfrog (A4-A8), leapfrog1 (same, rates reused: 1 evaluation/step) or midpoint")
-    snapshots: int = param(4, "number of snapshot intervals")
+    density: str = shared("density", "summation")
+    h_mode: str = shared("h_mode", "fixed")
+    dp_follows_h: bool = shared("dp_follows_h", True)
+    integrator: str = shared("integrator", "leapfrog")
+    snapshots: int = shared("snapshots", 4)
 
 
 #: Tiny configurations run by the scene smoke test (tests/test_simulate_core.py).
@@ -224,24 +223,17 @@ def _reduce_to_zone(lat, k):
     return k
 
 
+@checked_once
 def validate(p: Params):
-    check_types(p)
+    check_shared(p)                 # types, and the shared fields by their declaration
+    check_physics(p)                # the rules between the physics fields
     check_choice(p, "lattice", LATTICES)
-    check_choice(p, "density", ("summation", "continuity"))
-    check_choice(p, "integrator", ("leapfrog", "leapfrog1", "midpoint"))
-    check_choice(p, "h_mode", H_MODES)
-    if not isinstance(p.dp_follows_h, (bool, np.bool_)):
-        raise ValueError(f"dp_follows_h must be True or False, got {p.dp_follows_h!r}")
-    if p.h_mode == "grad_h" and p.density != "summation":
-        raise ValueError(f"h_mode='grad_h' solves h with the summation density: it needs "
-                         f"density='summation', got density={p.density!r}")
-    check_positive(p, "h_over_dp", "rho_ratio", "gamma", "amplitude", "periods")
+    check_positive(p, "amplitude", "periods")
     check_optional_positive(p, "t_end", "dt_max")
-    check_nonneg(p, "eps", "n")
     v = p.max_efold
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
         raise ValueError(f"max_efold must be a positive number (inf: no cap), got {v!r}")
-    for name in ("cells", "steps_per_period", "snapshots"):
+    for name in ("cells", "steps_per_period"):
         v = getattr(p, name)
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
@@ -259,6 +251,41 @@ def validate(p: Params):
             f"({p.cells * _short_side(p.lattice):.4g} dp) must exceed twice the neighbour-"
             f"search radius {r:.4g} dp (support {support:.4g} dp + Verlet skin {SKIN:g} x "
             f"support); need cells >= {min_cells(p.lattice, p.kernel, p.h_over_dp)}")
+
+
+def plan(p) -> dict:
+    """The seeded mode and its run exactly as :func:`build` sets them up, without the
+    particles: for a caller that needs the mode time or the cap before running.
+
+    Returns a dict: ``mode`` (indices), ``kvec``, ``k``, ``direction``, ``mass``,
+    ``polarisation`` X, ``branch_index``, ``predictions`` (``omega2_<model>``),
+    ``omega2`` (the seeded mode's, full model with R as ``local_R``), ``omega_max``,
+    ``growth_max``, ``omega2_scale`` (:func:`lattice_extremes`), ``sound_speed`` c̄
+    and ``run`` (:func:`plan_run`'s dict).  Raises ValueError for bad parameters and
+    :class:`NullModeError` for a null mode without ``t_end``.
+
+    Examples
+    --------
+    >>> r = plan(Params(lattice="square", cells=8, mode="4,0", eps=0.2))
+    >>> round(r["omega2"], 5), r["run"]["steps"], r["run"]["run_capped"]
+    (0.02648, 400, False)
+    """
+    validate(p)
+    lat = dispersion.get_lattice(p.lattice)
+    mode = parse_mode(p.mode, lat.dim)
+    kvec = wavevector(mode, lat.supercell(p.cells)[1])
+    mass = dispersion.summation_mass(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp,
+                                     rho_ratio=p.rho_ratio)
+    X, b, pred, kk, direction = predictions(p, kvec, mass)
+    w2 = pred["omega2_full_local" if p.local_R else "omega2_full_frozen"]
+    omega_max, growth_max, w2_scale = lattice_extremes(p, mass=mass)
+    c_bar = float(np.sqrt(dispersion.get_eos("tait").sound_speed2(p.rho_ratio, gamma=p.gamma)))
+    run = plan_run(p, w2, omega_max=omega_max, growth_max=growth_max, omega2_scale=w2_scale,
+                   sound_speed=c_bar)
+    return {"mode": mode, "kvec": kvec, "k": kk, "direction": direction, "mass": mass,
+            "polarisation": X, "branch_index": b, "predictions": pred, "omega2": w2,
+            "omega_max": omega_max, "growth_max": growth_max, "omega2_scale": w2_scale,
+            "sound_speed": c_bar, "run": run}
 
 
 def commensurate_kvectors(lattice, cells):

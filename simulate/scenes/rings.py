@@ -61,10 +61,13 @@ from ..terms.elastic import ElasticMomentum, StressRate
 from . import (
     Built,
     check_choice,
+    check_h_over_dp,
     check_nonneg,
     check_positive,
     check_positive_int,
+    check_run_size,
     check_shared,
+    checked_once,
     param,
     shared,
 )
@@ -153,6 +156,7 @@ SMOKE = (dict(dp=0.4, t_end=1.0, snapshot_every=0.5),
          dict(dp=0.4, t_end=0.6, stress_rule="principal", xsph=0.0, rotate=30.0))
 
 
+@checked_once
 def validate(p: Params):
     check_shared(p)
     check_choice(p, "stress_rule", STRESS_RULES)
@@ -168,6 +172,10 @@ def validate(p: Params):
                          f"grid spacings dp={p.dp!r} across")
     if p.rotate >= 360:
         raise ValueError(f"rotate must be in [0, 360) degrees, got {p.rotate!r}")
+    check_h_over_dp(p)
+    # memory before any particle is placed: two rings of area π(r_o² − r_i²) on a dp grid
+    n = 2 * np.pi * (p.r_outer**2 - p.r_inner**2) / p.dp**2
+    check_run_size(p, n, 2, int(p.t_end / p.snapshot_every) + 4)
 
 
 def longitudinal_speed(p: Params) -> float:
@@ -289,18 +297,32 @@ def _finish(ds, p, axis, t_impact, x0, v0):
     ts = ds.step_time.values
     sep = ds.com_axial.values[:, 1] - ds.com_axial.values[:, 0]
     k_mc = int(np.argmax(ds.E_el.values))          # maximum compression: most stored energy
-    t_mc = float(ts[k_mc])
     vax = ds.com_v_axial.values
+    # Reached only if the stored energy peaked before the end; a rebound only if the
+    # rings then move apart (relative axial velocity > 0).  Otherwise NaN, not t_end.
+    compressed = bool(k_mc < ts.size - 1)
+    rebound = compressed and bool(vax[-1, 1] - vax[-1, 0] > 0)
+    t_mc = float(ts[k_mc]) if compressed else float("nan")
+    nan2 = np.full(2, np.nan)
     E, Eb, Ek = ds.E_total.values, ds.E_budget.values, ds.E_kin.values
     scale = max(float(Ek[0]), 1e-300)
     us = TIME_UNIT_US
-    att = {"t_max_compression": t_mc, "separation_max_compression": float(sep[k_mc]),
+    att = {"t_max_compression": t_mc,
+           "separation_max_compression": float(sep[k_mc]) if compressed else float("nan"),
            "separation_min": float(sep.min()),
-           "fragments_max_compression": frag[_at(times, t_mc)],
+           "max_compression_reached": int(compressed), "rebound_reached": int(rebound),
+           "rebound_status": "reached" if rebound else (
+               "not reached: the rings have not separated by t_end (still approaching or "
+               "in contact); t_max_compression, rebound_speed and restitution are NaN"
+               if not compressed else "not reached: the rings have not separated by t_end; "
+               "rebound_speed and restitution are NaN"),
+           "fragments_max_compression": frag[_at(times, t_mc)] if compressed
+           else np.full(2, -1, np.int32),
            "fragments_end": frag[-1], "fragments_max": frag.max(axis=0),
            "crack_opening_max": crack.max(axis=0),
-           "rebound_speed": np.array([-vax[-1, 0], vax[-1, 1]]),
-           "restitution": float((vax[-1, 1] - vax[-1, 0]) / max(vax[0, 0] - vax[0, 1], 1e-300)),
+           "rebound_speed": np.array([-vax[-1, 0], vax[-1, 1]]) if rebound else nan2,
+           "restitution": float((vax[-1, 1] - vax[-1, 0]) / max(vax[0, 0] - vax[0, 1], 1e-300))
+           if rebound else float("nan"),
            "energy_drift": float(np.max(np.abs(E - E[0])) / scale),
            "energy_drift_end": float((E[-1] - E[0]) / scale),
            "energy_budget_drift": float(np.max(np.abs(Eb - Eb[0])) / scale),

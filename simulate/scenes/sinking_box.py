@@ -75,7 +75,9 @@ from . import (
     check_choice,
     check_nonneg,
     check_positive,
+    check_run_size,
     check_shared,
+    checked_once,
     param,
     shared,
 )
@@ -137,6 +139,7 @@ SMOKE = (dict(dp=0.04, t_end=0.004, snapshot_dt=0.002),
          dict(dp=0.04, t_end=0.004, snapshot_dt=0.002, slide="free", xsph=0.5, eps=0.0))
 
 
+@checked_once
 def validate(p: Params):
     check_shared(p)
     check_positive(p, "dp", "tank_length", "depth", "wall_height", "box_width",
@@ -161,6 +164,12 @@ def validate(p: Params):
     if p.tank_length < 4 * p.dp or p.depth < 2 * p.dp:
         raise ValueError(f"dp={p.dp!r} is too coarse for the tank (>= 4 particles along, "
                          ">= 2 deep)")
+    # memory before any particle is placed: the water on a dp grid, three layers of wall
+    # particles along the floor and both walls, the box's outline
+    n = (p.tank_length * p.depth / p.dp**2 * p.water
+         + 3 * (p.tank_length + 2 * p.wall_height) / (p.wall_spacing * p.dp)
+         + 2 * (p.box_width + p.box_height) / (p.wall_spacing * p.dp) * p.box)
+    check_run_size(p, n, 2, int(p.t_end / p.snapshot_dt) + 3)
 
 
 def hydrostatic_rho(y, depth, *, rho0, c0, gamma, g):

@@ -2,8 +2,8 @@
 
 * :mod:`~simulate.terms.base` — the term interface (:class:`Context`, :class:`Term`,
   needs/provides, the registry);
-* :mod:`~simulate.terms.pairsums` — pure pair sums, compiled (scatter, density, pair-force
-  application in the scalar and tensor channels, ∇v, XSPH, pair energy sums);
+* :mod:`~simulate.terms.pairsums` — pure pair sums, compiled (summation density,
+  continuity rate, ∇v, XSPH) and the helpers every pair loop inlines;
 * :mod:`~simulate.terms.generic` — terms for any material (density, body force, XSPH, ∇v);
 * :mod:`~simulate.terms.pairpass` — the model's one loop over the pairs (pair forces,
   continuity, work rates; the fluid sources evaluated inside);
@@ -24,37 +24,39 @@ from __future__ import annotations
 import importlib
 import pkgutil
 
-from .base import MODEL_PROVIDES, STAGES, TERMS, Context, Term, check_num, producers, register
-from .fluid import EquationOfState, Momentum, Viscosity, internal_energy
-from .generic import XSPH, BodyForce, ContinuityDensity, SummationDensity, VelocityGradient
-from .pairpass import PressureSource, TensorSource, ViscositySource, pair_pass
-from .pairsums import (
-    continuity_rate,
-    pair_acceleration,
-    pair_power,
-    pair_sum,
-    particle_tensor_acceleration,
-    scatter,
-    scatter_tensor,
-    scatter_vec,
-    summation_density,
-    tensor_pair_acceleration,
-    velocity_gradient,
-    xsph_velocity,
+from .base import (
+    MODEL_PROVIDES,
+    STAGES,
+    TERMS,
+    Context,
+    PairPassRequest,
+    Term,
+    check_num,
+    producers,
+    register,
 )
+from .fluid import EquationOfState, Momentum, Viscosity, internal_energy
+from .generic import (
+    XSPH,
+    BodyForce,
+    ContinuityDensity,
+    Damping,
+    HeldForce,
+    SummationDensity,
+    VelocityGradient,
+)
+from .pairpass import PressureSource, TensorSource, ViscositySource, pair_pass
+from .pairsums import continuity_rate, summation_density, velocity_gradient, xsph_velocity
 
 for _m in pkgutil.iter_modules(__path__):
     if not _m.name.startswith("_"):
         importlib.import_module(f"{__name__}.{_m.name}")
 
 __all__ = ["STAGES", "MODEL_PROVIDES", "TERMS", "Context", "Term", "register", "producers",
-           "check_num", "get_term",
+           "check_num", "get_term", "PairPassRequest",
            "SummationDensity", "ContinuityDensity", "EquationOfState", "Momentum", "Viscosity",
-           "BodyForce", "XSPH", "VelocityGradient",
-           "scatter", "scatter_vec", "scatter_tensor", "summation_density",
-           "continuity_rate", "pair_acceleration", "tensor_pair_acceleration",
-           "velocity_gradient", "xsph_velocity", "pair_sum", "pair_power",
-           "particle_tensor_acceleration",
+           "BodyForce", "XSPH", "VelocityGradient", "Damping", "HeldForce",
+           "summation_density", "continuity_rate", "velocity_gradient", "xsph_velocity",
            "internal_energy", "pair_pass", "PressureSource", "ViscositySource",
            "TensorSource"]
 

@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["STAGES", "MODEL_PROVIDES", "Context", "Term", "TERMS", "register", "producers",
-           "check_num"]
+__all__ = ["STAGES", "MODEL_PROVIDES", "Context", "PairPassRequest", "Term", "TERMS",
+           "register", "producers", "check_num", "R_SOURCES", "check_R_from"]
 
 STAGES = ("density", "eos", "field", "pair", "body", "position")
 
@@ -79,6 +79,68 @@ def check_num(name, value, *, low=None, strict=False):
         raise ValueError(f"{name} must be {'>' if strict else '>='} {low}, got {value!r}")
 
 
+#: Where a momentum term takes the artificial pressure/stress R_a from: the local state
+#: (the algorithm, (2.8), (4.13)) or reference state fields (R frozen: the linearisation
+#: with R̄ constant).
+R_SOURCES = ("local", "frozen")
+
+
+def check_R_from(value):
+    """ValueError unless ``value`` is one of :data:`R_SOURCES`."""
+    if not isinstance(value, str) or value not in R_SOURCES:
+        raise ValueError(f"R_from must be one of {R_SOURCES}, got {value!r}")
+
+
+# --------------------------------------------------------------------------- pair pass
+@dataclass
+class PairPassRequest:
+    """What the terms of one evaluation ask of the model's pair pass
+    (:func:`simulate.terms.pairpass.pair_pass`), which runs after the ``pair`` stage.
+
+    Terms fill it through :meth:`Context.add_source`, :meth:`Context.request_xsph`,
+    :meth:`Context.request_continuity` and :meth:`Context.add_pair_work`;
+    :class:`~simulate.model.Model` reads it and hands it to the pass with the scalar and
+    tensor channels (:attr:`Context.pair_coef`, :attr:`Context.pair_tensor`).
+
+    Attributes
+    ----------
+    pressure, viscosity, tensor : PressureSource, ViscositySource, TensorSource or None
+        The sources evaluated inside the loop (:mod:`simulate.terms.pairpass`): pressure +
+        artificial pressure (2.1)–(2.9), Monaghan's viscosity, the stress form of (4.11).
+    xsph : float or None
+        ε_X of the XSPH velocity (4.14), which becomes the rate of x; None: no XSPH.
+    xsph_mask : (K, K) bool array or None
+        Kind pairs of the XSPH sum (None: every pair).
+    continuity : bool
+        Add the continuity rate (3.2) to the rate of rho.
+    continuity_mask : (K, K) bool array or None
+        Kind pairs of the continuity sum (None: every pair).
+    works : dict
+        Diagnostic name -> per-pair coefficient of a scalar-channel force whose rate of
+        work the pass sums into ``aux[name]``.
+    """
+
+    #: The source slots, one of each per evaluation.
+    SOURCES = ("pressure", "viscosity", "tensor")
+
+    pressure: object = None
+    viscosity: object = None
+    tensor: object = None
+    xsph: float | None = None
+    xsph_mask: np.ndarray | None = None
+    continuity: bool = False
+    continuity_mask: np.ndarray | None = None
+    works: dict = field(default_factory=dict)
+
+    def add_source(self, name, source):
+        """Put ``source`` into slot ``name`` (ValueError for an unknown or taken slot)."""
+        if name not in self.SOURCES:
+            raise ValueError(f"unknown pair-pass source {name!r}; choose one of {self.SOURCES}")
+        if getattr(self, name) is not None:
+            raise ValueError(f"two {name!r} sources in one model: the pair pass takes one")
+        setattr(self, name, source)
+
+
 # --------------------------------------------------------------------------- context
 @dataclass
 class Context:
@@ -100,6 +162,9 @@ class Context:
     scalar diagnostic name to a function computing it, evaluated only if the solver asks
     for it (:meth:`diagnostic`), not at the predictor stages whose diagnostics are dropped.
     ``kind`` is the per-particle kind code (None: all kind 0) and ``kinds`` their names.
+    ``pair_request`` is what the terms ask of the model's pair pass
+    (:class:`PairPassRequest`) and ``pair_result`` what the pass returned (the dict of
+    :func:`~simulate.terms.pairpass.pair_pass`; None before it ran).
     ``recorded`` is the state the solver's diagnostic row describes: ``state`` with the
     derived fields, or — for ``leapfrog1``, whose context is the corrector stage's — the
     corrected state; a potential that depends on the state alone reads it from there.
@@ -125,7 +190,9 @@ class Context:
     kind: np.ndarray | None = None
     kinds: tuple = ("fluid",)
     recorded: object = None  # the state a diagnostic row describes (set by the solver)
-    _masks: dict = field(default_factory=dict, repr=False)
+    pair_request: PairPassRequest = field(default_factory=PairPassRequest)
+    pair_result: dict | None = None
+    _memo: dict = field(default_factory=dict, repr=False)   # see :meth:`cached`
 
     def diagnostic(self, name, default=0.0):
         """``aux[name]``, computing (once) a :attr:`deferred` diagnostic; ``default``
@@ -155,33 +222,32 @@ class Context:
     def add_source(self, name, source):
         """Hand a source (``"pressure"``, ``"viscosity"``, ``"tensor"``: the classes of
         :mod:`simulate.terms.pairpass`) to the model's pair pass; one of each per model."""
-        sources = self._masks.setdefault("sources", {})
-        if name in sources:
-            raise ValueError(f"two {name!r} sources in one model: the pair pass takes one")
-        sources[name] = source
+        self.pair_request.add_source(name, source)
 
     def request_xsph(self, eps_x, mask=None):
         """Have the model's pair pass set the rate of x to the XSPH velocity (4.14), summed
         over the kind pairs of the K×K ``mask`` (None: every pair)."""
-        self._masks["xsph"] = float(eps_x)
-        self._masks["xsph_mask"] = mask
+        self.pair_request.xsph = float(eps_x)
+        self.pair_request.xsph_mask = mask
 
     def request_continuity(self, mask=None):
         """Have the model's pair pass add the continuity rate (3.2) to the rate of rho,
         summed over the kind pairs of the K×K ``mask`` (None: every pair)."""
-        self._masks["continuity"] = True
-        self._masks["continuity_mask"] = mask
+        self.pair_request.continuity = True
+        self.pair_request.continuity_mask = mask
 
     def add_pair_work(self, name, coef):
         """Declare the diagnostic ``name`` = rate of work of the scalar-channel pair force
         with coefficient ``coef``, −Σ_pairs m_i m_j coef (v_i − v_j)·∇_i W_ij: the model's
         pair pass computes it (nearly free) into ``aux[name]``.  Pair-stage terms only."""
-        self._masks.setdefault("pair_works", {})[name] = coef
+        self.pair_request.works[name] = coef
 
-    def _lazy(self, key, fn):
-        if key not in self._masks:
-            self._masks[key] = fn()
-        return self._masks[key]
+    def cached(self, key, fn):
+        """``fn()``, computed once per evaluation under the hashable ``key`` (pair
+        geometry in numpy form, kind masks, a term's lookup tables)."""
+        if key not in self._memo:
+            self._memo[key] = fn()
+        return self._memo[key]
 
     @property
     def n(self):
@@ -198,26 +264,26 @@ class Context:
                 L = np.where(per, self.box, 1.0)[:, None]
                 dx = np.where(per[:, None], dx - L * np.round(dx / L), dx)
             return dx
-        return self._lazy("dx", f)
+        return self.cached("dx", f)
 
     @property
     def r(self):
-        return self._lazy("r", lambda: np.sqrt(np.einsum("kp,kp->p", self.dx, self.dx)))
+        return self.cached("r", lambda: np.sqrt(np.einsum("kp,kp->p", self.dx, self.dx)))
 
     @property
     def gW(self):
         """∇_i W_ij per pair, (d, npair)."""
-        return self._lazy("gW", lambda: self.dx * self.F)
+        return self.cached("gW", lambda: self.dx * self.F)
 
     @property
     def dW(self):
         """dW/dr per pair."""
-        return self._lazy("dW", lambda: self.F * self.r)
+        return self.cached("dW", lambda: self.F * self.r)
 
     @property
     def h_pair(self):
         """h_ij per pair: h[0] (uniform) or (h_i + h_j)/2."""
-        return self._lazy("h_pair", lambda: np.full(self.i.shape, self.h[0]) if self.uniform_h
+        return self.cached("h_pair", lambda: np.full(self.i.shape, self.h[0]) if self.uniform_h
                           else 0.5 * (np.take(self.h, self.i) + np.take(self.h, self.j)))
 
     @property
@@ -226,22 +292,22 @@ class Context:
         def f():
             vt = np.ascontiguousarray(self.state.v.T)
             return np.take(vt, self.i, axis=1) - np.take(vt, self.j, axis=1)
-        return self._lazy("vij", f)
+        return self.cached("vij", f)
 
     @property
     def vij_dot_gW(self):
         """(v_i − v_j)·∇_i W_ij per pair."""
-        return self._lazy("vgW", lambda: np.einsum("kp,kp->p", self.vij, self.gW))
+        return self.cached("vgW", lambda: np.einsum("kp,kp->p", self.vij, self.gW))
 
     @property
     def m_i(self):
         """m_i per pair."""
-        return self._lazy("m_i", lambda: np.take(self.state.m, self.i))
+        return self.cached("m_i", lambda: np.take(self.state.m, self.i))
 
     @property
     def m_j(self):
         """m_j per pair."""
-        return self._lazy("m_j", lambda: np.take(self.state.m, self.j))
+        return self.cached("m_j", lambda: np.take(self.state.m, self.j))
 
     def kind_code(self, name):
         """Integer code of kind ``name``; ValueError naming the known kinds."""
@@ -255,40 +321,34 @@ class Context:
         """Boolean (N,) mask of the particles whose kind is in ``on`` (None: all → None)."""
         if on is None:
             return None
-        key = ("p", tuple(on))
-        if key not in self._masks:
+        def f():
             codes = [self.kind_code(k) for k in on]
             kind = np.zeros(self.n, np.int8) if self.kind is None else self.kind
-            self._masks[key] = np.isin(kind, codes)
-        return self._masks[key]
+            return np.isin(kind, codes)
+        return self.cached(("p", tuple(on)), f)
 
     def pair_mask(self, on):
         """Boolean (npair,) mask of the pairs whose unordered kind pair is in ``on``
         (a sequence of (kind, kind)); None → None (every pair)."""
         if on is None:
             return None
-        key = ("pair", tuple(tuple(p) for p in on))
-        if key not in self._masks:
-            K = len(self.kinds)
-            M = np.zeros((K, K), bool)
-            for a, b in on:
-                ca, cb = self.kind_code(a), self.kind_code(b)
-                M[ca, cb] = M[cb, ca] = True
+        def f():
+            M = self.kind_pair_matrix(on)
             kind = np.zeros(self.n, np.int8) if self.kind is None else self.kind
-            self._masks[key] = M[np.take(kind, self.i), np.take(kind, self.j)]
-        return self._masks[key]
+            return M[np.take(kind, self.i), np.take(kind, self.j)]
+        return self.cached(("pair", tuple(tuple(p) for p in on)), f)
 
     def add_pair_coef(self, c, *, owned=False):
         """Add a per-pair coefficient to the scalar channel; ``owned``: the caller hands
         the array over (it may be added to in place)."""
         if self.pair_coef is None:
             self.pair_coef = c
-            self._masks["coef_owned"] = owned
-        elif self._masks.get("coef_owned"):
+            self._memo["coef_owned"] = owned
+        elif self._memo.get("coef_owned"):
             self.pair_coef += c
         else:
             self.pair_coef = self.pair_coef + c
-            self._masks["coef_owned"] = True
+            self._memo["coef_owned"] = True
 
     def add_pair_tensor(self, T):
         """Add a symmetric (T_ab = T_ba) per-pair tensor coefficient, (d, d, npair)."""

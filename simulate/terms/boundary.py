@@ -43,22 +43,17 @@ model's pairs (the kind pairs selected by ``on``), its numpy oracle in
 from __future__ import annotations
 
 import functools
-import hashlib
-import inspect
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from ..constraints import rotate
-from ..parallel import chunks, variant
-from . import pairsums as _pairsums
+from ..parallel import chunk_bounds, chunks, pair_loop, sum_chunks
 from .base import Term, check_num, register
-from .pairsums import _finish, _pdx
+from .pairsums import min_image_dx
 
 __all__ = ["BoundaryForce", "boundary_force", "wall_profile"]
-
-_DEPS = int(hashlib.sha1(inspect.getsource(_pairsums).encode()).hexdigest()[:12], 16)
 
 
 def wall_profile(psi, h, beta):
@@ -82,18 +77,14 @@ def wall_profile(psi, h, beta):
 @functools.cache
 def _kernel(per):
     """The boundary pair loop for periodic axes ``per`` (2D)."""
-    deps = _DEPS
-
-    @variant(("boundary", per, deps))
+    @pair_loop("boundary", per, module=__name__)
     def run(m, x, v, box, i, j, h, nrm, kind, role, react, beta, spacing, reach, nchunk):
         n = x.shape[0]
         npair = i.size
-        if deps == 0:                                 # never: the digest in the closure
-            nchunk = 1
         buf = np.zeros((nchunk, n, 2))
         sums = np.zeros((nchunk, 3))                  # P_bnd, F_wall (x, y)
         for c in numba.prange(nchunk):
-            lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
+            lo, hi = chunk_bounds(c, npair, nchunk)
             pw = 0.0
             fx = 0.0
             fy = 0.0
@@ -104,8 +95,8 @@ def _kernel(per):
                     continue
                 if r == 2:                            # j moves, i is the boundary
                     a, k = k, a
-                d0 = _pdx(x, box, a, k, 0, per[0])
-                d1 = _pdx(x, box, a, k, 1, per[1])
+                d0 = min_image_dx(x, box, a, k, 0, per[0])
+                d1 = min_image_dx(x, box, a, k, 1, per[1])
                 hp = 0.5 * (h[a] + h[k])
                 if d0 * d0 + d1 * d1 >= (reach * hp) ** 2:
                     continue                          # beyond the kernel support
@@ -148,7 +139,7 @@ def _kernel(per):
         for q in range(3):
             for c in range(nchunk):
                 tot[q] += sums[c, q]
-        return _finish(buf, nchunk), tot
+        return sum_chunks(buf, nchunk), tot
 
     return run
 
@@ -257,8 +248,7 @@ class BoundaryForce(Term):
             raise ValueError(f"react must be a tuple of kind names, got {self.react!r}")
 
     def _tables(self, ctx):
-        key = ("boundary_tables", self.on, tuple(self.react))
-        if key not in ctx._masks:
+        def build():
             K = len(ctx.kinds)
             role = np.zeros((K, K), np.int64)
             for moving, bnd in self.on:
@@ -270,8 +260,8 @@ class BoundaryForce(Term):
             react = np.zeros(K, np.bool_)
             for k in self.react:
                 react[ctx.kind_code(k)] = True
-            ctx._masks[key] = (role, react)
-        return ctx._masks[key]
+            return role, react
+        return ctx.cached(("boundary_tables", self.on, tuple(self.react)), build)
 
     def __call__(self, ctx):
         s = ctx.state

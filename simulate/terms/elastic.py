@@ -1,7 +1,7 @@
 """Elastic-solid terms: the deviatoric stress rate (4.8)–(4.10) and the momentum (4.11)
 with the artificial stress (4.12)–(4.13), after Monaghan (2000) sec. 4.3.
 
-The solid (COMMON.md conventions, the ones :mod:`dispersion.elastic` linearises):
+The solid (the conventions :mod:`dispersion.elastic` linearises):
 
 * σ = −P I + S (4.6), P from the EOS (P = c₀²(ρ − ρ₀), (4.7), for the rings) — the EOS
   term provides P;
@@ -50,7 +50,7 @@ import numpy as np
 from dispersion.artificial_stress import STRESS_RULES
 
 from ..parallel import jit
-from .base import Term, check_num, register
+from .base import Term, check_num, check_R_from, register
 from .fluid import _kernel_at_dp
 from .pairpass import TensorSource
 
@@ -304,17 +304,28 @@ class ElasticMomentum(Term):
 
     ``stress_rule``: ``component`` (4.13) as printed, not frame-invariant, or
     ``principal`` (Gray, Monaghan & Swift 2001).  The Δp of f = W(r)/W(Δp) is
-    h/``h_over_dp``.  Energy: R from the local stress has no potential; the rate of work
-    of its forces is ``P_as`` (integrated as ``W_as``)."""
+    h/``h_over_dp``.  ``R_from="frozen"`` evaluates R_a from the state fields ``P_R``,
+    ``rho_R``, ``S_R`` (the reference pressure, density and deviatoric stress of each
+    particle, e.g. the prestressed lattice) instead of the local σ_a, ρ_a — with the
+    reference at the uniform prestress exactly what the dispersion engine linearises with
+    ``local_R=False`` (R̄ constant, only f^n and ∇W move); σ_a/ρ_a² stays local.
+    Energy: R (local or frozen) enters as a force without a potential; the rate of work
+    of its forces is ``P_as`` (integrated as ``W_as``).
+
+    Examples
+    --------
+    >>> ElasticMomentum(eps=0.2, R_from="frozen").reads
+    ('S', 'P_R', 'rho_R', 'S_R')
+    """
 
     eps: float = 0.0            # artificial-stress coefficient ε (4.13); 0 = off
     n: float = 4.0              # exponent of f
     h_over_dp: float = 1.5      # h/Δp, gives the Δp of f = W(r)/W(Δp) (2.3)
     stress_rule: str = "component"
+    R_from: str = "local"       # "local" (4.13) or "frozen" (state P_R, rho_R, S_R)
     stage = "pair"
     name = "elastic_momentum"
     needs = ("P",)
-    reads = ("S",)
     provides = ("sigma_over_rho2", "R_stress")
     work = ("W_as", "P_as")
 
@@ -325,11 +336,22 @@ class ElasticMomentum(Term):
         if not isinstance(self.stress_rule, str) or self.stress_rule not in STRESS_RULES:
             raise ValueError(f"unknown stress_rule {self.stress_rule!r}; choose one of "
                              f"{list(STRESS_RULES)}")
+        check_R_from(self.R_from)
+
+    @property
+    def reads(self):
+        return ("S", "P_R", "rho_R", "S_R") if self.R_from == "frozen" else ("S",)
 
     def stresses(self, ctx):
-        """σ_a/ρ_a² and R_a (4.12)–(4.13) per particle, both from the local state."""
+        """σ_a/ρ_a² from the local state and R_a (4.12)–(4.13) per particle from the
+        local state or (``R_from="frozen"``) from the reference fields."""
         s = ctx.state
-        return ctx.ops.particle_stress(ctx.aux["P"], ctx.rho, s.S, self.eps, self.stress_rule)
+        if self.R_from == "local":
+            return ctx.ops.particle_stress(ctx.aux["P"], ctx.rho, s.S, self.eps,
+                                           self.stress_rule)
+        A, _ = ctx.ops.particle_stress(ctx.aux["P"], ctx.rho, s.S, 0.0, self.stress_rule)
+        _, B = ctx.ops.particle_stress(s.P_R, s.rho_R, s.S_R, self.eps, self.stress_rule)
+        return A, B
 
     def __call__(self, ctx):
         A, B = self.stresses(ctx)

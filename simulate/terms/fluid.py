@@ -21,7 +21,7 @@ from dispersion.artificial_pressure import particle_R
 from dispersion.eos import get_eos
 from dispersion.eos import rho as _rho_sym
 
-from .base import Term, check_num, register
+from .base import Term, check_num, check_R_from, register
 from .pairpass import PressureSource, ViscositySource
 
 __all__ = ["internal_energy", "EquationOfState", "Momentum", "Viscosity"]
@@ -119,7 +119,7 @@ def _kernel_at_dp(kernel, h, h_over_dp):
 @register
 @dataclass(frozen=True)
 class EquationOfState(Term):
-    """P and c from :mod:`dispersion.eos` (Tait 2.2 or linear 4.1); the potential of the
+    """P and c from :mod:`dispersion.eos` (Tait 2.2, linear 4.1, polytropic, isothermal); the potential of the
     pressure forces is the internal energy E_int = Σ_a m_a u(ρ_a)."""
 
     eos: str = "tait"
@@ -193,8 +193,7 @@ class Momentum(Term):
         check_num("eps", self.eps, low=0)
         check_num("n", self.n, low=0)
         check_num("h_over_dp", self.h_over_dp, low=0, strict=True)
-        if self.R_from not in ("local", "frozen"):
-            raise ValueError(f"R_from must be 'local' or 'frozen', got {self.R_from!r}")
+        check_R_from(self.R_from)
         if not isinstance(self.dp_follows_h, (bool, np.bool_)):
             raise ValueError(f"dp_follows_h must be True or False, got {self.dp_follows_h!r}")
         if self.dp_follows_h:

@@ -125,3 +125,38 @@ class VelocityGradient(Term):
         F = ctx.F if mask is None else np.where(mask, ctx.F, 0.0)
         ctx.aux["grad_v"] = ctx.ops.velocity_gradient(s.m, ctx.rho, s.v, s.x, ctx.box, F,
                                                       ctx.i, ctx.j)
+
+
+@register
+@dataclass(frozen=True)
+class Damping(Term):
+    """Velocity damping a_a = −v_a/τ: relaxes a configuration to an equilibrium of the
+    other forces (the ``glass`` scene); not a term of the paper's equations."""
+
+    tau: float = 1.0            # damping time (time)
+    stage = "body"
+    name = "damping"
+    rates = ("v",)
+
+    def __post_init__(self):
+        check_num("tau", self.tau, low=0, strict=True)
+
+    def __call__(self, ctx):
+        ctx.add_rate("v", -ctx.state.v / self.tau)
+
+
+@register
+@dataclass(frozen=True)
+class HeldForce(Term):
+    """A fixed acceleration per particle, the state field ``a_held`` (N, d): set to minus
+    the acceleration of a configuration, it makes that configuration an equilibrium
+    without changing the linearised forces about it (a frozen background for the
+    seeded-mode check of :func:`dispersion.particle_modes`)."""
+
+    stage = "body"
+    name = "held_force"
+    reads = ("a_held",)
+    rates = ("v",)
+
+    def __call__(self, ctx):
+        ctx.add_rate("v", ctx.state.a_held)

@@ -25,27 +25,19 @@ The derivation and the choice of the artificial-pressure form: ``docs/variable_h
 from __future__ import annotations
 
 import functools
-import hashlib
-import inspect
 
 import numba
 import numpy as np
 
-import dispersion.artificial_pressure as _ap
 from dispersion.artificial_pressure import pair_rule
 
-from .. import kernel_eval as _ke
-from ..kernel_eval import _wdw
-from ..parallel import chunks, jit, variant
-from . import pairsums as _pairsums
-from .pairsums import _finish, _pdx, ipow
+from ..kernel_eval import table_wdw
+from ..parallel import chunk_bounds, chunks, jit, pair_loop, sum_chunks
+from .pairsums import ipow, min_image_dx
 
 __all__ = ["gradh_density", "gradh_momentum"]
 
 _rule = jit(inline="always")(pair_rule)
-#: Digest of the inlined sources (numba's cache checks only this file).
-_DEPS = int(hashlib.sha1("".join(inspect.getsource(m) for m in (_pairsums, _ap, _ke)).encode()
-                         ).hexdigest()[:12], 16)
 
 
 def _table(kernel):
@@ -57,37 +49,33 @@ def _table(kernel):
 
 @functools.cache
 def _density_kernel(d, per, breaks, uppers, C, dC):
-    deps = _DEPS
-
-    @variant(("gradh_density", d, per, breaks, uppers, C, dC, deps))
+    @pair_loop("gradh_density", d, per, breaks, uppers, C, dC, module=__name__)
     def run(m, x, box, i, j, h, nchunk):
         n = x.shape[0]
         npair = i.size
-        if deps == 0:                             # never: puts the digest into the closure
-            nchunk = 1
         buf = np.zeros((nchunk, n, 2))
         for c in numba.prange(nchunk):
-            lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
+            lo, hi = chunk_bounds(c, npair, nchunk)
             for p in range(lo, hi):
                 a, b = i[p], j[p]
                 r2 = 0.0
                 for k in range(d):
-                    dxk = _pdx(x, box, a, b, k, per[k])
+                    dxk = min_image_dx(x, box, a, b, k, per[k])
                     r2 += dxk * dxk
                 r = np.sqrt(r2)
                 ha, hb = h[a], h[b]
-                w, dw = _wdw(r / ha, breaks, uppers, C, dC)
+                w, dw = table_wdw(r / ha, breaks, uppers, C, dC)
                 if w != 0.0 or dw != 0.0:
                     Wa = w / ha**d
                     buf[c, a, 0] += m[b] * Wa
                     buf[c, a, 1] -= m[b] * (d * Wa + r * dw / ha ** (d + 1)) / ha
-                w, dw = _wdw(r / hb, breaks, uppers, C, dC)
+                w, dw = table_wdw(r / hb, breaks, uppers, C, dC)
                 if w != 0.0 or dw != 0.0:
                     Wb = w / hb**d
                     buf[c, b, 0] += m[a] * Wb
                     buf[c, b, 1] -= m[a] * (d * Wb + r * dw / hb ** (d + 1)) / hb
-        out = _finish(buf, nchunk)
-        w0, _ = _wdw(0.0, breaks, uppers, C, dC)
+        out = sum_chunks(buf, nchunk)
+        w0, _ = table_wdw(0.0, breaks, uppers, C, dC)
         res = np.empty((n, 2))
         for a in range(n):
             W0 = w0 / h[a] ** d
@@ -134,19 +122,15 @@ def gradh_density(kernel, m, x, box, i, j, h):
 
 @functools.cache
 def _momentum_kernel(d, per, breaks, uppers, C, dC, p_int):
-    deps = _DEPS
-
-    @variant(("gradh_momentum", d, per, breaks, uppers, C, dC, p_int, deps))
+    @pair_loop("gradh_momentum", d, per, breaks, uppers, C, dC, p_int, module=__name__)
     def run(m, x, v, box, i, j, h, kind, pdata, omega, wdp, n_exp, pos_term, with_ap, masked,
             pmask, nchunk):
         n = x.shape[0]
         npair = i.size
-        if deps == 0:
-            nchunk = 1
         buf = np.zeros((nchunk, n, d))
         sums = np.zeros((nchunk, 2))                       # E_ap (n + 1), work of the AP
         for c in numba.prange(nchunk):
-            lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
+            lo, hi = chunk_bounds(c, npair, nchunk)
             dx = np.empty(d)
             e_ap = 0.0
             w_ap = 0.0
@@ -157,7 +141,7 @@ def _momentum_kernel(d, per, breaks, uppers, C, dC, p_int):
                 r2 = 0.0
                 vr = 0.0
                 for k in range(d):
-                    dxk = _pdx(x, box, a, b, k, per[k])
+                    dxk = min_image_dx(x, box, a, b, k, per[k])
                     dx[k] = dxk
                     r2 += dxk * dxk
                     vr += (v[a, k] - v[b, k]) * dxk
@@ -165,8 +149,8 @@ def _momentum_kernel(d, per, breaks, uppers, C, dC, p_int):
                     continue
                 r = np.sqrt(r2)
                 ha, hb = h[a], h[b]
-                wa, dwa = _wdw(r / ha, breaks, uppers, C, dC)
-                wb, dwb = _wdw(r / hb, breaks, uppers, C, dC)
+                wa, dwa = table_wdw(r / ha, breaks, uppers, C, dC)
+                wb, dwb = table_wdw(r / hb, breaks, uppers, C, dC)
                 Fa = dwa / ha ** (d + 1) / r               # (dW/dr)/r at h_a
                 Fb = dwb / hb ** (d + 1) / r
                 if Fa == 0.0 and Fb == 0.0:
@@ -197,7 +181,7 @@ def _momentum_kernel(d, per, breaks, uppers, C, dC, p_int):
         for c in range(nchunk):
             tot[0] += sums[c, 0]
             tot[1] += sums[c, 1]
-        return _finish(buf, nchunk), tot
+        return sum_chunks(buf, nchunk), tot
 
     return run
 

@@ -21,29 +21,19 @@ the loop (one compiled variant per combination that is used, cached on disk).
 from __future__ import annotations
 
 import functools
-import hashlib
-import inspect
 
 import numba
 import numpy as np
 
-import dispersion.artificial_pressure as _ap
 from dispersion.artificial_pressure import POSITIVE_COEFF, pair_rule
 
-from ..parallel import chunks, jit, variant
-from . import pairsums as _pairsums
-from .pairsums import _finish, _pdx, ipow
+from ..parallel import chunk_bounds, chunks, jit, pair_loop, sum_chunks
+from .pairsums import ipow, min_image_dx
 
 __all__ = ["pair_pass", "PressureSource", "ViscositySource", "TensorSource"]
 
 _rule = jit(inline="always")(pair_rule)           # (2.7)/(2.9), compiled from dispersion
 assert POSITIVE_COEFF > 0                           # (the rule's constant comes with it)
-
-#: numba's disk cache checks only the decorated function's own file: the pass inlines
-#: code from pairsums.py and dispersion/artificial_pressure.py, so a digest of those
-#: sources is a constant of the compiled loop (an edit there recompiles it).
-_DEPS = int(hashlib.sha1("".join(inspect.getsource(m) for m in (_pairsums, _ap)).encode()
-                         ).hexdigest()[:12], 16)
 
 
 class PressureSource:
@@ -106,25 +96,19 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
     p_int, p_ap, p_wpp, p_mask = pres if has_p else (0, False, False, False)
     v_uni, v_on, v_mask = visc if has_v else (True, False, False)
     t_B, t_int, t_wpp, t_mask = tens if has_t else (False, 0, False, False)
-    deps = _DEPS
 
-    key = ("pass", d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x, deps)
-    if div_m or x_m:                          # (unmasked variants keep their old names)
-        key = key + (div_m, x_m)
-
-    @variant(key)
+    @pair_loop("pass", d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x,
+               div_m, x_m, module=__name__)
     def run(m, x, v, box, i, j, W, F, coef, T, works, kind, pdata, wdp, n_exp, pos_term,
             pmask, vdata, alpha, beta, vmask, tA, tB, twdp, tn_exp, tmask, rho, eps_x,
             dmask, xmask, nchunk):
         n = x.shape[0]
         npair = i.size
-        if deps == 0:                             # never: puts the digest into the closure
-            nchunk = 1
         buf = np.zeros((nchunk, n, w))
         # E_ap, P_ap, P_visc, mu_max, P_stress, P_as, works
         sums = np.zeros((nchunk, 6 + n_work))
         for c in numba.prange(nchunk):
-            lo, hi = c * npair // nchunk, (c + 1) * npair // nchunk
+            lo, hi = chunk_bounds(c, npair, nchunk)
             g = np.empty(d)
             e_ap = 0.0
             w_ap = 0.0
@@ -150,7 +134,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                 vr = 0.0
                 r2 = 0.0
                 for k in range(d):
-                    dxk = _pdx(x, box, a, b, k, per[k])
+                    dxk = min_image_dx(x, box, a, b, k, per[k])
                     g[k] = dxk * f
                     if need_vr:
                         vr += (v[a, k] - v[b, k]) * dxk
@@ -228,7 +212,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                     tot[q] = max(tot[q], sums[c, q])
                 else:
                     tot[q] += sums[c, q]
-        return _finish(buf, nchunk), tot
+        return sum_chunks(buf, nchunk), tot
 
     return run
 
