@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-__all__ = ["cross_check_example", "dispersion_example", "rings_example",
+__all__ = ["cross_check_example", "elastic_cross_check_example", "dispersion_example", "rings_example",
            "limits_example", "optimal_n_example"]
 
 
@@ -36,6 +36,21 @@ def cross_check_example() -> xr.Dataset:
         data[f"applies_{m}"] = ("case", np.asarray(applies[m], np.int8))
     return xr.Dataset(data, coords={"case": np.arange(4)},
                       attrs={"models": ",".join(models), "rel_tol": 0.01, "abs_tol": 1e-4})
+
+
+def elastic_cross_check_example() -> xr.Dataset:
+    """Three cases of ``elastic_cross_check.nc`` (the elastic group of the cross-check)."""
+    pred = np.array([0.33, 0.061, -0.008])
+    meas = pred * np.array([1.0002, 0.9995, 1.001])
+    data = {"status": ("case", np.array(["ok", "ok", "ok"])),
+            "lattice": ("case", np.array(["square", "hexagonal", "square"])),
+            "stress_rule": ("case", np.array(["component", "principal", "component"])),
+            "local_R": ("case", np.array([1.0, 0.0, 1.0])),
+            "omega2_predicted": ("case", pred), "omega2_measured": ("case", meas),
+            "rel_err": ("case", (pred - meas) / np.abs(meas)),
+            "rel_err_other_trace": ("case", np.array([0.07, 0.002, 0.0])),
+            "rel_err_other_rule": ("case", np.array([0.0, 0.03, -0.2]))}
+    return xr.Dataset(data, coords={"case": np.arange(3)}, attrs={"rel_tol": 0.01})
 
 
 def dispersion_example(number=3, nk=6) -> xr.Dataset:

@@ -1,9 +1,15 @@
-"""Cross-check figure drawn from the saved ``cross_check.nc`` (figures only read files).
+"""Cross-check figures drawn from the saved ``cross_check.nc`` and
+``elastic_cross_check.nc`` (figures only read files).
 
-``parity_plot(nc_path, fig_path)``: (a) predicted against measured ω², one colour per
-dispersion model, on a symmetric-log scale (ω² < 0 is growth); (b) each model's error
-|Δω²| against |ω²| with the match line max(1 % |ω²|, 1e-4); (c) the leapfrog's error
-against dt with a dt² guide, when the Dataset has the ``dt`` group.
+``parity_plot(nc_path, fig_path)`` (fluid groups): (a) predicted against measured ω², one
+colour per dispersion model, on a symmetric-log scale (ω² < 0 is growth); (b) each
+model's error |Δω²| against |ω²| with the match line max(1 % |ω²|, 1e-4); (c) the
+leapfrog's error against dt with a dt² guide, when the Dataset has the ``dt`` group.
+
+``elastic_parity_plot(nc_path, fig_path)`` (elastic group): (a) the elastic D(k)'s ω²
+against the measured one, symmetric-log axes, one marker per lattice, colour by R
+treatment and rule; (b) the relative error of every run case, beside the negative
+controls (the engine with the other trace factor and the other rule), with the ±1 % band.
 """
 from __future__ import annotations
 
@@ -19,7 +25,7 @@ import numpy as np
 from ._io import load as _open
 from ._io import save
 
-__all__ = ["draw_parity", "parity_plot"]
+__all__ = ["draw_parity", "parity_plot", "draw_elastic_parity", "elastic_parity_plot"]
 
 _COLOURS = {"paper": "tab:orange", "longitudinal": "tab:green", "full_frozen": "tab:blue",
             "full_local": "tab:red"}
@@ -135,3 +141,66 @@ def draw_parity(data):
         ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+# --------------------------------------------------------------------------- elastic group
+_ELASTIC_COLOURS = {("component", 0): "tab:blue", ("component", 1): "tab:cyan",
+                    ("principal", 0): "tab:red", ("principal", 1): "tab:orange"}
+_LATTICE_MARKERS = {"square": "s", "hexagonal": "h"}
+
+
+def draw_elastic_parity(ds, fig=None):
+    """Draw both panels of an elastic-group Dataset ``ds`` into ``fig`` (new if None);
+    returns the figure."""
+    fig = fig or plt.figure(figsize=(11, 4.6))
+    ax1, ax2 = fig.subplots(1, 2)
+    ok = np.flatnonzero(ds.status.values == "ok")
+    s = ds.isel(case=ok)
+    pred, meas = s.omega2_predicted.values, s.omega2_measured.values
+    for (rule, loc), col in _ELASTIC_COLOURS.items():
+        for lat, mk in _LATTICE_MARKERS.items():
+            m = (s.stress_rule.values == rule) & (s.local_R.values == loc) & (
+                s.lattice.values == lat)
+            if m.any():
+                ax1.scatter(pred[m], meas[m], c=col, marker=mk, s=22,
+                            label=f"{lat}, {rule}, R {'local' if loc else 'frozen'}")
+    lim = 1.2 * max(np.max(np.abs(pred)), np.max(np.abs(meas)), 1e-3)
+    ax1.plot([-lim, lim], [-lim, lim], "k-", lw=0.6)
+    for ax in (ax1,):
+        ax.set_xscale("symlog", linthresh=1e-3)
+        ax.set_yscale("symlog", linthresh=1e-3)
+    ax1.set_xlabel(r"$\omega^2$, elastic D(k) $(c_0/\Delta p)^2$")
+    ax1.set_ylabel(r"$\omega^2$, measured $(c_0/\Delta p)^2$")
+    ax1.set_title("(a) engine against solver (ω² < 0: growth)")
+    ax1.legend(fontsize=6.5, loc="upper left")
+    idx = np.arange(ok.size)
+    tol = float(ds.attrs.get("rel_tol", 0.01))
+    ax2.axhspan(-100 * tol, 100 * tol, color="0.9", label="±1 %")
+    ax2.scatter(idx, 100 * s.rel_err.values, c="k", s=10, label="prediction", zorder=3)
+    ax2.scatter(idx, 100 * s.rel_err_other_trace.values, c="tab:purple", marker="x", s=14,
+                label="control: trace factor 1/2")
+    ax2.scatter(idx, 100 * s.rel_err_other_rule.values, c="tab:green", marker="+", s=18,
+                label="control: other rule")
+    ax2.set_yscale("symlog", linthresh=0.1)
+    ax2.set_xlabel("run case (dimensionless)")
+    ax2.set_ylabel("(predicted − measured)/|measured| (%)")
+    ax2.set_title("(b) relative error and negative controls")
+    ax2.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def elastic_parity_plot(nc_path, fig_path):
+    """Draw the figure of a saved elastic-group Dataset into ``fig_path``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from figures._examples import elastic_cross_check_example
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "p.png"
+    >>> elastic_parity_plot(elastic_cross_check_example(), out).exists()
+    True
+    """
+    ds = _open(nc_path)
+    fig = draw_elastic_parity(ds)
+    return save(fig, fig_path, dpi=130)

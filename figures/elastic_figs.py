@@ -101,7 +101,14 @@ def draw_elastic_eps(data, *, xsph=None, states=None):
     if "mu" in data.dims:
         mat = (f" μ = {float(data.mu[0]):g} ρ₀c₀², h = {float(data.h_over_dp[0]):g}Δp, "
                f"n = {float(data.n[0]):g}:")
-    fig.suptitle("Elastic lattice under prestress" + mat + " growth of the worst mode over "
-                 "the whole Brillouin zone; 0 = below the growth floor (stable)", fontsize=10)
-    fig.tight_layout(rect=(0, 0.06 + 0.03 * (len(handles) // 4), 1, 0.96))
+    import textwrap
+
+    figw, figh = fig.get_size_inches()
+    title = textwrap.fill("Elastic lattice under prestress" + mat + " growth of the worst mode "
+                          "over the whole Brillouin zone; 0 = below the growth floor (stable)",
+                          int(figw * 11))                     # ≈ characters per inch at 10 pt
+    fig.suptitle(title, fontsize=10)
+    lines = title.count("\n") + 1
+    fig.tight_layout(rect=(0, 0.06 + 0.03 * (len(handles) // 4), 1,
+                           1 - (0.1 + 0.2 * lines) / figh))
     return fig

@@ -21,8 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402, F401 (the doctests use it)
 
+from ._io import fmt, save
 from ._io import load as _open
-from ._io import save
 
 __all__ = ["draw_all", "fig_onset", "fig_rates", "fig_remedies", "run_caption"]
 
@@ -72,7 +72,7 @@ def fig_rates(data):
                  "measurement (filled: compared)\n"
                  f"seed {', '.join(f'{s:g}' for s in seeds)} Δp, α = "
                  f"{', '.join(f'{a:g}' for a in alphas)} (no viscosity), h mode per curve; "
-                 f"variable h, ε = 0.2: max |meas/pred − 1| = {err:.3f} in t ∈ [{lo:g}, {hi:g}]",
+                 f"variable h, ε = 0.2: max |meas/pred − 1| = {fmt(err, '.3f')} in t ∈ [{lo:g}, {hi:g}]",
                  fontsize=8)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
@@ -126,13 +126,13 @@ def fig_remedies(data):
     b.semilogy(e[o], ds.rho_err.values[scan][o], "o-", label="measured, max over t ≤ 5")
     b.axhline(0.05, color="k", ls="--", lw=0.8, label="5 %")
     ec = ds.attrs.get("eps_crit_path_variable", np.nan)
-    b.axvline(ec, color="C3", lw=1, label=f"engine ε_c along the path {ec:.3f}")
+    b.axvline(ec, color="C3", lw=1, label=f"engine ε_c along the path {fmt(ec, '.3f', 'not computed')}")
     meas = ds.attrs.get("eps_holds_measured", np.nan)
     b.set_xlabel("ε")
     b.set_ylabel("max |ρ_c/ρ_exact − 1|, t ≤ 5")
     b.set_title(f"(b) variable h, Δp of f follows h, α = 0, seed "
                 f"{float(ds.seed.values[scan[0]]) if scan else 0:g} Δp: holds from ε = "
-                f"{meas:g}", fontsize=8)
+                f"{fmt(meas, 'g', 'none of the ε run')}", fontsize=8)
     b.legend(fontsize=7)
     fig.tight_layout()
     return fig

@@ -17,9 +17,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ._io import load as _open
+from ._io import param as _param
 from ._io import save as _save
 
-__all__ = ["stability_map", "answer_rows", "answer_table", "fmt_set"]
+__all__ = ["stability_map", "answer_rows", "answer_table", "answer_markdown", "fmt_set"]
 
 
 def fmt_set(starts, ends, *, digits=4):
@@ -54,7 +55,7 @@ def _sel(ds, **kw):
 def _values(ds, dim):
     if dim in ds.dims:
         return list(ds[dim].values)
-    return [ds.attrs.get(dim)] if dim in ("lattice", "kernel", "model") else \
+    return [_param(ds, dim)] if dim in ("lattice", "kernel", "model") else \
         [float(ds[dim].values)] if dim in ds.coords else []
 
 
@@ -66,12 +67,12 @@ def _table_n(ds, n=None):
 
 def _hmode_note(ds):
     """", h_mode = variable (Δp of f follows h)" for a variable-h map, "" for fixed h."""
-    hm = ds.attrs.get("h_mode", "fixed")
+    hm = _param(ds, "h_mode", "fixed")
     if hm == "fixed":
         return ""
-    follows = "follows h" if int(ds.attrs.get("dp_follows_h", 1)) else "fixed"
-    return (f", h_mode = {hm} ({ds.attrs.get('density', '')} density, Δp of f {follows}; "
-            f"{ds.attrs.get('eos', 'tait')} EOS)")
+    follows = "follows h" if int(_param(ds, "dp_follows_h", 1)) else "fixed"
+    return (f", h_mode = {hm} ({_param(ds, 'density', '')} density, Δp of f {follows}; "
+            f"{_param(ds, 'eos', 'tait')} EOS)")
 
 
 def answer_rows(ds, *, n=None):
@@ -95,7 +96,7 @@ def answer_rows(ds, *, n=None):
     full = _sel(sub, model="full") if "model" in sub.dims else sub
     paper = _sel(sub, model="paper") if "model" in sub.dims and "paper" in sub.model.values \
         else None
-    kern = ds.attrs.get("kernel")
+    kern = _param(ds, "kernel")
     ns = " ".join(f"{v:g}" for v in np.atleast_1d(ds["n"].values))
     rhos = " ".join(f"{v:g}" for v in np.atleast_1d(ds["rho_ratio"].values))
     title = [f"Critical artificial-pressure coefficient ε (critical eps): {kern} kernel, n = {nv:g}, "
@@ -105,10 +106,11 @@ def answer_rows(ds, *, n=None):
              f"file; --table-n chooses the n shown)",
              "recommended ε: the smallest that stabilises every branch, else the smallest "
              "that stabilises the compressional branch; growth and sound-speed change "
-             "(c(ε)/c(0) − 1 at long wavelength) just above it; 'never stable': no ε ≥ 0"]
+             "(sound_speed_change: c(ε)/c(0) − 1 at long wavelength) just above it; "
+             "'never stable': no ε ≥ 0"]
     heads = ["h/dp", "compressional branch stable for ε", "every branch stable for ε",
              "recommended ε", "fastest growth there [c0/dp]", "its e-folding time [h/c0]",
-             "sound-speed change", "paper model (3.12) ε_c"]
+             "sound-speed change c(ε)/c(0) − 1", "paper model (3.12) ε_c"]
     blocks = []
     for lat in _values(full, "lattice"):
         fl = _sel(full, lattice=lat) if "lattice" in full.dims else full
@@ -126,8 +128,9 @@ def answer_rows(ds, *, n=None):
                 rec = float(r.eps_recommended)
                 g = float(r.growth_recommended)
                 te = float(r.efold_time_recommended)
-                cs2, ap = float(r.cs2_error_recommended), float(r.cs2_error_ap_recommended)
-                dc = np.sqrt(1 + cs2) / np.sqrt(1 + cs2 - ap) - 1
+                dc = (float(r.sound_speed_change_recommended)
+                      if "sound_speed_change_recommended" in r else
+                      _sound_change(r.cs2_error_recommended, r.cs2_error_ap_recommended))
                 pe = float(_sel(p, h_over_dp=hv).eps_crit) if p is not None else np.nan
                 rows.append([f"{hv:.3g}", comp, every,
                              "—" if not np.isfinite(rec) else f"{rec:.4g}",
@@ -141,8 +144,33 @@ def answer_rows(ds, *, n=None):
     return title, heads, blocks
 
 
+def _sound_change(cs2, ap):
+    """c(ε)/c(0) − 1 for files written before ``sound_speed_change`` was stored."""
+    from dispersion.critical.modes import sound_speed_change
+
+    return float(sound_speed_change(float(cs2), float(ap)))
+
+
+#: Cell colours of the table: a stable set / a stable answer, none, not applicable.
+STABLE, UNSTABLE, NEUTRAL = "#c7e9c0", "#fcbba1", "white"
+
+
+def _cell_colour(head, text):
+    if "stable for ε" in head:
+        return UNSTABLE if text == "never stable" else STABLE
+    if head.startswith("fastest growth"):
+        return NEUTRAL if text == "—" else STABLE if text == "0 (stable)" else UNSTABLE
+    return NEUTRAL
+
+
+def _tex(text):
+    """Cell text for matplotlib: ∞ as mathtext (drawn in every font)."""
+    return text.replace("∞", r"$\infty$")
+
+
 def answer_table(nc_path, fig_path, *, n=None):
-    """The table of :func:`answer_rows` as an image (monospaced text).
+    """The table of :func:`answer_rows` as a figure: one block per (lattice, ρ̄/ρ₀), a
+    column per quantity, stable sets green and "never stable" red.
 
     Examples
     --------
@@ -155,12 +183,64 @@ def answer_table(nc_path, fig_path, *, n=None):
     >>> answer_table(d / "m.nc", d / "t.png").exists()
     True
     """
+    import textwrap
+
     title, heads, blocks = answer_rows(_open(nc_path), n=n)
-    lines = list(title) + [""] + _text_lines(heads, blocks)
-    fig = plt.figure(figsize=(min(24, 0.085 * max(len(x) for x in lines) + 1),
-                              0.19 * len(lines) + 0.4))
-    fig.text(0.01, 0.99, "\n".join(lines), family="monospace", fontsize=8, va="top")
+    cols = len(heads)
+    labels = [textwrap.fill(h, 18) for h in heads]
+    widths = np.array([max([len(w) for w in labels[c].splitlines()] +
+                           [len(r[c]) for _, rows in blocks for r in rows]) + 2.0
+                       for c in range(cols)])
+    widths = widths / widths.sum()
+    nrows = sum(len(rows) + 2 for _, rows in blocks)
+    fig = plt.figure(figsize=(16, 1.6 + 0.24 * nrows + 0.3 * len(blocks)))
+    fig.suptitle("\n".join(textwrap.fill(t, 190) for t in title[:1]), fontsize=10,
+                 y=0.995, va="top")
+    fig.text(0.5, 0.005, "\n".join(textwrap.fill(t, 200) for t in title[1:]),
+             ha="center", va="bottom", fontsize=7.5)
+    heights = [len(rows) + 2 for _, rows in blocks]
+    top, bottom = 1 - 0.75 / fig.get_figheight(), 0.7 / fig.get_figheight()
+    gs = fig.add_gridspec(len(blocks), 1, height_ratios=heights, top=top, bottom=bottom,
+                          hspace=0.35)
+    for i, (sub, rows) in enumerate(blocks):
+        ax = fig.add_subplot(gs[i])
+        ax.axis("off")
+        ax.set_title(sub.replace("rho/rho0", "ρ̄/ρ₀"), fontsize=9, loc="left",
+                     fontweight="bold")
+        tab = ax.table(cellText=[[_tex(c) for c in r] for r in rows], colLabels=labels,
+                       cellColours=[[_cell_colour(h, c) for h, c in zip(heads, r)]
+                                    for r in rows],
+                       colWidths=list(widths), loc="upper center", cellLoc="center",
+                       bbox=(0, 0, 1, 1))
+        tab.auto_set_font_size(False)
+        tab.set_fontsize(8)
+        for (row, _), cell in tab.get_celld().items():
+            if row == 0:
+                cell.set_facecolor("#eeeeee")
+                cell.get_text().set_fontsize(7.5)
+                cell.set_height(cell.get_height() * 2)
     return _save(fig, fig_path)
+
+
+def answer_markdown(ds, *, n=None) -> str:
+    """The table of :func:`answer_rows` as Markdown (one table per lattice and ρ̄/ρ₀).
+
+    Examples
+    --------
+    >>> import dispersion
+    >>> ds = dispersion.critical_eps(model=["full"], h_over_dp=[1.3], k_points=8,
+    ...                              n_directions=3, refine_iters=2)
+    >>> answer_markdown(ds).splitlines()[0].startswith("**Critical")
+    True
+    """
+    title, heads, blocks = answer_rows(ds, n=n)
+    out = [f"**{title[0]}**", "", *title[1:], ""]
+    for sub, rows in blocks:
+        out += [f"*{sub}*", "", "| " + " | ".join(heads) + " |",
+                "|" + "---|" * len(heads)]
+        out += ["| " + " | ".join(r) + " |" for r in rows]
+        out.append("")
+    return "\n".join(out)
 
 
 def _text_lines(heads, blocks):
@@ -204,13 +284,14 @@ def stability_map(nc_path, fig_path, *, n=None, ymax=0.5):
     nv = _table_n(full, n)
     lats = _values(full, "lattice")
     rhos = list(np.atleast_1d(full["rho_ratio"].values))
-    fig, axes = plt.subplots(len(lats), len(rhos), figsize=(max(3.6 * len(rhos) + 0.6, 9.0),
-                                                           3.1 * len(lats) + 1.5),
+    fig, axes = plt.subplots(len(lats), len(rhos), figsize=(max(3.6 * len(rhos) + 0.9, 9.0),
+                                                           3.1 * len(lats) + 2.6),
                              squeeze=False, sharex=True, sharey=True)
     colors = {"longitudinal": ("tab:blue", 0.35, None), "transverse": ("tab:orange", 0.35, None),
               "every": ("tab:green", 0.55, "//")}
     ns = np.atleast_1d(full["n"].values)
-    greys = plt.cm.Greys(np.linspace(0.45, 0.95, ns.size))
+    shades = plt.cm.viridis(np.linspace(0.0, 0.75, ns.size))
+    shades[np.isclose(ns, nv)] = (0, 0, 0, 1)          # the shaded n in black
     for i, lat in enumerate(lats):
         fl = _sel(full, lattice=lat) if "lattice" in full.dims else full
         for j, rho in enumerate(rhos):
@@ -242,8 +323,16 @@ def stability_map(nc_path, fig_path, *, n=None, ymax=0.5):
                     mew=1.6, clip_on=False)
             for k, nn in enumerate(ns):
                 ec = _sel(f, n=nn).eps_crit_branch.sel(branch="longitudinal").values
-                ax.plot(h, np.where(np.isfinite(ec), ec, np.nan), "-o", ms=2.5, lw=1,
-                        color=greys[k], label=f"n = {nn:g}")
+                ec = np.where(np.isfinite(ec), ec, np.nan)
+                shaded = np.isclose(nn, nv)
+                ax.plot(h, ec, marker="osD^v<>p"[k % 8], ms=3.5 if shaded else 3,
+                        lw=2.0 if shaded else 1.0, color=shades[k], ls="-" if shaded else "--",
+                        label=f"n = {nn:g}: smallest ε stabilising the compressional branch")
+                last = np.flatnonzero(np.isfinite(ec) & (ec < ymax))
+                if last.size:                      # the n beside its line's last point
+                    ax.annotate(f"n={nn:g}", (h[last[-1]], ec[last[-1]]), xytext=(3, 0),
+                                textcoords="offset points", fontsize=6.5, color=shades[k],
+                                va="center")
             ax.set_ylim(0, ymax)
             ax.set_title(f"{lat}, ρ̄/ρ₀ = {rho:g}", fontsize=9)
             if i == len(lats) - 1:
@@ -257,16 +346,25 @@ def stability_map(nc_path, fig_path, *, n=None, ymax=0.5):
                plt.Line2D([], [], ls="none", marker="x", color="red", mew=1.6,
                           label="no ε ≥ 0 stabilises every branch")]
     lines_h, lines_l = axes[0][-1].get_legend_handles_labels()
+    kern = _param(ds, "kernel")
+    fig.suptitle(f"Where the artificial pressure cures the tensile instability: {kern} kernel",
+                 fontsize=11, y=0.995)
     fig.legend(handles + lines_h, [hh.get_label() for hh in handles] + lines_l,
-               loc="upper center", ncol=4, fontsize=8, frameon=False)
-    kern = ds.attrs.get("kernel")
+               loc="upper center", ncol=2, fontsize=7.5, frameon=False,
+               bbox_to_anchor=(0.5, 0.965))
     caption = (f"{kern} kernel, full model, R from the local pressure{_hmode_note(ds)}; "
                f"stable = stable at "
-               f"every wavevector of the Brillouin zone (exact to {ds.attrs.get('eps_tolerance')}"
+               f"every wavevector of the Brillouin zone (exact to {_param(ds, 'eps_tolerance')}"
                f" in ε).  Shading: the ε (y) at which a branch is stable for each h/Δp (x), "
-               f"at n = {nv:g}; grey lines: the smallest ε that stabilises the compressional "
-               f"branch, for each n (missing: never).  Stable ε above {ymax:g} are cut off "
+               f"at n = {nv:g}; lines (one per n, labelled at their end; solid: n = {nv:g}): the "
+               f"smallest ε that stabilises the compressional branch (missing: never).  Stable ε above {ymax:g} are cut off "
                "(see the table).")
-    fig.text(0.5, 0.005, caption, ha="center", va="bottom", fontsize=7.5, wrap=True)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.9))
+    import textwrap
+
+    figw, figh = fig.get_size_inches()
+    fig.text(0.5, 0.005, textwrap.fill(caption, int(figw * 17)), ha="center", va="bottom",
+             fontsize=7.5)
+    nleg = (len(handles) + len(lines_h) + 1) // 2
+    fig.subplots_adjust(left=0.8 / figw, right=1 - 0.25 / figw, bottom=1.2 / figh,
+                        top=1 - (0.7 + 0.17 * nleg) / figh, wspace=0.08, hspace=0.28)
     return _save(fig, fig_path)

@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402, F401 (the doctests use it)
 
-from ._io import load
+from ._io import load, param
 
 __all__ = ["caption", "disk_positions", "fig7", "fig8", "fig9", "fig10", "fig11", "load"]
 
@@ -33,7 +33,7 @@ _STYLES = {"leapfrog": "-", "midpoint": "--", "leapfrog1": "-."}
 
 
 def _p(ds, name, default=None):
-    return ds.attrs.get(f"param_{name}", default)
+    return param(ds, name, default)
 
 
 def _label(ds):

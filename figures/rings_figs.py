@@ -124,36 +124,58 @@ def fig12(ds):
     """
     ds = load(ds)
     t = ds.time.values
-    k0 = int(np.argmin(np.abs(t - float(ds.attrs["t_max_compression"]))))
-    broken = np.flatnonzero((ds.fragments.values.max(axis=1) > 1) & (np.arange(t.size) > k0))
-    k1 = int(broken[0]) if broken.size else min(k0 + 1, t.size - 1)
-    fig = _figure(ds, [k0, k1, t.size - 1], 3,
-                  labels=["maximum compression", "first fracture" if broken.size
-                          else "after it", "end"])
+    t_mc = float(ds.attrs["t_max_compression"])
+    if not np.isfinite(t_mc):              # the run ended before maximum compression
+        names = {0: "start", t.size // 2: "middle",
+                 t.size - 1: "end: maximum compression not reached"}
+        ks = sorted(names)
+        fig = _figure(ds, ks, 3, labels=[names[k] for k in ks])
+    else:
+        k0 = int(np.argmin(np.abs(t - t_mc)))
+        broken = np.flatnonzero((ds.fragments.values.max(axis=1) > 1) &
+                                (np.arange(t.size) > k0))
+        k1 = int(broken[0]) if broken.size else min(k0 + 1, t.size - 1)
+        fig = _figure(ds, [k0, k1, t.size - 1], 3,
+                      labels=["maximum compression", "first fracture" if broken.size
+                              else "after it", "end"])
     fig.suptitle(f"Fig. 12 analogue; {caption(ds)}; colour: largest principal stress "
                  f"(tension > 0)", fontsize=9)
     return fig
 
 
 def fig13(ds):
-    """Six moments: impact, 500 and 1000 μs after it, and three later ones to the end.
+    """Six moments: impact, 500 and 1000 μs after it, and three later ones to the end
+    (those after the run's end are left out, not drawn as copies of its last snapshot).
 
     Examples
     --------
     >>> from figures._examples import rings_example
-    >>> fig = fig13(rings_example())
-    >>> len(fig.axes)          # six panels and the colour bar
-    7
+    >>> fig = fig13(rings_example())      # ends at t = 14 cm/c0, before 500 μs after impact
+    >>> [ax.get_title().split(")")[0] for ax in fig.axes if ax.get_visible()][:2]
+    ['(a: impact', '(b: end of the run']
     """
     ds = load(ds)
     t = ds.time.values
     ti, us = float(ds.attrs["t_impact"]), float(ds.attrs["time_unit_us"])
     t5, t10 = ti + 500 / us, ti + 1000 / us
-    wanted = [ti, t5, t10] + list(np.linspace(t10, t[-1], 4)[1:])
-    ks = [int(np.argmin(np.abs(t - w))) for w in wanted]
-    fig = _figure(ds, ks, 3, labels=list("abcdef"))
-    fig.suptitle(f"Fig. 13 analogue: (a) impact, (b, c) 500 and 1000 μs after it, (d–f) "
-                 f"rebound; {caption(ds)}; colour: largest principal stress (tension > 0)",
+    later = list(np.linspace(t10, t[-1], 4)[1:]) if t[-1] > t10 else [t[-1]]
+    wanted = [ti, t5, t10] + later
+    names = ["impact", "500 μs after impact", "1000 μs after impact"] + (
+        ["rebound"] * 3 if t[-1] > t10 else ["end of the run"])
+    # moments the run did not reach are left out (not drawn as copies of its last snapshot)
+    ks, labels = [], []
+    for w, name in zip(wanted, names):
+        k = int(np.argmin(np.abs(t - w)))
+        if w <= t[-1] + 1e-9 and k not in ks:
+            ks.append(k)
+            labels.append(f"{'abcdef'[len(ks) - 1]}: {name}")
+    if not ks:
+        ks, labels = [t.size - 1], ["a: end of the run (before impact)"]
+    fig = _figure(ds, ks, 3, labels=labels)
+    missing = "" if len(ks) == 6 else (f"; {6 - len(ks)} of the paper's six moments are after "
+                                       f"this run's end")
+    fig.suptitle(f"Fig. 13 analogue: impact, 500 and 1000 μs after it, rebound{missing}; "
+                 f"{caption(ds)}; colour: largest principal stress (tension > 0)",
                  fontsize=9)
     return fig
 

@@ -20,7 +20,9 @@ history and version.
 from __future__ import annotations
 
 import contextlib
+import functools
 import inspect
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -272,12 +274,57 @@ def float_range(spec, name):
         raise ValueError(f"{name}: not numbers: {spec!r}") from None
 
 
+def _local_workers():
+    """Tasks dask's local threads/processes schedulers run at once."""
+    import dask
+    from dask.system import CPU_COUNT
+
+    return int(dask.config.get("num_workers", None) or CPU_COUNT)
+
+
+class SharedCores:
+    """``func`` run with the solver's threads capped at this machine's cores over the jobs
+    that run on it at once (``slots``: a number, or a dict host -> slots of a
+    dask.distributed cluster), so that worker processes × solver threads never exceed the
+    cores; picklable for process and cluster workers.
+
+    Examples
+    --------
+    >>> from simulate.parallel import cores, n_threads, threads
+    >>> def every_core():
+    ...     with threads(cores()):
+    ...         return n_threads()
+    >>> SharedCores(every_core, 1)() == cores()
+    True
+    >>> SharedCores(every_core, 10**6)()
+    1
+    """
+
+    def __init__(self, func, slots):
+        self.func, self.slots = func, slots
+        functools.update_wrapper(self, func)
+
+    def __call__(self, **job):
+        from simulate.parallel import at_most, cores
+
+        slots = self.slots
+        if isinstance(slots, dict):
+            from distributed import get_worker
+
+            host = get_worker().address.split("://")[-1].rsplit(":", 1)[0]
+            slots = slots.get(host, 1)
+        with at_most(max(1, cores() // max(1, int(slots)))):
+            return self.func(**job)
+
+
 def compute_chunks(func, jobs, *, scheduler=None, progress=True):
     """Run ``func(**job)`` for every job through dask and return the results in order.
 
     ``scheduler=None`` uses dask's local threaded scheduler (no set-up);
     ``"tcp://host:port"`` (or a ``distributed.Client``) runs on an existing
-    dask.distributed cluster.  The same jobs give the same results either way.
+    dask.distributed cluster.  The same jobs give the same results either way.  Each job
+    runs under :class:`SharedCores`: the jobs running at once on a machine share its
+    cores (workers × solver threads ≤ cores).
 
     Examples
     --------
@@ -286,29 +333,35 @@ def compute_chunks(func, jobs, *, scheduler=None, progress=True):
     """
     import dask
 
-    tasks = [dask.delayed(func)(**job) for job in jobs]
     if scheduler is None or scheduler in LOCAL_SCHEDULERS:
         sched = scheduler or "threads"
-        if progress:
-            import sys
+        slots = 1 if sched == "sync" else _local_workers()
+        tasks = [dask.delayed(SharedCores(func, slots))(**job) for job in jobs]
 
+        if progress and sys.stderr.isatty():    # a bar in a log file is noise
             from dask.diagnostics import ProgressBar
 
-            # on stderr (stdout carries the table); redraw rarely when not a terminal
-            with ProgressBar(minimum=1.0, out=sys.stderr,
-                             dt=0.1 if sys.stderr.isatty() else 2.0):
+            # on stderr (stdout carries the table)
+            with ProgressBar(minimum=1.0, out=sys.stderr, dt=0.1):
                 return list(dask.compute(*tasks, scheduler=sched))
         return list(dask.compute(*tasks, scheduler=sched))
     from distributed import Client
 
+    def _tasks(client):
+        slots = {}
+        for w in client.scheduler_info()["workers"].values():
+            slots[w["host"]] = slots.get(w["host"], 0) + int(w["nthreads"])
+        return [dask.delayed(SharedCores(func, slots))(**job) for job in jobs]
+
     if isinstance(scheduler, Client):
+        tasks = _tasks(scheduler)
         futures = scheduler.compute(tasks)
         if progress:
             from distributed import progress as dprogress
             dprogress(futures)
         return scheduler.gather(futures)
     with connect(scheduler) as client:
-        futures = client.compute(tasks)
+        futures = client.compute(_tasks(client))
         if progress:
             from distributed import progress as dprogress
             dprogress(futures)
@@ -331,3 +384,15 @@ def print_table(rows, headers):
                     enumerate(zip(headers, widths))).rstrip())
     for r in cells:
         print("  ".join(c.rjust(w) for c, w in zip(r, widths)))
+
+
+def cli(main, prog):
+    """Run a study's ``main`` as a command: bad input that only shows once the work is set
+    up (a ``ValueError`` naming the value, a missing input file) ends in one line on
+    stderr and exit code 2, as the argument checks do, never a traceback."""
+    try:
+        return main(sys.argv[1:])
+    except (ValueError, FileNotFoundError) as exc:
+        text = " ".join(str(exc).split())
+        print(f"{prog}: error: {text}", file=sys.stderr)
+        raise SystemExit(2) from None

@@ -1,9 +1,9 @@
-"""The rings explained (issue 13 item 5): the stress states of the rings at maximum
+"""The rings explained: the stress states of the rings at maximum
 compression and the elastic ε_c of :func:`dispersion.critical_eps` there.
 
 From a saved ``rings`` run: at the snapshot nearest the maximum compression (largest
 E_el) every particle's principal total stresses σ₁ ≥ σ₂ and the angle of σ₁ to the grid's
-x axis (:func:`studies.rings.principal_stresses`).  The tensile particles (σ₁ > 0.005
+x axis (:func:`principal_stresses`).  The tensile particles (σ₁ > 0.005
 ρ₀c₀²) give the distribution; three representative states are its 50th, 90th and 99th
 percentiles of σ₁, each with the median σ₂ of the particles in a ±2.5 % band of the
 quantile around it, evaluated at the two extreme orientations of the square grid — σ₁
@@ -21,21 +21,44 @@ import xarray as xr
 
 import dispersion
 
-__all__ = ["tension_states", "explain", "EPS_GROWTH", "QUANTILES"]
+__all__ = ["principal_stresses", "tension_states", "explain", "EPS_GROWTH", "QUANTILES"]
 
 EPS_GROWTH = (0.0, 0.1, 0.15, 0.2, 0.3)
 QUANTILES = (0.5, 0.9, 0.99)
 TENSION_MIN = 0.005
 
 
+def principal_stresses(P, S):
+    """Principal total stresses σ₁ ≥ σ₂ and the angle of σ₁ from the x axis (rad) of
+    σ = −P I + S (4.6), per particle (2D, closed form).
+
+    Examples
+    --------
+    >>> s1, s2, th = principal_stresses(np.array([0.0]), np.array([[[0.0, 1.0], [1.0, 0.0]]]))
+    >>> float(s1[0]), float(s2[0]), round(float(np.degrees(th[0])), 6)
+    (1.0, -1.0, 45.0)
+    """
+    P = np.asarray(P, float)
+    S = np.asarray(S, float)
+    a, b, d = S[..., 0, 0] - P, 0.5 * (S[..., 0, 1] + S[..., 1, 0]), S[..., 1, 1] - P
+    m, r = 0.5 * (a + d), np.hypot(0.5 * (a - d), b)
+    return m + r, m - r, 0.5 * np.arctan2(2 * b, a - d)
+
+
+def compression_snapshot(ds):
+    """Index of the snapshot at maximum compression, or the last one where the run ended
+    before it (``t_max_compression`` NaN)."""
+    t, t_mc = ds.time.values, float(ds.attrs["t_max_compression"])
+    return int(np.argmin(np.abs(t - t_mc))) if np.isfinite(t_mc) else t.size - 1
+
+
 def tension_states(ds, quantiles=QUANTILES):
     """(states, info) of a rings Dataset at maximum compression: states a list of
     (quantile, σ₁, σ₂) and info the share of tensile particles and of those with σ₁ within
     15° of a lattice axis, and the time used."""
-    from .rings import principal_stresses
 
     t = ds.time.values
-    k = int(np.argmin(np.abs(t - float(ds.attrs["t_max_compression"]))))
+    k = compression_snapshot(ds)
     rot = np.radians(float(ds.attrs.get("param_rotate", 0.0)))
     s1, s2, th = principal_stresses(ds.P.values[k], ds.S.values[k])
     th = th - rot                                 # angle to the (rotated) grid's axis

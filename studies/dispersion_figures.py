@@ -18,7 +18,6 @@ lattice, cubic spline):
 from __future__ import annotations
 
 import argparse
-import sys
 
 import numpy as np
 import xarray as xr
@@ -26,7 +25,7 @@ import xarray as xr
 import dispersion
 from dispersion.io import param_attrs
 
-from ._common import add_common_args, fail, output_dir
+from ._common import add_common_args, cli, fail, output_dir
 from ._common import save as save_netcdf
 
 __all__ = ["FIGURES", "BASE", "SMOKE", "compute_figure", "compute", "main"]
@@ -226,4 +225,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    cli(main, "python -m studies.dispersion_figures")

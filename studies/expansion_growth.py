@@ -1,4 +1,4 @@
-"""Study: the 1D expansion's instability explained by the dispersion engine (issue 10 item 4; ≈ 80 s on 2 cores).
+"""Study: the 1D expansion's instability explained by the dispersion engine (≈ 80 s on 2 cores).
 
 ``python -m studies.expansion_growth [--quick] [--out DIR] [--scheduler ...]`` runs the
 ``expansion_1d`` scene without viscosity (α = 0) in every h mode and compares it with
@@ -38,7 +38,6 @@ keeps its last good state and its message), the comparison in
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +49,7 @@ from dispersion.io import atomic_write_text
 from simulate.scenes.expansion_1d import exact_rho
 from simulate.solver import SimulationError
 
-from ._common import add_common_args, closing, compute_chunks, connect, fail, output_dir, save
+from ._common import add_common_args, cli, closing, compute_chunks, connect, fail, output_dir, save
 
 __all__ = ["SMOKE", "jobs", "main", "measured_rate", "predicted_rate", "run_job",
            "onset_prediction"]
@@ -479,4 +478,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    cli(main, "python -m studies.expansion_growth")

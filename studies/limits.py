@@ -24,7 +24,6 @@ round-off zero):
 from __future__ import annotations
 
 import argparse
-import sys
 from numbers import Real
 
 import numpy as np
@@ -34,7 +33,7 @@ import dispersion
 from dispersion import limits
 from dispersion.io import param_attrs
 
-from ._common import add_common_args, add_grid_args, fail, grid_values, output_dir, print_table
+from ._common import add_common_args, add_grid_args, cli, fail, grid_values, output_dir, print_table
 from ._common import save as save_netcdf
 
 __all__ = ["SMOKE", "compute", "main"]
@@ -221,4 +220,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    cli(main, "python -m studies.limits")

@@ -15,7 +15,6 @@ end of the scanned n: the best n may then lie outside the scan.  Writes ``optima
 from __future__ import annotations
 
 import argparse
-import sys
 
 import numpy as np
 import xarray as xr
@@ -28,6 +27,7 @@ from dispersion.io import param_attrs
 from ._common import (
     add_common_args,
     add_grid_args,
+    cli,
     closing,
     compute_chunks,
     connect,
@@ -93,6 +93,16 @@ def compute(*, kernel=("cubic_spline", "quintic", "wendland_c2", "gaussian"),
     >>> sorted(ds.best_n.dims)
     ['h_over_dp', 'kernel']
     """
+    jobs = plan_jobs(kernel=kernel, h_over_dp=h_over_dp, n=n, rho_ratio=rho_ratio,
+                     model=model, k_points=k_points, n_directions=n_directions,
+                     refine_iters=refine_iters)
+    return run_jobs(jobs, scheduler=scheduler, progress=progress)
+
+
+def plan_jobs(*, kernel, h_over_dp, n, rho_ratio, model, k_points, n_directions,
+              refine_iters):
+    """The checked arguments (every one, once, before any work) and one
+    :func:`dispersion.critical_eps` job per kernel."""
     kernels = [kernel] if isinstance(kernel, str) else list(kernel)
     h = np.atleast_1d(np.asarray(h_over_dp, dtype=float))
     nn = np.atleast_1d(np.asarray(n, dtype=float))
@@ -100,9 +110,18 @@ def compute(*, kernel=("cubic_spline", "quintic", "wendland_c2", "gaussian"),
                         rho_ratio=rho_ratio, model=model, direction=None, gamma=7.0, eps=1.0,
                         eos="tait", positive_term=True, k_points=k_points,
                         n_directions=n_directions, refine_iters=refine_iters)
-    jobs = [dict(kernel=k, h_over_dp=h, n=nn, rho_ratio=rho_ratio, model=model, eps=1.0,
+    return [dict(kernel=k, h_over_dp=h, n=nn, rho_ratio=rho_ratio, model=model, eps=1.0,
                  k_points=k_points, n_directions=n_directions, refine_iters=refine_iters)
             for k in kernels]
+
+
+def run_jobs(jobs, *, scheduler=None, progress=True) -> xr.Dataset:
+    """Run the jobs of :func:`plan_jobs` and assemble the Dataset of :func:`compute`."""
+    kernels = [j["kernel"] for j in jobs]
+    h, nn = jobs[0]["h_over_dp"], jobs[0]["n"]
+    rho_ratio, model = jobs[0]["rho_ratio"], jobs[0]["model"]
+    k_points, n_directions, refine_iters = (jobs[0][k] for k in ("k_points", "n_directions",
+                                                                 "refine_iters"))
     parts = compute_chunks(_job, jobs, scheduler=scheduler, progress=progress)
     ds = xr.concat([p.assign_coords(kernel=k) for p, k in zip(parts, kernels)], dim="kernel",
                    join="outer", combine_attrs="override")
@@ -163,18 +182,15 @@ def main(argv=None):
     a = p.parse_args(argv)
     try:
         h, n = grid_values(a)
-        check_critical_args(kernel=a.kernel, lattice="square", h_over_dp=h, n=n,
-                            rho_ratio=a.rho, model=a.model, direction=None, gamma=7.0,
-                            eps=1.0, eos="tait", positive_term=True, k_points=a.k_points,
-                            n_directions=a.n_directions, refine_iters=a.refine_iters)
+        jobs = plan_jobs(kernel=a.kernel, h_over_dp=h, n=n, rho_ratio=a.rho, model=a.model,
+                         k_points=a.k_points, n_directions=a.n_directions,
+                         refine_iters=a.refine_iters)
         out = output_dir(a.out)
         scheduler = connect(a.scheduler)
     except ValueError as exc:
         fail(p, exc)
     with closing(scheduler):
-        ds = compute(kernel=a.kernel, h_over_dp=h, n=n, rho_ratio=a.rho, model=a.model,
-                     k_points=a.k_points, n_directions=a.n_directions,
-                     refine_iters=a.refine_iters, scheduler=scheduler, progress=not a.quiet)
+        ds = run_jobs(jobs, scheduler=scheduler, progress=not a.quiet)
     nc = save_netcdf(ds, out / "optimal_n.nc", source="python -m studies.optimal_n",
                      argv=argv, title="best artificial-pressure exponent n: G(n) of (3.26) "
                                       "against the lattice-sum cost at the critical eps")
@@ -194,4 +210,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    cli(main, "python -m studies.optimal_n")

@@ -18,7 +18,6 @@ runs tiny versions (smoke test).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +27,7 @@ import simulate
 from dispersion.io import atomic_savefig, atomic_write_text
 from simulate.scenes.expansion_1d import exact_rho, exact_zeta
 
-from ._common import add_common_args, closing, compute_chunks, connect, fail, output_dir, save
+from ._common import add_common_args, cli, closing, compute_chunks, connect, fail, output_dir, save
 
 __all__ = ["SMOKE", "jobs", "main", "run_job"]
 
@@ -194,4 +193,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    cli(main, "python -m studies.paper_scenes")

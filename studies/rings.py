@@ -26,7 +26,6 @@ short run: smoke test and a sweep that fits in a few minutes: ``--dp 0.2``).
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
@@ -36,8 +35,10 @@ from scipy.spatial import cKDTree
 
 import simulate
 from dispersion.io import atomic_to_netcdf, atomic_write_text
+from figures._io import fmt
 
-from ._common import add_common_args, closing, compute_chunks, connect, fail, output_dir, save
+from ._common import add_common_args, cli, closing, compute_chunks, connect, fail, output_dir, save
+from ._rings_explain import EPS_GROWTH, compression_snapshot, explain, principal_stresses
 
 __all__ = ["SMOKE", "jobs", "main", "run_job", "summarise", "rotation_distance",
            "principal_stresses", "claims", "stops_fracturing"]
@@ -92,23 +93,6 @@ _ROW = {  # (units, long_name) of the summary variables, on dim "case"
 }
 
 
-def principal_stresses(P, S):
-    """Principal total stresses σ₁ ≥ σ₂ and the angle of σ₁ from the x axis (rad) of
-    σ = −P I + S (4.6), per particle (2D, closed form).
-
-    Examples
-    --------
-    >>> s1, s2, th = principal_stresses(np.array([0.0]), np.array([[[0.0, 1.0], [1.0, 0.0]]]))
-    >>> float(s1[0]), float(s2[0]), round(float(np.degrees(th[0])), 6)
-    (1.0, -1.0, 45.0)
-    """
-    P = np.asarray(P, float)
-    S = np.asarray(S, float)
-    a, b, d = S[..., 0, 0] - P, 0.5 * (S[..., 0, 1] + S[..., 1, 0]), S[..., 1, 1] - P
-    m, r = 0.5 * (a + d), np.hypot(0.5 * (a - d), b)
-    return m + r, m - r, 0.5 * np.arctan2(2 * b, a - d)
-
-
 def rotation_distance(ds, ref):
     """How far the rotated run ``ds`` mapped back (rotated by −``rotate``) is from the
     unrotated run ``ref``, per snapshot: max |Rᵀx − x_ref|/Δp and max |RᵀSR − S_ref|
@@ -129,6 +113,8 @@ def _contact_end(ds, t_mc):
     particle one ring leaves on the other) farther apart than CONTACT_DP × Δp."""
     from simulate.scenes._rings_analysis import ring_fragments
 
+    if not np.isfinite(t_mc):                       # maximum compression not reached
+        return float("nan")
     ring = ds.ring.values
     a = ds.attrs
     dp = float(a["param_dp"])
@@ -151,7 +137,7 @@ def summarise(ds):
     frag = ds.fragments.values
     split = np.flatnonzero((frag > 1).any(axis=1))
     t_mc = float(a["t_max_compression"])
-    k = int(np.argmin(np.abs(times - t_mc)))
+    k = compression_snapshot(ds)
     s1, _, _ = principal_stresses(ds.P.values[k], ds.S.values[k])
     row = {
         "fragments_max_compression": int(np.max(a["fragments_max_compression"])),
@@ -163,6 +149,7 @@ def summarise(ds):
         "t_contact_end": _contact_end(ds, t_mc), "t_max_compression": t_mc,
         "rebound_speed": float(np.mean(a["rebound_speed"])),
         "restitution": float(a["restitution"]),
+        "rebound_reached": int(a.get("rebound_reached", 1)),
         "energy_drift": float(a["energy_drift"]),
         "energy_budget_drift": float(a["energy_budget_drift"]),
         "thermal_fraction": float(a["thermal_fraction_end"]),
@@ -195,7 +182,6 @@ def run_job(*, case, file, folder, params, threads=1, reuse=False):
         ds = simulate.run("rings", out=path, progress=False, threads=threads, **params)
         wall = time.perf_counter() - t0
         ds.attrs["wall_time"] = wall
-        ds.attrs["threads"] = np.int32(threads)
         atomic_to_netcdf(ds, path)
     else:
         wall = float(ds.attrs.get("wall_time", np.nan))
@@ -267,6 +253,10 @@ def _table(rows):
     return "\n".join(lines)
 
 
+#: The verdict of a claim about the rebound in a run that ended before it.
+NOT_REACHED = "not reached (the rings have not separated by t_end)"
+
+
 def claims(rows):
     """The paper's claims checked one by one on the rows (text lines)."""
     by = {(r["eps"], r["stress_rule"], r["xsph"], r["rotate"]): r for r in rows}
@@ -287,18 +277,22 @@ def claims(rows):
         r1 = by.get((0.1, rule, 0.5, 0.0))
         if r1:
             closes = broke(r1) and r1["t_fracture_end"] < r1["t_contact_end"]
+            verdict = ("yes" if closes else "NO") if np.isfinite(r1["t_contact_end"]) else \
+                NOT_REACHED
             out.append(f"[{rule}] eps=0.1 one small fracture that closes before the rings "
                        f"separate: fragments max {r1['fragments_max']}, fracture "
                        f"{r1['t_fracture_start']:.0f}-{r1['t_fracture_end']:.0f}, contact "
                        f"ends {r1['t_contact_end']:.1f}, crack opening "
-                       f"{r1['crack_opening_max']:.3f} cm -> "
-                       f"{'yes' if closes else 'NO'}")
+                       f"{r1['crack_opening_max']:.3f} cm -> {verdict}")
         for e in (0.15, 0.2):
             r = by.get((e, rule, 0.5, 0.0))
             if r:
+                verdict = ("NO" if broke(r) else "yes") if r["rebound_reached"] else \
+                    ("NO (fractured)" if broke(r) else NOT_REACHED)
                 out.append(f"[{rule}] eps={e:g} bounces without fracture: fragments max "
-                           f"{r['fragments_max']}, rebound {r['rebound_speed']:.4f} c0 -> "
-                           f"{'NO' if broke(r) else 'yes'}")
+                           f"{r['fragments_max']}, rebound "
+                           f"{fmt(r['rebound_speed'], '.4f', 'not reached')} c0 -> "
+                           f"{verdict}")
         rx, rn = by.get((0.2, rule, 0.5, 0.0)), by.get((0.2, rule, 0.0, 0.0))
         if rx and rn:
             out.append(f"[{rule}] XSPH needed even with eps=0.2: fragments max with XSPH "
@@ -444,8 +438,7 @@ def stops_fracturing(rows, rule, xsph=0.5):
 
 
 def _explain(folder, rows, *, quick, argv):
-    """Issue 13 item 5: ε_c at the tension states of the ε = 0.2, XSPH 0.5 runs."""
-    from ._rings_explain import EPS_GROWTH, explain
+    """The rings explained: ε_c at the tension states of the ε = 0.2, XSPH 0.5 runs."""
 
     parts, lines = [], []
     for rule in (("principal",) if quick else RULES):
@@ -496,4 +489,4 @@ def _explain(folder, rows, *, quick, argv):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    cli(main, "python -m studies.rings")

@@ -25,7 +25,6 @@ at 0.28 s, both ε) and the box trajectories; ``--gif`` also an animation of the
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +33,7 @@ import xarray as xr
 import simulate
 from dispersion.io import atomic_savefig, atomic_write_text
 
-from ._common import add_common_args, closing, compute_chunks, connect, fail, output_dir, save
+from ._common import add_common_args, cli, closing, compute_chunks, connect, fail, output_dir, save
 
 __all__ = ["SMOKE", "jobs", "main", "run_job", "compare"]
 
@@ -328,4 +327,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    cli(main, "python -m studies.sinking_box")

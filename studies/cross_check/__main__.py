@@ -1,4 +1,5 @@
 """``python -m studies.cross_check``: see :mod:`studies.cross_check`."""
+from .._common import cli
 from .cli import main
 
-main()
+cli(main, "python -m studies.cross_check")

@@ -18,7 +18,7 @@ import dispersion
 from simulate.mode_analysis import eps_crit_at, nearest_commensurate, propagation_angle
 from simulate.scenes import lattice_mode
 
-__all__ = ["ABS_TOL", "CASE_FIELDS", "CASE_META", "DEFAULTS", "GROUPS", "HMODE_DEFAULTS",
+__all__ = ["ABS_TOL", "CASE_FIELDS", "CASE_META", "DEFAULTS", "FLUID_GROUPS", "GROUPS", "HMODE_DEFAULTS",
            "HMODE_POINTS", "HMODE_VARIANTS", "INTEGRATOR", "KERNELS", "LATTICES", "MODELS",
            "ONE_BRANCH", "REL_TOL", "SCENE_KEYS", "SPOT_POINTS", "TABLES", "box_cells",
            "case_table", "dt_cases", "hmode_cases", "quick_table", "spot_cases", "table_modes",
@@ -32,7 +32,11 @@ INTEGRATOR = "leapfrog"
 ONE_BRANCH = ("paper", "longitudinal")
 KERNELS = ("cubic_spline", "quintic", "wendland_c2")
 LATTICES = ("chain", "square", "hexagonal")
-GROUPS = ("table", "dt", "spot", "unstable", "hmode")
+#: The fluid groups (the ``lattice_mode`` scene, one Dataset ``cross_check.nc``).
+FLUID_GROUPS = ("table", "dt", "spot", "unstable", "hmode")
+#: Every group: the fluid ones and ``elastic`` (the ``elastic_lattice_mode`` scene, its own
+#: Dataset ``elastic_cross_check.nc``: :mod:`studies.cross_check.elastic`).
+GROUPS = FLUID_GROUPS + ("elastic",)
 TABLES = ("default", "full", "quick")
 #: Relative tolerance of "the model matches the measurement".
 REL_TOL = 0.01

@@ -11,10 +11,12 @@ from dispersion.io import param_attrs
 from simulate.scenes import lattice_mode
 
 from .._common import add_common_args, closing, connect, fail, output_dir, print_table, save
+from . import elastic
 from .analysis import attrs_from_summary, select, summarise
 from .cases import (
     ABS_TOL,
     DEFAULTS,
+    FLUID_GROUPS,
     GROUPS,
     MODELS,
     REL_TOL,
@@ -98,11 +100,14 @@ def _parser():
     p = argparse.ArgumentParser(
         prog="python -m studies.cross_check",
         description="Measure omega^2 of lattice eigenmodes on the time-domain solver and "
-                    "compare every dispersion model (default ~1 min on 2 cores).")
+                    "compare every dispersion model, fluid and elastic (default ~3 min on 2 "
+                    "cores: the fluid groups ~1 min, the elastic group's 384 cases ~141 s "
+                    "in one process).")
     add_common_args(p, name="cross_check", local="processes")
     p.add_argument("--table", choices=TABLES, default="default",
                    help="default: designed subset; full: the whole product; quick: 9 cases "
-                        "(and 6 h-mode cases of the hmode group, 60 otherwise)")
+                        "(and 6 h-mode cases of the hmode group, 60 otherwise; 7 elastic "
+                        "cases, 384 otherwise)")
     p.add_argument("--full", action="store_true", help="same as --table full")
     p.add_argument("--groups", default=",".join(GROUPS),
                    help=f"comma-separated subset of {','.join(GROUPS)} (default all)")
@@ -114,7 +119,8 @@ def _parser():
     p.add_argument("--delta", type=float, default=DEFAULTS["delta"],
                    help="spot checks at eps_c (1 -/+ delta)")
     p.add_argument("--max-cases", type=int, default=None,
-                   help="run only the first N cases (smoke tests)")
+                   help="run only the first N cases of the fluid groups and of the elastic "
+                        "group (smoke tests)")
     p.add_argument("--no-figure", action="store_true")
     return p
 
@@ -140,25 +146,36 @@ def main(argv=None):
     except ValueError as exc:
         fail(p, exc)
     table = "full" if args.full else args.table
-    t0 = time.perf_counter()
+    fluid = [g for g in groups if g in FLUID_GROUPS]
+    out_ds = {}
     with closing(scheduler):
-        cases = []
-        if "table" in groups:
-            cases += quick_table() if table == "quick" else case_table(full=table == "full")
-        if "dt" in groups:
-            cases += dt_cases()
-        if "spot" in groups:
-            cases += spot_cases(delta=args.delta)
-        if "unstable" in groups:
-            cases += unstable_cases()
-        if "hmode" in groups:
-            cases += hmode_cases(quick=table == "quick")
-        if args.max_cases is not None:
-            cases = cases[:args.max_cases]
-        print(f"{len(cases)} runs ({', '.join(groups)}; table {table})", file=sys.stderr)
-        ds = compute(cases, steps_per_period=args.steps_per_period, periods=args.periods,
-                     t_cap=args.t_cap, amplitude=args.amplitude, scheduler=scheduler,
-                     progress=not args.quiet)
+        if fluid:
+            out_ds["fluid"] = _run_fluid(args, fluid, table, scheduler, out, argv)
+        if "elastic" in groups:
+            out_ds["elastic"] = _run_elastic(args, table, scheduler, out, argv)
+    return out_ds["fluid"] if "fluid" in out_ds else out_ds["elastic"]
+
+
+def _run_fluid(args, groups, table, scheduler, out, argv):
+    """The fluid groups: run, save ``cross_check.nc`` (+ figure), print the tables."""
+    t0 = time.perf_counter()
+    cases = []
+    if "table" in groups:
+        cases += quick_table() if table == "quick" else case_table(full=table == "full")
+    if "dt" in groups:
+        cases += dt_cases()
+    if "spot" in groups:
+        cases += spot_cases(delta=args.delta)
+    if "unstable" in groups:
+        cases += unstable_cases()
+    if "hmode" in groups:
+        cases += hmode_cases(quick=table == "quick")
+    if args.max_cases is not None:
+        cases = cases[:args.max_cases]
+    print(f"{len(cases)} runs ({', '.join(groups)}; table {table})", file=sys.stderr)
+    ds = compute(cases, steps_per_period=args.steps_per_period, periods=args.periods,
+                 t_cap=args.t_cap, amplitude=args.amplitude, scheduler=scheduler,
+                 progress=not args.quiet)
     elapsed = time.perf_counter() - t0
     ds.attrs.update({**param_attrs({"table": table, "groups": ",".join(groups)}),
                      "elapsed_s": elapsed, "scheduler": str(args.scheduler or "processes")})
@@ -172,4 +189,27 @@ def main(argv=None):
         parity_plot(path, out / "cross_check.png")
     print_summary(ds, summ, elapsed)
     print(f"wrote {path}")
+    return ds
+
+
+def _run_elastic(args, table, scheduler, out, argv):
+    """The elastic group: run, save ``elastic_cross_check.nc`` (+ figure), print its
+    table (the quick set with ``--table quick``, else the full set)."""
+    t0 = time.perf_counter()
+    set_name = "quick" if table == "quick" else "full"
+    cases = elastic.case_list(set_name)[:args.max_cases]
+    print(f"{len(cases)} elastic cases (set {set_name})", file=sys.stderr)
+    ds = elastic.compute(cases, scheduler=scheduler, progress=not args.quiet)
+    elapsed = time.perf_counter() - t0
+    summ = elastic.summarise(ds)
+    ds.attrs.update({**param_attrs({"set": set_name}), "elapsed_s": elapsed,
+                     "scheduler": str(args.scheduler or "processes")})
+    ds.attrs.update({f"summary_{k}": v for k, v in summ.items() if not isinstance(v, dict)})
+    path = save(ds, out / "elastic_cross_check.nc", title=ds.attrs["title"],
+                source="python -m studies.cross_check", argv=argv)
+    if not args.no_figure:
+        from figures.cross_check import elastic_parity_plot
+        elastic_parity_plot(path, out / "elastic_cross_check.png")
+    elastic.print_results(ds, summ)
+    print(f"\n{ds.sizes['case']} elastic cases in {elapsed:.1f} s wall; wrote {path}")
     return ds

@@ -1,3 +1,5 @@
+"""``python -m studies.speed_vs_error``: see :mod:`studies.speed_vs_error`."""
+from .._common import cli
 from .cli import main
 
-main()
+cli(main, "python -m studies.speed_vs_error")

@@ -93,7 +93,15 @@ def _overrides(args):
             dispersion.get_kernel(k)                    # ValueError naming it
         setup["kernel"] = names
     if args.h is not None:
+        import dispersion
+
         setup["h_over_dp"] = _floats("--h", args.h)
+        for k in setup.get("kernel", DEFAULTS["disp_setup"]["kernel"]):
+            r = dispersion.get_kernel(k).radius
+            low = [h for h in setup["h_over_dp"] if not h * r > 1.0]
+            if low:
+                raise ValueError(f"--h {low[0]:g} is too small for kernel {k!r}: W(dp) = 0 "
+                                 f"unless h/dp > {1.0 / r:.6g}")
     ov["disp_setup"] = setup or None
     if args.ratios is not None and min(ov["exp_ratios"]) <= 0.5:
         raise ValueError(f"--ratios must exceed 0.5 (W(dp) = 0 otherwise), got {args.ratios}")

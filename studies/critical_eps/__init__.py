@@ -10,10 +10,15 @@ the whole Brillouin zone (:func:`dispersion.critical_eps`).  It runs chunk by ch
 (chunks of h/Δp) through dask — local processes by default, or an existing
 dask.distributed cluster with ``--scheduler tcp://host:port`` — writes ``critical_eps.nc``,
 the map ``critical_eps.png``, the table ``critical_eps_table.png`` and
-``critical_eps_table.txt`` to ``--out`` (default ``out/critical_eps/``) and prints the table.
+``critical_eps_table.txt``/``.md`` to ``--out`` (default ``out/critical_eps/``) and prints the table.
 ``--h-mode variable`` or ``grad_h`` maps the same with each particle's h following its
 density (h_a = η(m/ρ_a)^{1/d}, Δp of f following h unless ``--dp-fixed``;
 docs/variable_h.md); ``--eos linear`` uses P = c₀²(ρ − ρ₀) (4.1) instead of Tait.
+
+``--solid`` maps the same for a prestressed SPH solid instead (the artificial stress
+(4.12)–(4.13) over the stress state, μ, both rules, R frozen or local, XSPH; ≈ 3 min on 2
+cores): its options are listed by ``python -m studies.critical_eps --solid --help``, its
+code is :mod:`studies.critical_eps.solid` (``python -m studies.elastic_eps`` is the same).
 """
 from __future__ import annotations
 
@@ -25,9 +30,11 @@ import xarray as xr
 
 import dispersion
 from dispersion.critical import check_critical_args
+from dispersion.eos import EOSES
 from dispersion.io import atomic_write_text
+from dispersion.physics import H_MODES
 
-from ._common import (
+from .._common import (
     add_common_args,
     add_grid_args,
     check_scheduler,
@@ -186,10 +193,13 @@ def paper_table():
     ]
 
 
-def main(argv=None):
-    """Command line entry point (``python -m studies.critical_eps --help``)."""
+def _parser():
+    """The fluid map's options (the solid's: :func:`studies.critical_eps.solid.main`)."""
     p = argparse.ArgumentParser(prog="python -m studies.critical_eps",
                                 description=__doc__.splitlines()[0])
+    p.add_argument("--solid", action="store_true",
+                   help="map a prestressed elastic solid instead (its options: --solid "
+                        "--help; writes elastic_eps.nc)")
     p.add_argument("--kernel", default=DEFAULTS["kernel"],
                    help=f"kernel name (default {DEFAULTS['kernel']}; "
                         "dispersion.KERNELS lists them)")
@@ -205,7 +215,7 @@ def main(argv=None):
                         "longitudinal (k̂·D·k̂, R frozen); the table uses full and paper "
                         "(default all three; full only with --h-mode variable/grad_h)")
     p.add_argument("--h-mode", default=DEFAULTS["h_mode"],
-                   choices=("fixed", "variable", "grad_h"),
+                   choices=H_MODES,
                    help="smoothing length: fixed (default), variable (h_a = eta (m/rho_a)^(1/d),"
                         " pair mean) or grad_h (Omega terms); docs/variable_h.md")
     p.add_argument("--dp-fixed", action="store_true",
@@ -213,8 +223,10 @@ def main(argv=None):
     p.add_argument("--density", default=None, choices=("continuity", "summation"),
                    help="density rule (default: continuity for variable h, summation for "
                         "grad_h; at fixed h the two give the same D)")
-    p.add_argument("--eos", default=DEFAULTS["eos"], choices=("tait", "linear"),
-                   help="equation of state: tait (2.2, gamma 7; default) or linear (4.1)")
+    p.add_argument("--eos", default=DEFAULTS["eos"], choices=tuple(EOSES),
+                   help="equation of state: tait (2.2, gamma 7; default), linear (4.1), or a gas "
+                        "with a background pressure, polytropic or isothermal "
+                        "(dispersion.eos)")
     p.add_argument("--eps", type=float, default=DEFAULTS["eps"],
                    help="ε at which growth rates are also reported (default 0.2)")
     p.add_argument("--direction", default="zone",
@@ -238,6 +250,18 @@ def main(argv=None):
     p.add_argument("--paper-table", action="store_true",
                    help="print the paper's section-3 statements vs our ε_c per model and exit")
     add_common_args(p, name="critical_eps", local="processes")
+    return p
+
+
+def main(argv=None):
+    """Command line entry point (``python -m studies.critical_eps --help``; with
+    ``--solid`` the solid's map, :func:`studies.critical_eps.solid.main`)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--solid" in argv:
+        from .solid import main as solid_main
+        return solid_main([a for a in argv if a != "--solid"],
+                          prog="python -m studies.critical_eps --solid", name="critical_eps")
+    p = _parser()
     a = p.parse_args(argv)
     if a.paper_table:
         given = [opt for opt in ("kernel", "lattice", "h", "n", "rho", "model", "h_mode",
@@ -284,14 +308,12 @@ def main(argv=None):
     nc = save(ds, out / "critical_eps.nc", title=ds.attrs["title"], argv=argv,
               source="python -m studies.critical_eps",
               param_names=parameter_names(dispersion.critical_eps))
-    from figures.maps import answer_table, stability_map
+    from figures.maps import answer_markdown, answer_table, stability_map
     png = stability_map(nc, out / "critical_eps.png", n=a.table_n)
     tab = answer_table(nc, out / "critical_eps_table.png", n=a.table_n)
     text = _table(ds, n=a.table_n)
     txt = atomic_write_text(text + "\n", out / "critical_eps_table.txt")
-    print(f"wrote {nc}, {png}, {tab} and {txt}")
+    md = atomic_write_text(answer_markdown(ds, n=a.table_n) + "\n",
+                           out / "critical_eps_table.md")
+    print(f"wrote {nc}, {png}, {tab}, {txt} and {md}")
     return ds
-
-
-if __name__ == "__main__":
-    main(sys.argv[1:])
