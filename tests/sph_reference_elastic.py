@@ -1,6 +1,6 @@
 """Naive, self-contained elastic SPH rates: the oracle for the elastic D(k) and for the solver.
 
-Written directly from the equations of Monaghan (2000) as COMMON.md fixes them, with no
+Written directly from the equations of Monaghan (2000) in the solver's conventions (docs/solver_core.md), with no
 import from ``simulate`` or from the dispersion engine (only numpy): every pair of
 particles is formed explicitly (O(N²) memory; meant for ≲ 500 particles).
 

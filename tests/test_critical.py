@@ -5,9 +5,10 @@ import pytest
 import sympy as sp
 
 import dispersion
-from dispersion import critical, limits
+from dispersion import limits
+from dispersion.critical import api as critical
 from dispersion.critical import brillouin_kmax, critical_eps
-from dispersion.zone import S0
+from dispersion.critical.zone import S0
 
 # ----------------------------------------------------------------------------------------
 # independent oracle: ω² from the public dispersion.omega2, bisection in ε

@@ -2,7 +2,7 @@
 
 The brute force knows nothing of the search: for each ε it evaluates the public
 ``dispersion.dynamical_matrix`` on a dense (|k|, angle) grid covering the irreducible zone
-(plus, for the thin complex bands, a denser window where the issue located them), takes
+(plus, for the thin complex bands, a denser window where they were first located), takes
 the eigenvalues in closed form, labels them by the overlap |X·k̂|² of eigenvectors
 computed in closed form (a pair whose overlaps differ by less than LABEL_MARGIN is
 "mixed" and counts as transverse-like; a complex pair is unstable for both), and calls ε
@@ -13,7 +13,7 @@ Asserted, for each case and each polarisation (and all branches together): every
 of every reported stable interval is bracketed by the brute force — stable at
 e ± 2 tol on the stable side and unstable on the other, tol = EPS_TOL·max(1, e) — and on
 a scan of ε between the ends the brute force agrees with the reported set (which would
-catch a missed or invented interval).  The hard cases: the issue's h = 1.1Δp square
+catch a missed or invented interval).  The hard cases: the reported h = 1.1Δp square
 lattice at ρ̄ = 0.9, 0.95, 0.98 (a complex sheet at the X point), the hexagonal h = 1.3Δp,
 ρ̄ = 0.95 case (a complex strip at |k| ≈ 2.81–2.86: the stable set is a union of two
 intervals, the first 1.4e-3 wide), a near-degenerate crossing (square, h = 1.3Δp, R
@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 import dispersion
-from dispersion.eps_window import EPS_TOL, LABEL_MARGIN
+from dispersion.critical.eps_window import EPS_TOL, LABEL_MARGIN
 
 TAU = 1e-10
 COLS = ("transverse", "longitudinal", "all")
@@ -135,7 +135,7 @@ def _check(ds, grids, *, n_scan=24, **kw):
 
 
 def test_hexagonal_union_of_two_intervals_fast():
-    """Hexagonal, h = 1.3Δp, ρ̄ = 0.95, n = 4 (the issue's case): every branch is stable on
+    """Hexagonal, h = 1.3Δp, ρ̄ = 0.95, n = 4 (the reported case): every branch is stable on
     [0.0185, 0.01992) ∪ (0.03934, 2.3362]; between them a complex pair in a strip
     |k| ≈ 2.807–2.864 that moves from 0° to 30° as ε grows.  (The issue's 0.0202 and
     0.0394 come from a coarser scan; the brute force here resolves 0.0199.)"""
@@ -195,7 +195,7 @@ def test_issue_h11_cases_now_correct():
 def test_stable_tolerance_is_relative_to_D():
     """τ = STABLE_TOL: an eigenvalue −0.5τ·max|D| is stable, −2τ·max|D| is not; an
     imaginary part 0.5τ·max|D| is stable, 2τ·max|D| is not."""
-    from dispersion.eps_window import STABLE_TOL, classify
+    from dispersion.critical.eps_window import STABLE_TOL, classify
     tau = STABLE_TOL
     kh = np.array([1.0, 0.0])
     zero = np.zeros((2, 2))
@@ -245,7 +245,7 @@ def test_kernel_objects_are_accepted():
 
 def test_stable_set_is_the_complement_of_the_union():
     """stable_set against a direct count on a fine ε grid for random interval sets."""
-    from dispersion.eps_window import stable_set
+    from dispersion.critical.eps_window import stable_set
     rng = np.random.default_rng(3)
     lo = rng.uniform(0, 1, (20, 6))
     hi = lo + rng.uniform(0, 0.3, (20, 6))

@@ -28,7 +28,7 @@ BAD = [
     (dict(kernel=3), r"kernel must be .* got 3"),
     (dict(lattice="triangular"), r"unknown lattice 'triangular'"),
     (dict(model="exact"), r"unknown model 'exact'"),
-    (dict(eos="ideal_gas"), r"unknown equation of state 'ideal_gas'"),
+    (dict(eos="van_der_waals"), r"unknown equation of state 'van_der_waals'"),
     (dict(lattice="cubic", direction=0.3), r"3D direction .* got 0\.3"),
     (dict(lattice="cubic", direction=[1.0, 0.0]), r"3D direction .* got \[1\.0, 0\.0\]"),
     (dict(lattice="cubic", direction=[0.0, 0.0, 0.0]), r"non-zero, got \[0\.0, 0\.0, 0\.0\]"),

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import dispersion
+from dispersion.critical.eps_window import EPS_TOL
 from dispersion.elastic import stress_state
-from dispersion.eps_window import EPS_TOL
 
 GT = 1e-3
 TAU = 1e-10

@@ -1,4 +1,4 @@
-"""The elastic time-domain cross-check (issue 13 item 4): the measured ω² of a seeded
+"""The elastic time-domain cross-check: the measured ω² of a seeded
 eigenmode of a prestressed periodic elastic lattice equals the elastic D(k) of the public
 engine (``dispersion.modes`` with mu, stress, stress_rule, trace_factor, local_R, xsph)
 within the fluid cross-check's 1 % — and the engine with the wrong trace factor, rule or
@@ -14,8 +14,7 @@ from simulate.scenes import elastic_lattice_mode as scene
 from simulate.state import State
 from simulate.terms import ContinuityDensity, EquationOfState, VelocityGradient
 from simulate.terms.elastic import ElasticMomentum, StressRate
-from simulate.terms.elastic_frozen import FrozenElasticMomentum
-from studies import elastic_cross_check as ecc
+from studies.cross_check import elastic as ecc
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +100,7 @@ def _elastic_model(mom):
 
 
 def test_frozen_R_equals_local_R_at_its_reference_state_and_not_elsewhere():
-    """FrozenElasticMomentum with (P_R, rho_R, S_R) = the current state gives the local-R
+    """ElasticMomentum(R_from="frozen") with (P_R, rho_R, S_R) = the current state gives the local-R
     accelerations to round-off; with the reference at the unperturbed prestress it
     differs (by the δR forces, O(ε × perturbation))."""
     rng = np.random.default_rng(3)
@@ -114,8 +113,8 @@ def test_frozen_R_equals_local_R_at_its_reference_state_and_not_elsewhere():
               "rho": rho, "m": np.full(n, 0.99), "h": np.full(n, 1.5), "S": S}
     local = _elastic_model(ElasticMomentum(eps=0.2, h_over_dp=1.5, stress_rule="principal"))
     a_loc = local.rates(State(fields, box=box)).rates["v"]
-    frozen = _elastic_model(FrozenElasticMomentum(eps=0.2, h_over_dp=1.5,
-                                                  stress_rule="principal"))
+    frozen = _elastic_model(ElasticMomentum(eps=0.2, h_over_dp=1.5, stress_rule="principal",
+                                            R_from="frozen"))
     same = State({**fields, "P_R": rho - 1.0, "rho_R": rho.copy(), "S_R": S.copy()}, box=box)
     a_same = frozen.rates(same).rates["v"]
     assert np.max(np.abs(a_same - a_loc)) <= 1e-13 * np.max(np.abs(a_loc))

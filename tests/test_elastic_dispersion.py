@@ -261,7 +261,7 @@ _SYM = [c if c[0] == "chain" or c[1] == sp.pi or (c[3], c[4]) in (("principal", 
 
 @pytest.mark.parametrize("lattice,k,S,rule,local,xsph", _SYM)
 def test_symbolic_equals_vectorised(lattice, k, S, rule, local, xsph):
-    from dispersion.elastic_symbolic import EPS, elastic_dynamical_matrix_symbolic
+    from dispersion.symbolic import EPS, elastic_dynamical_matrix_symbolic
     rho = _R(99, 100)
     D = elastic_dynamical_matrix_symbolic(k, lattice=lattice, rho_ratio=rho, stress=S,
                                           stress_rule=rule, local_R=local, xsph=xsph)

@@ -1,13 +1,17 @@
-"""docs/equations.md names real functions, and code cites the paper in one format.
+"""docs/equations.md names real functions, the ones that run, and code cites the paper in
+one format.
 
 The map from the paper's equations to the code is only useful while every name in it
-exists: import each one.  The citation format "(4.11)" is the one a reader can grep for;
+exists (import each one) and while the function it says computes an equation in a run is
+the one that does: small simulations of the scenes run under a profiler, and each
+function of the "Computed in the run by" column must have been called.  The citation format "(4.11)" is the one a reader can grep for;
 "eq. 4.11", "Eq. (4.11)", "eqs. 3.12–3.15" or "equation 2.2" in code are refused.
 """
 
 import importlib
 import pathlib
 import re
+import sys
 
 import pytest
 
@@ -38,6 +42,71 @@ def _resolve(dotted):
             obj = getattr(obj, attr)
         return obj
     raise ModuleNotFoundError(dotted)
+
+
+#: small runs that together use every physics family of the solver (fluid with continuity
+#: and variable h, grad-h, summation density + XSPH, the elastic solid, a lattice mode)
+RUNS = (("expansion_1d", dict(half_length=1.0, t_end=0.1)),
+        ("expansion_1d", dict(half_length=1.0, t_end=0.1, h_mode="grad_h", density="summation",
+                              dp_follows_h=False)),
+        ("rings", dict(dp=0.4, t_end=0.6, stress_rule="principal", xsph=0.0, rotate=30.0)),
+        ("disk", dict(grid=10, steps=3, integrator="midpoint", density="summation", xsph=0.5)),
+        ("lattice_mode", dict(cells=6, mode="1", periods=0.1, steps_per_period=20)))
+
+
+def _computed_column():
+    """(equation, names) of each paper row's "Computed in the run by" column."""
+    lines = DOC.read_text().splitlines()
+    head = next(line for line in lines if line.startswith("| Eq. |"))
+    col = [c.strip() for c in head.split("|")].index("Computed in the run by")
+    return [(line.split("|")[1].strip(), NAME.findall(line.split("|")[col]))
+            for line in lines if line.startswith("| (")]
+
+
+def _code(obj):
+    """The code object that runs when ``obj`` computes: a class's own ``__call__`` (a
+    term) or ``__init__`` (a source), else the function's."""
+    if isinstance(obj, type):
+        for name in ("__call__", "__init__"):
+            if name in vars(obj):
+                return vars(obj)[name].__code__
+    return obj.__code__
+
+
+@pytest.fixture(scope="module")
+def called():
+    """Code objects of every Python function called during :data:`RUNS`."""
+    import simulate
+    seen = set()
+
+    def profile(frame, event, arg):
+        if event == "call":
+            seen.add(frame.f_code)
+
+    for scene, kw in RUNS:
+        sys.setprofile(profile)
+        try:
+            simulate.run(scene, progress=False, **kw)
+        finally:
+            sys.setprofile(None)
+    return seen
+
+
+def test_every_equation_the_solver_integrates_names_what_computes_it(called):
+    rows = _computed_column()
+    assert sum(bool(names) for _, names in rows) >= 20
+    not_run = [f"{eq}: {n}" for eq, names in rows for n in names
+               if _code(_resolve(n)) not in called]
+    assert not_run == [], "listed as computing an equation in a run, but never called:\n" \
+        + "\n".join(not_run)
+
+
+def test_the_run_check_can_fail(called):
+    """The pair sums outside the pass exist and are correct, but the runs' XSPH is the
+    pair pass's: naming ``xsph_velocity`` for (4.14) would be refused."""
+    from simulate.terms import pairsums
+    assert _code(pairsums.xsph_velocity) not in called
+    assert _code(_resolve("simulate.terms.pairpass.pair_pass")) in called
 
 
 def test_the_table_names_functions():

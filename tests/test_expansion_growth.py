@@ -7,12 +7,12 @@ exact motion.  Asserted:
 
 * the measurement recovers a known synthetic rate exactly, and the onset prediction is
   the linear-growth law (doctests of the study);
-* (default, ≈ 3 s) the issue's chain (L = 10, 200 particles, seed 1e-8, α = 0) to
+* (default, ≈ 3 s) the reported chain (L = 10, 200 particles, seed 1e-8, α = 0) to
   t = 2.6: variable h, ε = 0.2 grows as the variable-h engine predicts within 10 % for
   t ∈ [1.5, 2.5] (measured ≤ 4 %), while the fixed-h engine at the same state predicts
   no growth at all (the test can fail).  (On shorter chains the free ends' rarefaction
   reaches the Fourier window: L = 8 drifts to +9 % by t = 3, L = 6 to +64 %.)
-* (slow) the issue's chain: within 10 % over t ∈ [1.5, 4.5] for variable h at ε = 0.2
+* (slow) the reported chain: within 10 % over t ∈ [1.5, 4.5] for variable h at ε = 0.2
   (measured 2.0 %); with the 1e-6 seed and α = 0 the run at ε = 0.25 leaves (4.3) by
   more than 5 % before t = 5 and the run at ε = 0.3 does not (the study's measured ε),
   well below the engine's ε_c along the path (0.606): the instability needs ≈ 10

@@ -1,4 +1,4 @@
-"""Issue 11, dispersion side: every bad input is a ValueError naming it before any work
+"""Bad input, dispersion side: every bad input is a ValueError naming it before any work
 (a bool is never a number, a 2D direction is never a vector, a kernel must be a real
 kernel, the memory a call needs is estimated first), and an XSPH factor that turns
 negative is said, with the physics of it checked against a brute-force sum."""

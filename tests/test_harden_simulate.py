@@ -1,4 +1,4 @@
-"""Issue 11, solver side: every scene parameter is type-checked before any work (a string
+"""Bad input, solver side: every scene parameter is type-checked before any work (a string
 is never a bool, a bool never a number), h/Δp too small for the kernel and an aliased
 lattice mode are refused naming them, a NaN/CFL stop names the particle and its position,
 SIGINT/SIGTERM save the last good state, and ``--vtk`` writes ParaView files that read
@@ -232,7 +232,8 @@ def test_signal_saves_the_last_good_state(tmp_path, sig, code):
     finally:
         proc.kill()
     assert proc.returncode == code, err
-    lines = err.strip().splitlines()
+    # (a cold numba cache adds its one-line compile notice: not part of the stop message)
+    lines = [ln for ln in err.strip().splitlines() if not ln.startswith("simulate: compiling")]
     assert len(lines) == 1 and f"interrupted by {sig.name} at step" in lines[0], err
     assert f"last good state saved to {out}" in lines[0] and "Traceback" not in err
     with xr.open_dataset(out, engine="scipy") as ds:

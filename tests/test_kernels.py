@@ -24,7 +24,8 @@ SURFACE = {1: 2.0, 2: 2 * math.pi, 3: 4 * math.pi}   # S_d, area of the unit sph
 
 def _joins(kernel):
     """Breakpoints of the piecewise kernels (where quad should split the interval)."""
-    return {"cubic_spline": [1.0], "quintic": [1.0, 2.0]}.get(kernel.name, [])
+    return {"cubic_spline": [1.0], "quartic": [0.5, 1.5],
+            "quintic": [1.0, 2.0]}.get(kernel.name, [])
 
 
 def _radial_integral(f, kernel, h):
@@ -124,6 +125,9 @@ LITERATURE = {
     ("cubic_spline", 1): sp.Rational(2, 3),
     ("cubic_spline", 2): 10 / (7 * PI),
     ("cubic_spline", 3): 1 / PI,
+    ("quartic", 1): sp.Rational(1, 24),          # Price 2012 (8), support 2.5h
+    ("quartic", 2): 96 / (1199 * PI),
+    ("quartic", 3): 1 / (20 * PI),
     ("quintic", 1): sp.Rational(1, 120),
     ("quintic", 2): 7 / (478 * PI),
     ("quintic", 3): 1 / (120 * PI),
@@ -189,9 +193,10 @@ def test_cubic_spline_continuity_at_joins(dim):
     assert lo3 == 4.5 and hi3 == -1.5
 
 
-@pytest.mark.parametrize("name", ["quintic", "wendland_c2", "wendland_c4", "wendland_c6"])
+@pytest.mark.parametrize("name", ["quartic", "quintic", "wendland_c2", "wendland_c4",
+                                  "wendland_c6"])
 def test_smooth_kernels_continuity(name):
-    """Quintic (C⁴) and Wendland kernels are at least C²: W, W', W'' continuous at the joins
+    """Quartic (C³), quintic (C⁴) and Wendland kernels are at least C²: W, W', W'' continuous at the joins
     and at the support edge."""
     ker = get_kernel(name)
     d = 1e-9

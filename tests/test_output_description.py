@@ -15,7 +15,8 @@ TINY = {"expansion_1d": dict(half_length=1.0, t_end=0.05),
         "lattice_mode": dict(cells=8, mode="4,0", t_end=0.5),
         "sinking_box": dict(dp=0.04, t_end=0.004, snapshot_dt=0.002),
         "rings": dict(dp=0.4, t_end=0.5),
-        "elastic_lattice_mode": dict(cells=10, periods=0.1, steps_per_period=60)}
+        "elastic_lattice_mode": dict(cells=10, periods=0.1, steps_per_period=60),
+        "glass": dict(cells=8, t_end=0.5)}
 
 
 def test_every_scene_is_checked():

@@ -26,13 +26,16 @@ class _Started(Exception):
 def _run_until_work(argv_line, monkeypatch, tmp_path):
     parts = argv_line.split()
     mod = importlib.import_module(parts[2])
-    home = sys.modules[mod.main.__module__]
 
     def started(*a, **k):
         raise _Started
-    for w in WORK:
-        if hasattr(home, w):
-            monkeypatch.setattr(home, w, started)
+    # every study module's work functions: a command may hand over to another module (an
+    # alias to the study it names, a study to its group's module)
+    for home in [m for name, m in list(sys.modules.items())
+                 if name == "studies" or name.startswith("studies.")]:
+        for w in WORK:
+            if hasattr(home, w):
+                monkeypatch.setattr(home, w, started)
     monkeypatch.chdir(tmp_path)                  # the default --out goes under tmp_path
     with pytest.raises(_Started):
         mod.main(parts[3:])
@@ -68,6 +71,25 @@ def test_no_citation_of_a_missing_design_file():
     assert hits == []
 
 
-def test_speed_section_does_not_speak_of_the_issue():
-    speed = README[README.index("## Speed"):README.index("## Studies")]
+def test_performance_page_does_not_speak_of_the_issue():
+    speed = (ROOT / "docs" / "performance.md").read_text(encoding="utf-8")
     assert "the issue" not in speed.lower()
+
+
+def test_readme_is_user_documentation():
+    """Short (no results tables or timings: those are in docs/results.md and
+    docs/performance.md), and every file it points to exists."""
+    assert len(README.splitlines()) <= 200
+    assert not re.search(r"\d+(\.\d+)? ?s\b.*load", README)
+    for path in re.findall(r"`((?:docs/)?[A-Za-z_]+\.md|LICENSE)`", README):
+        assert (ROOT / path).exists(), path
+
+
+@pytest.mark.slow
+def test_readme_use_snippet_runs():
+    """The Use block, executed as written; the rings run reaches its rebound."""
+    block = re.search(r"## Use\n\n```python\n(.*?)```", README, flags=re.S).group(1)
+    env = {}
+    exec(compile(block, "README.md", "exec"), env)
+    assert env["w2"].dims == ("k", "branch")
+    assert env["rings"].attrs["rebound_status"] == "reached"

@@ -1,4 +1,4 @@
-"""Physics of the elastic terms (4.6)–(4.13) and of the ``rings`` scene (issue 12, item 3).
+"""Physics of the elastic terms (4.6)–(4.13) and of the ``rings`` scene.
 
 * the compiled elastic rates equal the independent naive oracle
   ``tests/sph_reference_elastic.py`` (all pairs, numpy) at identical perturbed states,
@@ -300,3 +300,39 @@ def test_sph_oracle_elastic_forms_are_the_dispersion_rule():
         assert np.allclose(A, A2, rtol=1e-14, atol=0) and np.allclose(B, B2, rtol=1e-13,
                                                                        atol=1e-16)
     assert dataclasses.is_dataclass(ref.ElasticParams)
+
+
+# ------------------------------------------------------------ a run that ends too early
+def test_short_run_reports_no_rebound(short_collision):
+    """Through the impact but not past it: the rings are still approaching or in contact
+    (relative axial velocity ≤ 0), so the rebound diagnostics are NaN and flagged "not
+    reached" — never t_end or a negative rebound speed — and the claim checks say so."""
+    from studies.rings import NOT_REACHED, claims, summarise
+
+    for rule, ds in short_collision.items():
+        v = ds.com_v_axial.values
+        assert v[-1, 1] - v[-1, 0] <= 0, rule              # physics: not separating yet
+        a = ds.attrs
+        assert a["rebound_reached"] == 0 and "not reached" in a["rebound_status"]
+        assert np.isnan(a["restitution"]) and np.isnan(a["rebound_speed"]).all()
+        if a["max_compression_reached"] == 0:
+            assert np.isnan(a["t_max_compression"])
+        else:
+            assert a["t_max_compression"] < float(ds.step_time.values[-1])
+        row = dict(summarise(ds), eps=0.2, stress_rule=rule, xsph=0.5, rotate=0.0,
+                   wall_time=0.0)
+        line = next(x for x in claims([row]) if "bounces without fracture" in x)
+        assert line.endswith(NOT_REACHED) or line.endswith("NO (fractured)"), line
+
+
+@pytest.mark.slow
+def test_long_coarse_run_rebounds():
+    """Past the rebound (t_end = 100 cm/c₀ at Δp = 0.4 cm): the rings move apart, the
+    restitution is in (0, 1] (viscosity only removes energy) and the maximum compression
+    lies inside the run."""
+    ds = simulate.run("rings", dp=0.4, t_end=100.0, snapshot_every=10.0, eps=0.2,
+                      stress_rule="principal", progress=False)
+    a = ds.attrs
+    assert a["rebound_reached"] == 1 and a["rebound_status"] == "reached"
+    assert 0 < a["restitution"] <= 1 and (np.asarray(a["rebound_speed"]) > 0).all()
+    assert a["t_impact"] < a["t_max_compression"] < 100.0

@@ -68,8 +68,8 @@ def _acc_scale(model, ctx):
     """max_a Σ_b m_b (|coef_ab| + |T_ab|) |∇_a W_ab| of the oracle's evaluation (T of the
     tensor source, Frobenius norm)."""
     m = ctx.state.m
-    coef = np.abs(ctx._masks["pair_pass"].get("coef", np.ones(ctx.i.size)))
-    coef = coef + ctx._masks["pair_pass"].get("tensor_norm", 0.0)     # the tensor source
+    coef = np.abs(ctx.pair_result.get("coef", np.ones(ctx.i.size)))
+    coef = coef + ctx.pair_result.get("tensor_norm", 0.0)     # the tensor source
     if "omega" in ctx.aux:          # grad-h momentum, its own pass: 2 max|P/(ρ²Ω)| per pair
         coef = coef + 2 * float(np.max(np.abs(ctx.aux["P"] / (ctx.rho**2 * ctx.aux["omega"]))))
     g = np.sqrt(np.einsum("kp,kp->p", ctx.gW, ctx.gW))
@@ -174,8 +174,8 @@ def test_summation_density_and_periodic_3d_equal_the_oracle():
 
 @pytest.mark.parametrize("dim,box", [(2, None), (2, (9.0, 8.0)), (3, (7.0, 7.0, 7.5))])
 def test_generic_primitives_equal_the_oracle(dim, box):
-    """The compiled primitives later families build on (tensor forces per pair and per
-    particle, ∇v, scatters, XSPH, summation density, work rates) against numpy."""
+    """The compiled pair sums outside the pair pass (∇v, continuity, XSPH, summation
+    density) against numpy."""
     from simulate import ops
     rng = np.random.default_rng(dim)
     n = 250
@@ -189,21 +189,11 @@ def test_generic_primitives_equal_the_oracle(dim, box):
     from simulate.kernel_eval import PairKernel
     pk = PairKernel("cubic_spline", dim=dim)
     W, F, _ = sph_oracle.pair_geometry(pk, x, b, i, j, np.full(n, 1.3), True)
-    A, B = rng.normal(size=(2, n, dim, dim))
-    w = rng.random(i.size)
-    T = rng.normal(size=(dim, dim, i.size))
-    wi, wj = rng.normal(size=(2, dim, i.size))
     cases = [
-        ("particle_tensor_acceleration", (m, A, x, b, F, i, j), dict(B=B, wB=w)),
-        ("particle_tensor_acceleration", (m, A, x, b, F, i, j), {}),
-        ("tensor_pair_acceleration", (m, T, x, b, F, i, j), {}),
-        ("pair_acceleration", (m, w, x, b, F, i, j), {}),
         ("velocity_gradient", (m, rho, v, x, b, F, i, j), {}),
         ("continuity_rate", (m, v, x, b, F, i, j), {}),
-        ("scatter_vec", (i, j, wi, wj, n), {}),
         ("xsph_velocity", (v, m, rho, W, i, j), dict(eps_x=0.5)),
         ("summation_density", (m, W, np.full(n, 0.3), i, j), {}),
-        ("pair_powers", (m, np.stack([w, 2 * w]), v, x, b, F, i, j), {}),
     ]
     for name, args, kw in cases:
         got = np.asarray(getattr(ops, name)(*args, **kw))

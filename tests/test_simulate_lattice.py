@@ -115,7 +115,7 @@ def test_box_check_is_the_solvers_search_radius_with_the_skin(lattice, kernel, h
     p = simulate.make_params(lm, lattice=lattice, kernel=kernel, h_over_dp=h, cells=c, mode="1")
     built = lm.build(p)
     built.model.rates(built.state)
-    r = built.model._cache["verlet"].radius
+    r = built.model.neighbour_list.radius
     assert r == built.attrs["search_radius"] == built.model.search_radius(h)
     assert r > dispersion_radius(kernel) * h * 1.049          # the skin is in it
     assert 2 * r < min(built.state.box)

@@ -1,4 +1,4 @@
-"""Boundary and rigid-body families and the sinking-box scene (issue 14).
+"""Boundary and rigid-body families and the sinking-box scene.
 
 * the compiled boundary force and body sums equal the numpy oracle (tests/sph_oracle.py)
   to 1e-12 of the force scale (the model-level comparison of the scene's smoke states

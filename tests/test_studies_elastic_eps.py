@@ -6,7 +6,7 @@ import xarray as xr
 from test_studies_smoke import _axis_labels_have_units
 
 import dispersion
-from studies import elastic_eps
+from studies.critical_eps import solid as elastic_eps
 
 
 def test_quick_run_saves_prints_and_matches_the_engine(tmp_path, capsys):
@@ -62,3 +62,19 @@ def test_bad_input_is_rejected_before_work(tmp_path, monkeypatch, capsys, argv):
         elastic_eps.main(["--quick", "--out", str(tmp_path)] + argv)
     assert e.value.code == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_critical_eps_takes_a_solid(capsys):
+    """``python -m studies.critical_eps --solid`` is the solid's map (its own options), and
+    ``studies.elastic_eps`` the same command under its old name."""
+    from studies import critical_eps
+    from studies import elastic_eps as alias
+    with pytest.raises(SystemExit) as exc:
+        critical_eps.main(["--solid", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "python -m studies.critical_eps --solid" in out and "--mu" in out and "--rule" in out
+    with pytest.raises(SystemExit):
+        alias.main(["--help"])
+    assert "python -m studies.elastic_eps" in capsys.readouterr().out
+    assert alias.compute is elastic_eps.compute

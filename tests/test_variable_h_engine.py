@@ -16,7 +16,7 @@ import pytest
 import dispersion
 from dispersion import api
 from dispersion import operator as op
-from dispersion.eps_window import EPS_TOL, STABLE_TOL
+from dispersion.critical.eps_window import EPS_TOL, STABLE_TOL
 from dispersion.variable_h import HSums, hmode_matrix
 
 CHAIN = dict(lattice="chain", h_over_dp=1.5, n=4, eos="linear")
