@@ -1,4 +1,4 @@
-"""Benchmark of the engine's elastic solid operator (issue 13), ≈ 1 min.
+"""Benchmark of the engine's elastic solid operator, ≈ 1 min.
 
     python -m benchmarks.bench_elastic [--repeat 3]
 

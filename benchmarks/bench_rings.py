@@ -1,4 +1,4 @@
-"""Benchmark of the colliding rubber rings (issue 12; the issue-15 target: the paper's
+"""Benchmark of the colliding rubber rings (the target: the paper's
 resolution, ≈ 4 400 particles, from the start to well past separation, t = 140 cm/c₀, in
 under a minute on this 2-core machine).
 
@@ -9,6 +9,13 @@ rule, XSPH 0.5, dt = 0.3 h/c_L; after a warm-up run that loads the compiled kern
 particle-steps/s; the load average is printed with each line (the machine is shared:
 CPU time is what an idle core would take).  ``--profile`` adds a cProfile breakdown of a
 one-thread run (``--profile-t-end``, default 20) by the solver's phases.
+
+``--scale`` estimates the cost of the rings at Δp, Δp/2 and Δp/4 (≈ 4.4k, 17.6k, 70k
+particles) to t = 140 cm/c₀ from a short one-thread run at each (``--scale-steps``
+steps, principal rule, ε = 0.2, XSPH 0.5): CPU time per particle-step (what an idle core
+takes, close to the wall time only on an idle machine), the steps to t = 140 (dt ∝ Δp),
+and the CPU time of the whole run on one core; written to
+``benchmarks/results/rings_scale.json``.
 """
 from __future__ import annotations
 
@@ -61,6 +68,43 @@ def profile(t_end, top=18):
               f"{where}")
 
 
+SCALE_DP = (0.1, 0.05, 0.025)
+
+
+def scale(steps, out):
+    """Short runs at each Δp of :data:`SCALE_DP`: the cost of a run to t = 140 cm/c₀."""
+    import json
+
+    import numpy as np
+
+    from benchmarks.bench_threads import write_atomic
+    from simulate.scenes.rings import Params, build
+
+    rows = []
+    print(f"\nscale: one thread, {steps} steps each, extrapolated to t = 140 cm/c0")
+    print(f"{'dp cm':>6s} {'particles':>9s} {'dt':>8s} {'steps@140':>9s} {'cpu/p-step':>10s} "
+          f"{'p-steps/s':>10s} {'est. cpu min':>12s} {'load':>5s}")
+    for dp in SCALE_DP:
+        dt = build(Params(dp=dp)).run["dt"]
+        load = _load()
+        kw = dict(dp=dp, eps=0.2, stress_rule="principal", xsph=0.5,
+                  snapshot_every=steps * dt)
+        wall, cpu, done, n = time_rings(1, steps * dt * (1 - 1e-9), 1, **kw)
+        per = cpu / (n * done)
+        total = int(np.ceil(140.0 / dt))
+        row = {"dp": dp, "N": n, "dt": dt, "steps_140": total, "steps_timed": done,
+               "wall": wall, "cpu": cpu, "cpu_per_particle_step": per,
+               "cpu_particle_steps_per_s": 1 / per, "wall_particle_steps_per_s": n * done / wall,
+               "estimated_cpu_s_140": per * n * total, "load": load}
+        rows.append(row)
+        print(f"{dp:6.3f} {n:9d} {dt:8.4f} {total:9d} {per:10.3g} {1 / per:10.3g} "
+              f"{row['estimated_cpu_s_140'] / 60:12.1f} {load:5.1f}", flush=True)
+    write_atomic(out, {"note": "CPU time per particle-step of a short one-thread run; "
+                       "estimates assume it stays constant over the run", "rows": rows})
+    print(f"results written to {out}")
+    return json.dumps(rows)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_rings",
                                  description=__doc__.splitlines()[0])
@@ -69,7 +113,17 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--profile-t-end", type=float, default=20.0)
+    ap.add_argument("--scale", action="store_true",
+                    help="estimate the cost at dp, dp/2, dp/4 to t = 140 (only that)")
+    ap.add_argument("--scale-steps", type=int, default=30)
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                  "results", "rings_scale.json"))
     a = ap.parse_args(argv)
+    if a.scale:
+        if a.scale_steps < 1:
+            ap.exit(2, "bench_rings: --scale-steps must be positive\n")
+        scale(a.scale_steps, a.out)
+        return
     if a.repeat < 1 or not a.t_end > 0 or any(t < 1 for t in a.threads):
         ap.exit(2, "bench_rings: --repeat, --t-end and --threads must be positive\n")
     print(f"rings, t_end = {a.t_end:g} cm/c0, best of {a.repeat}")

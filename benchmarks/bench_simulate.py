@@ -19,7 +19,7 @@ at 1 and 2 threads.  Options add sections (``--all``: every one, about 10 minute
   else (numpy and Python between the loops), at 2·10³, 2·10⁴ and 10⁶ particles, with the
   particles as built (lattice order), shuffled, and shuffled then sorted by cell
   (:func:`simulate.neighbours.cell_order`);
-* ``--rings`` — an estimate of the rubber rings (issue 12): 4 400 particles, h = 1.5Δp,
+* ``--rings`` — an estimate of the rubber rings: 4 400 particles, h = 1.5Δp,
   dt = 0.1 h/c_L for 140 cm/c₀, from a disk of that size with the elastic terms' work
   added (the ∇v pass, σ/ρ² + R^ij f^4 in the pair pass, the XSPH pass).
 
@@ -180,7 +180,7 @@ def _scaling_point(N, steps, threads):
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {"N": built.state.n, "steps": steps, "wall": times[steps][0] - times[0][0],
             "cpu": times[steps][1] - times[0][1], "startup": times[0][0], "peak_kb": peak,
-            "pairs": int(built.model._cache["verlet"]._pairs[0].size),
+            "pairs": int(built.model.neighbour_list.n_pairs),
             "searches": int(ds.attrs["neighbour_searches"])}
 
 
@@ -259,7 +259,7 @@ def _profile_point(N, steps, threads, order):
             parts["glue"] += tottime
         if file.endswith("model.py") and func == "rates":
             evals = ncalls
-    pairs = int(built.model._cache["verlet"]._pairs[0].size)
+    pairs = int(built.model.neighbour_list.n_pairs)
     return {"N": st.n, "steps": steps, "wall": wall, "plain": plain, "evals": evals,
             "pairs": pairs, "parts": parts}
 
@@ -324,10 +324,10 @@ def search():
 
 def _strategy_kernels(table):
     """The disk's pair force (pressure + AP + viscosity) and continuity sum written two
-    ways, with the kernel from its piece table (simulate.kernel_eval._wdw)."""
+    ways, with the kernel from its piece table (simulate.kernel_eval.table_wdw)."""
     import numba
 
-    from simulate.kernel_eval import _wdw
+    from simulate.kernel_eval import table_wdw
     breaks, uppers, C, dC = table
 
     @numba.njit(inline="always")
@@ -335,7 +335,7 @@ def _strategy_kernels(table):
         dx0, dx1 = x[a, 0] - x[b, 0], x[a, 1] - x[b, 1]
         r2 = dx0 * dx0 + dx1 * dx1
         r = np.sqrt(r2)
-        w, dw = _wdw(r * hinv, breaks, uppers, C, dC)
+        w, dw = table_wdw(r * hinv, breaks, uppers, C, dC)
         if dw == 0.0 or r == 0.0:
             return 0.0, 0.0, 0.0
         f = dw * hd1 / r

@@ -1,4 +1,4 @@
-"""Benchmark of the sinking-box scene (issue 14): wall time and particle-steps/s, 1 and 2 threads.
+"""Benchmark of the sinking-box scene: wall time and particle-steps/s, 1 and 2 threads.
 
 ``python -m benchmarks.bench_tank [--dp 0.01] [--t-end 0.4] [--repeat 3]`` runs
 ``simulate.run("sinking_box", dp=..., t_end=...)`` (default: the scene's default run,

@@ -1,4 +1,4 @@
-"""Are ``disk``, ``expansion_1d`` and ``lattice_mode`` runs unchanged by a refactor?
+"""Are ``disk``, ``expansion_1d`` and the lattice-mode runs unchanged by a refactor?
 
 Save reference runs from one checkout, compare a later one against them::
 
@@ -10,8 +10,8 @@ Only :func:`simulate.run` is used, so the script runs on old and new code alike.
 case is pickled as its Dataset (exact floats).  ``--compare`` checks every data variable
 of the reference: the same dims, and values equal bit for bit (NaN = NaN), or within
 ``--rtol`` of the variable's largest magnitude when given; the reference's numeric attrs
-must be equal too.  Variables and attrs the new code adds are listed, not failed.  The
-coordinate labels of ``dim`` may change (0, 1 → "x", "y"), and a reference variable that
+must be equal too (except the time stamp ``history``).  Variables and attrs the new code
+adds are listed, not failed.  The coordinate labels of ``dim`` may change (0, 1 → "x", "y"), and a reference variable that
 was identically zero may be gone (e.g. ``E_visc`` of a run without viscosity): reported,
 not failed.
 About 40 s.
@@ -48,7 +48,18 @@ CASES = {
     "lattice_chain": ("lattice_mode", dict(lattice="chain", cells=24, mode="5")),
     "lattice_cubic": ("lattice_mode", dict(lattice="cubic", cells=6, mode="1,1,0",
                                            steps_per_period=50)),
+    "elastic_square": ("elastic_lattice_mode", dict(cells=10, periods=0.5)),
+    "elastic_principal_xsph": ("elastic_lattice_mode", dict(
+        cells=10, mode="1,1", branch="transverse", eps=0.2, stress="0.01,0.005,-0.01",
+        stress_rule="principal", xsph=0.5, periods=0.5)),
+    "elastic_hexagonal_frozen": ("elastic_lattice_mode", dict(
+        lattice="hexagonal", cells=8, mode="2,1", eps=0.2, stress="0.01,0.005,-0.01",
+        local_R=False, periods=0.5)),
 }
+
+
+#: Attrs that record when a run was made, not what it computed (not compared).
+VOLATILE_ATTRS = ("history",)
 
 
 def _run(name):
@@ -98,6 +109,8 @@ def compare(ref_dir, rtol=0.0):
             if not ok:
                 bad.append(f"{var}: {msg}")
         for key, val in ref.attrs.items():
+            if key in VOLATILE_ATTRS:
+                continue
             if key not in new.attrs:
                 bad.append(f"attr {key} missing")
             elif isinstance(val, str) or np.asarray(val).dtype.kind not in "fciub":

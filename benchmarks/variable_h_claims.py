@@ -1,4 +1,4 @@
-"""Issue 10's numbers, checked: variable-h growth on a static chain, critical ε per h mode,
+"""The variable-h claims, checked: variable-h growth on a static chain, critical ε per h mode,
 today's solver against the variable-h prediction, and the 2D lattices (not a timed test).
 
     python -m benchmarks.variable_h_claims [--skip-expansion] [--skip-solver] [--skip-2d]
