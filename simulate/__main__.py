@@ -31,6 +31,7 @@ def build_parser(scene):
     for f in dataclasses.fields(mod.Params):
         typ = f.metadata.get("type") or {bool: _bool, int: int, float: float}.get(
             type(f.default), str)
+        typ = _bool if typ is bool else typ             # "false" is False, not True
         p.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=typ, default=f.default,
                        help=f"{f.metadata.get('help', '')} (default: {f.default!r})")
     p.add_argument("--out", default=None,

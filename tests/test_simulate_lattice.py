@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 import simulate
+from simulate.scenes import lattice_mode as lm
 
 
 def _run(**kw):
@@ -275,3 +276,56 @@ def test_command_line_takes_the_optional_run_options(tmp_path):
         assert ds.attrs["param_t_end"] == 0.5 and ds.attrs["param_dt_max"] == 0.1
         assert ds.attrs["t_end"] == pytest.approx(0.5) and ds.attrs["dt"] <= 0.1
         assert ds.attrs["param_max_efold"] == np.inf
+
+
+# ------------------------------------------------------- one scene for any material
+@pytest.mark.parametrize("density", ["summation", "continuity"])
+def test_fluid_lattice_mode_with_xsph_follows_the_engine(density):
+    """XSPH (4.14) on a fluid lattice: the seeded mode (x = r̄ + X(ξ̃), the solver's own
+    XSPH sum) oscillates at the engine's XSPH ω² within 0.5 % (leapfrog O(dt²) at 100 steps
+    a period), while the ω² without XSPH is 21 % (summation) and 4 % (continuity) away — so
+    the measurement tells them apart."""
+    import simulate
+    kw = dict(cells=10, mode="2,1", eps=0.2, periods=1.0, steps_per_period=100,
+              density=density)
+    a = simulate.run("lattice_mode", progress=False, xsph=0.5, **kw).attrs
+    plain = lm.plan(lm.Params(**kw))["omega2"].real
+    assert abs(a["omega2_measured"] / a["omega2_predicted"] - 1) < 5e-3
+    assert abs(plain / a["omega2_predicted"] - 1) > 0.03
+    assert a["solid"] == 0 and a["density_rule"] == density
+
+
+def test_elastic_lattice_mode_is_lattice_mode_with_the_solid_defaults():
+    """The elastic scene is a preset of the one scene: the same run bit for bit."""
+    import dataclasses
+
+    import simulate
+    from simulate.scenes import elastic_lattice_mode as elm
+    p = elm.Params(cells=10, mode="1,1", eps=0.2, stress="0.01,0.005,-0.01", periods=0.2,
+                   steps_per_period=40)
+    a = simulate.run("elastic_lattice_mode", progress=False, **dataclasses.asdict(p))
+    b = simulate.run("lattice_mode", progress=False, **dataclasses.asdict(p))
+    np.testing.assert_array_equal(a.x.values, b.x.values)
+    np.testing.assert_array_equal(a.S.values, b.S.values)
+    assert a.attrs["solid"] == 1 and a.attrs["density_rule"] == "continuity"
+    assert a.attrs["positive_term_used"] == 0
+
+
+def test_preset_rejects_an_unknown_field_and_the_cli_reads_an_unset_flag():
+    from simulate.__main__ import build_parser
+    from simulate.scenes import preset
+    with pytest.raises(ValueError, match="no field"):
+        preset(lm.Params, viscosity=1.0)
+    args = build_parser("lattice_mode").parse_args(["--positive-term", "false"])
+    assert args.positive_term is False
+    assert build_parser("lattice_mode").parse_args([]).positive_term is None
+
+
+def test_a_solid_refuses_what_it_does_not_integrate():
+    """One line naming the option: leapfrog1 with a stress rate, h modes for a solid."""
+    with pytest.raises(ValueError, match="leapfrog1"):
+        lm.validate(lm.Params(mu=0.22, eos="linear", integrator="leapfrog1"))
+    with pytest.raises(ValueError, match="h_mode='variable'"):
+        lm.validate(lm.Params(mu=0.22, eos="linear", h_mode="variable"))
+    with pytest.raises(ValueError, match="positive_term=True"):
+        lm.validate(lm.Params(mu=0.22, eos="linear", positive_term=True))

@@ -135,7 +135,9 @@ def test_real_samples_give_a_core_count_within_the_machine():
     a = parallel._cpu_sample()
     sum(i * i for i in range(200_000))                   # some CPU time of our own
     b = parallel._cpu_sample()
-    assert 0 <= b[2][0] - a[2][0] <= b[2][1] - a[2][1]   # busy within total, both grow
+    busy, total = b[2][0] - a[2][0], b[2][1] - a[2][1]
+    # busy within total, both grow (whole clock ticks as seconds: 1e-9 for the rounding)
+    assert -1e-9 <= busy <= total + 1e-9
     assert b[1] >= a[1]
     others = others_busy(a, b)
     assert np.isfinite(others) and 0 <= others <= parallel.os.cpu_count()

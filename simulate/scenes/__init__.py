@@ -34,8 +34,8 @@ from dispersion.artificial_stress import STRESS_RULES
 from dispersion.checks import check_flag, reject_bool
 from dispersion.physics import DENSITIES, H_MODES, Physics
 
-__all__ = ["SCENES", "SHARED", "Built", "get_scene", "make_params", "param", "shared",
-           "check_shared", "check_physics", "checked_once", "check_types", "check_positive", "check_choice", "check_nonneg",
+__all__ = ["SCENES", "SHARED", "Built", "get_scene", "make_params", "param", "preset", "shared",
+           "check_shared", "check_physics", "prestress", "scene_physics", "checked_once", "check_types", "check_positive", "check_choice", "check_nonneg",
            "check_optional_positive", "check_positive_int", "check_h_over_dp",
            "check_run_size"]
 
@@ -106,7 +106,7 @@ def param(default, help, *, type=None, choices=None):
     return field(default=default, metadata=meta)
 
 
-def shared(name, default, help=None):
+def shared(name, default, help=None, *, type=None):
     """A Params field declared in :data:`SHARED` (its help text and check), with this
     scene's ``default`` (and optionally a more specific ``help``).
 
@@ -118,7 +118,34 @@ def shared(name, default, help=None):
     """
     if name not in SHARED:
         raise ValueError(f"{name!r} is not a shared field; shared: {sorted(SHARED)}")
-    return field(default=default, metadata={"help": help or SHARED[name][0], "shared": name})
+    meta = {"help": help or SHARED[name][0], "shared": name}
+    if type is not None:                # the command-line type of a field unset by default
+        meta["type"] = type
+    return field(default=default, metadata=meta)
+
+
+def preset(params, **defaults):
+    """``params`` (a scene's Params class) with other defaults: a named use of one scene
+    (e.g. ``elastic_lattice_mode``, the lattice mode of the rings' solid), with the same
+    fields, help texts and checks — nothing is declared twice.
+
+    Examples
+    --------
+    >>> from simulate.scenes.lattice_mode import Params
+    >>> Solid = preset(Params, mu=0.22)
+    >>> Solid().mu, Solid(mu=0.1).mu, issubclass(Solid, Params)
+    (0.22, 0.1, True)
+    """
+    names = {f.name for f in dataclasses.fields(params)}
+    unknown = sorted(set(defaults) - names)
+    if unknown:
+        raise ValueError(f"preset: {params.__module__}.Params has no field(s) {unknown}")
+    spec = [(f.name, f.type, field(default=defaults.get(f.name, f.default),
+                                   metadata=f.metadata))
+            for f in dataclasses.fields(params)]
+    cls = dataclasses.make_dataclass("Params", spec, bases=(params,), frozen=True)
+    cls.__doc__ = params.__doc__
+    return cls
 
 
 @dataclass(frozen=True)
@@ -228,14 +255,73 @@ def check_shared(p):
 
 def check_physics(p):
     """The rules between the physics fields of ``p`` (those it has of ``h_mode``,
-    ``density``, ``mu``, ``stress_rule``, …), checked once by :class:`dispersion.Physics`.
-    A solver-only smoothing rule (``global``) has no engine counterpart and is left to
-    :mod:`simulate.smoothing`."""
-    kw = {f.name: getattr(p, f.name) for f in dataclasses.fields(p)
-          if f.name in ("h_mode", "density", "mu", "stress_rule")}
-    if kw.get("h_mode") not in H_MODES:
-        kw.pop("h_mode", None)
-    Physics(**kw)
+    ``density``, ``mu``, ``stress_rule``, …), checked once by :class:`dispersion.Physics`
+    (:func:`scene_physics`).  A solver-only smoothing rule (``global``) has no engine
+    counterpart and is left to :mod:`simulate.smoothing`."""
+    scene_physics(p)
+
+
+def prestress(stress, dim):
+    """The deviatoric prestress S̄ (d, d) from a scene's ``stress`` string: ``'0'``, or
+    its upper triangle row by row (``'sxx,sxy,syy'`` in 2D; units ρ₀c₀²).
+
+    Examples
+    --------
+    >>> prestress("0.01,0.005,-0.01", 2).tolist()
+    [[0.01, 0.005], [0.005, -0.01]]
+    """
+    s = str(stress).replace(" ", "")
+    if s in ("0", "", "0.0"):
+        return np.zeros((dim, dim))
+    try:
+        vals = [float(v) for v in s.split(",")]
+    except ValueError:
+        raise ValueError(f"stress must be '0' or numbers 'sxx,sxy,...', got {stress!r}") \
+            from None
+    nsym = dim * (dim + 1) // 2
+    if len(vals) != nsym or not np.all(np.isfinite(vals)):
+        raise ValueError(f"stress needs {nsym} finite numbers (upper triangle, row by row) "
+                         f"for a {dim}D lattice, got {stress!r}")
+    S = np.zeros((dim, dim))
+    S[np.triu_indices(dim)] = vals
+    return S + np.triu(S, 1).T
+
+
+def scene_physics(p, dim=None):
+    """The :class:`dispersion.Physics` of a scene's Params ``p``: every field of ``p``
+    named as a Physics field (:data:`dispersion.physics.FIELDS`), a ``stress`` string as its
+    ``dim``-D matrix (:func:`prestress`; zero: none).  So the engine predicts exactly the
+    run's physics, and every rule between the choices is checked there — once per Params
+    value (the result is remembered).  A solver-only smoothing rule (``global``) has no
+    engine counterpart and is left out.
+
+    Examples
+    --------
+    >>> from simulate.scenes.elastic_lattice_mode import Params
+    >>> ph = scene_physics(Params(stress="0.01,0,-0.01"), 2)
+    >>> ph.solid, ph.eos, ph.density_rule, ph.stress
+    (True, 'linear', 'continuity', ((0.01, 0.0), (0.0, -0.01)))
+    """
+    try:
+        return _scene_physics(p, dim)
+    except TypeError:                   # an unhashable field value: not remembered
+        return _make_physics(p, dim)
+
+
+def _make_physics(p, dim):
+    from dispersion.physics import FIELDS
+    kw = {f.name: getattr(p, f.name) for f in dataclasses.fields(p) if f.name in FIELDS}
+    if kw.get("h_mode", "fixed") not in H_MODES:
+        kw.pop("h_mode")
+    if isinstance(kw.get("stress"), str):
+        S = prestress(kw["stress"], dim)
+        kw["stress"] = S if np.any(S) else None
+    return Physics(**kw)
+
+
+@functools.lru_cache(maxsize=512)
+def _scene_physics(p, dim):
+    return _make_physics(p, dim)
 
 
 def _is_number(v):

@@ -13,20 +13,23 @@ scene).  Parameters are read by attribute from the scene's ``Params``.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import xarray as xr
 
 import dispersion
 
-__all__ = ["DT_SAFETY", "NULL_OMEGA2_REL", "NullModeError", "RunCappedWarning",
-           "branch_index", "hmode_options", "is_null_mode", "lattice_extremes", "parse_mode",
-           "plan_run", "predictions", "wavevector"]
+from . import prestress, scene_physics  # noqa: F401  (re-exported)
 
-DT_SAFETY = 0.5      # default dt_max = DT_SAFETY x min(2/omega_max, h/c)
+__all__ = ["DT_SAFETY", "NULL_OMEGA2_REL", "NullModeError", "RunCappedWarning",
+           "branch_index", "is_null_mode", "lattice_extremes", "parse_mode", "plan_run",
+           "predictions", "prestress", "scene_mass", "scene_modes", "scene_physics",
+           "wavevector"]
+
+DT_SAFETY = 0.5      # default dt_max = DT_SAFETY x min(omega_dt/omega_max, h/c)
 NULL_OMEGA2_REL = 1e-10   # |omega^2| <= this x max|omega^2| of the lattice: a null mode
 
 
@@ -81,23 +84,38 @@ def _direction(kvec):
     return kvec / np.linalg.norm(kvec)
 
 
-#: The Params fields the dispersion predictions depend on (keys of their memos: a caller
-#: that plans a run and then builds it, or runs many modes of one lattice, pays once).
-_PHYSICS = ("lattice", "kernel", "h_over_dp", "n", "eps", "rho_ratio", "gamma", "local_R",
-            "positive_term", "h_mode", "density", "dp_follows_h")
+def scene_mass(p, physics):
+    """The particle mass: a fluid's makes the unperturbed summation density exactly ρ̄
+    (:func:`dispersion.summation_mass`); a solid's is ρ̄V (its ρ is a state)."""
+    if physics.solid:
+        return p.rho_ratio * dispersion.get_lattice(p.lattice).volume
+    return dispersion.summation_mass(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp,
+                                     rho_ratio=p.rho_ratio)
 
 
-def hmode_options(p):
-    """The engine's h-mode options for the scene's ``h_mode`` (none for ``fixed``, so the
-    fixed-h predictions are today's bit for bit): ``h_mode``, ``density`` and
-    ``dp_follows_h`` (Δp of f fixed at the lattice spacing: ``dp_f`` = 1)."""
-    if p.h_mode == "fixed":
-        return {}
-    return {"h_mode": p.h_mode, "density": p.density, "dp_follows_h": bool(p.dp_follows_h)}
+def scene_modes(p, kvec):
+    """ω² (complex, per branch) and polarisations (branch, d) of the scene's D(k) at the
+    wavevector ``kvec`` (:func:`dispersion.modes` with :func:`scene_physics` and
+    :func:`scene_mass`).
+
+    Examples
+    --------
+    >>> from simulate.scenes.elastic_lattice_mode import Params
+    >>> w2, pol = scene_modes(Params(stress="0.01,0.004,-0.01"), np.array([0.3, 0.2]))
+    >>> w2.shape, pol.shape
+    ((2,), (2, 2))
+    """
+    kvec = np.asarray(kvec, float)
+    physics = scene_physics(p, kvec.size)
+    m = dispersion.modes(float(np.linalg.norm(kvec)), physics=physics,
+                         direction=_direction(kvec), mass=scene_mass(p, physics),
+                         lattice=p.lattice, h_over_dp=p.h_over_dp, rho_ratio=p.rho_ratio)
+    return np.asarray(m.omega2.values).astype(complex), np.asarray(m.polarisation.values)
 
 
-def _physics_key(p, *extra):
-    return tuple((f, getattr(p, f)) for f in _PHYSICS + extra)
+def _lattice(p):
+    """The lattice part of a memo key: (lattice, h/Δp, ρ̄)."""
+    return (p.lattice, float(p.h_over_dp), float(p.rho_ratio))
 
 
 def lattice_extremes(p, *, mass):
@@ -109,13 +127,14 @@ def lattice_extremes(p, *, mass):
     directions go to :func:`dispersion.omega2` as its (k, direction) grid and each
     wavevector's entry is gathered from it.  Memoised per lattice (not per mode).
     """
-    return _lattice_extremes(_physics_key(p, "cells"), float(mass))
+    physics = scene_physics(p, dispersion.get_lattice(p.lattice).dim)
+    return _lattice_extremes(physics, _lattice(p), int(p.cells), float(mass))
 
 
 @functools.lru_cache(maxsize=256)
-def _lattice_extremes(key, mass):
-    p = SimpleNamespace(**dict(key))
-    kv = dispersion.get_lattice(p.lattice).commensurate_kvectors(p.cells)
+def _lattice_extremes(physics, where, cells, mass):
+    lattice, h_over_dp, rho_ratio = where
+    kv = dispersion.get_lattice(lattice).commensurate_kvectors(cells)
     dim = kv.shape[1]
     kk = np.linalg.norm(kv, axis=1)
     k_u, k_i = np.unique(kk, return_inverse=True)
@@ -126,10 +145,8 @@ def _lattice_extremes(key, mass):
     else:
         dirs = kv / kk[:, None]
     d_u, d_i = np.unique(dirs, axis=0, return_inverse=True)
-    w2 = dispersion.omega2(k_u, kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp,
-                           n=p.n, eps=p.eps, rho_ratio=p.rho_ratio, direction=d_u,
-                           gamma=p.gamma, positive_term=p.positive_term, mass=mass,
-                           model="full", local_R=p.local_R, **hmode_options(p))
+    w2 = dispersion.omega2(k_u, physics=physics, direction=d_u, mass=mass, model="full",
+                           lattice=lattice, h_over_dp=h_over_dp, rho_ratio=rho_ratio)
     w2 = np.asarray(w2.isel(k=xr.DataArray(k_i.reshape(-1), dims="q"),
                             direction=xr.DataArray(d_i.reshape(-1), dims="q")).values)
     w2 = w2.astype(complex)
@@ -150,8 +167,13 @@ def is_null_mode(omega2, omega2_scale):
     return bool(abs(omega2) <= NULL_OMEGA2_REL * omega2_scale)
 
 
-def plan_run(p, omega2, *, omega_max, growth_max, omega2_scale, sound_speed):
+def plan_run(p, omega2, *, omega_max, growth_max, omega2_scale, sound_speed, omega_dt=2.0):
     """Time step and run length of the seeded mode (ω² = ``omega2``).
+
+    The default step bound is ``DT_SAFETY`` × min(``omega_dt``/ω_max, h/``sound_speed``):
+    ``omega_dt`` = 2 is the leapfrog's limit ω dt < 2; a solid integrates the first-order
+    fields ρ and S by Heun's rule, whose |g|² = 1 + (ω dt)⁴/4 grows every mode, and takes
+    ``omega_dt`` = 1 (≤ 0.008 growth a step at ω dt ≤ 0.5).
 
     Returns a dict: ``T`` (period or e-folding time, inf for a null mode), ``dt``,
     ``steps``, ``t_end``, ``t_end_requested``, ``dt_max`` (the bound used),
@@ -179,7 +201,7 @@ def plan_run(p, omega2, *, omega_max, growth_max, omega2_scale, sound_speed):
         T = np.inf
     else:
         T = 2 * np.pi / np.sqrt(omega2) if omega2 > 0 else 1.0 / np.sqrt(-omega2)
-    stable = DT_SAFETY * min(2.0 / omega_max if omega_max > 0 else np.inf,
+    stable = DT_SAFETY * min(omega_dt / omega_max if omega_max > 0 else np.inf,
                              p.h_over_dp / sound_speed)
     dt_max = stable if p.dt_max is None else float(p.dt_max)
     if p.t_end is not None:
@@ -235,37 +257,35 @@ def branch_index(branch, pol, khat):
     return b
 
 
-def _branch_index(p, pol, khat):
-    return branch_index(p.branch, pol, khat)
-
-
 def predictions(p, kvec, mass):
     """ω² of the seeded mode from every dispersion model, and its polarisation.
 
     Returns (X, branch index, {``omega2_<model>``: ω²}, |k|, direction); memoised
     (the caller gets copies).
     """
-    X, b, out, kk, direction = _predictions(_physics_key(p, "branch"),
+    physics = scene_physics(p, dispersion.get_lattice(p.lattice).dim)
+    X, b, out, kk, direction = _predictions(physics, _lattice(p), str(p.branch),
                                             tuple(np.asarray(kvec, float).ravel()), float(mass))
     return X.copy(), b, dict(out), kk, np.copy(direction) if np.ndim(direction) else direction
 
 
 @functools.lru_cache(maxsize=256)
-def _predictions(key, kvec, mass):
-    p = SimpleNamespace(**dict(key))
+def _predictions(physics, where, branch, kvec, mass):
+    lattice, h_over_dp, rho_ratio = where
     kvec = np.asarray(kvec, float)
     kk = float(np.linalg.norm(kvec))
     direction = _direction(kvec)
-    kw = dict(kernel=p.kernel, lattice=p.lattice, h_over_dp=p.h_over_dp, n=p.n, eps=p.eps,
-              rho_ratio=p.rho_ratio, direction=direction, gamma=p.gamma,
-              positive_term=p.positive_term, mass=mass, **hmode_options(p))
+    kw = dict(direction=direction, mass=mass, lattice=lattice, h_over_dp=h_over_dp,
+              rho_ratio=rho_ratio)
     khat = kvec / kk
     out = {}
-    m_local = dispersion.modes(kk, local_R=True, **kw)
-    m_frozen = dispersion.modes(kk, local_R=False, **kw)
-    chosen = m_local if p.local_R else m_frozen
+    local, frozen = ((physics, dataclasses.replace(physics, local_R=False)) if physics.local_R
+                     else (dataclasses.replace(physics, local_R=True), physics))
+    m_local = dispersion.modes(kk, physics=local, **kw)
+    m_frozen = dispersion.modes(kk, physics=frozen, **kw)
+    chosen = m_local if physics.local_R else m_frozen
     pol = np.asarray(chosen.polarisation.values)
-    b = _branch_index(p, pol, khat)
+    b = branch_index(branch, pol, khat)
     X = np.real(pol[b])
     X = X / np.linalg.norm(X)
     for name, md in (("full_local", m_local), ("full_frozen", m_frozen)):
@@ -274,7 +294,9 @@ def _predictions(key, kvec, mass):
         w = complex(np.asarray(md.omega2.values)[bb])
         out[f"omega2_{name}"] = w.real
         out[f"omega2_{name}_imag"] = w.imag
+    one_branch = physics.h_mode == "fixed" and not physics.solid
     for model in ("paper", "longitudinal"):             # fixed-h fluid models only
-        out[f"omega2_{model}"] = (float(dispersion.omega2(kk, model=model, **kw))
-                                  if p.h_mode == "fixed" else float("nan"))
+        out[f"omega2_{model}"] = (float(dispersion.omega2(kk, physics=physics, model=model,
+                                                          **kw))
+                                  if one_branch else float("nan"))
     return X, b, out, kk, direction

@@ -1,12 +1,13 @@
 """The elastic group of the cross-check (full set ≈ 141 s in one process).
 
-``python -m studies.cross_check --groups elastic`` runs the ``elastic_lattice_mode`` scene (one
-eigenmode of a periodic, prestressed elastic lattice of the rings' material, μ = 0.22,
+``python -m studies.cross_check --groups elastic`` runs the ``elastic_lattice_mode`` scene (the
+``lattice_mode`` scene with the solid's defaults: one eigenmode of a periodic, prestressed
+elastic lattice of the rings' material, μ = 0.22,
 h = 1.5Δp, n = 4, ε = 0.2, P = c₀²(ρ − ρ₀) (4.7), continuity density, no viscosity) and
 compares the measured ω² (cos ωt / cosh γt fit) with the elastic D(k) of the public
-engine, :func:`dispersion.modes` with ``mu``, ``stress``, ``stress_rule``,
-``trace_factor``, ``local_R``, ``xsph`` — the scene's :func:`engine_options
-<simulate.scenes.elastic_lattice_mode.engine_options>`, one source of truth.
+engine, :func:`dispersion.modes` with the scene's :class:`dispersion.Physics`
+(:func:`simulate.scenes.lattice_mode.scene_physics`: ``mu``, ``stress``, ``stress_rule``,
+``trace_factor``, ``local_R``, ``xsph``), one source of truth.
 
 The cases (``--set full``, default) are the product of
 
@@ -160,7 +161,7 @@ def _params(case, **run):
 
 def _same_branch(p, kvec, X):
     """The engine's ω² for ``p`` on the branch whose polarisation overlaps X most."""
-    w2, pol = scene.elastic_prediction(p, kvec)
+    w2, pol = scene.scene_modes(p, kvec)
     return complex(w2[int(np.argmax(np.abs(np.real(pol) @ X)))])
 
 

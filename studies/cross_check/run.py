@@ -174,7 +174,7 @@ def measure(case, *, steps_per_period, periods, t_cap, amplitude) -> Result:
         growth_max_lattice=float(a["growth_max_lattice"]),
         t_max=min(float(t_cap), float(a["t_cap"])), status="ok",
         steps_per_period=round(float(a["mode_time"]) / float(a["dt"])),
-        periods=float(a["periods_run"]), omega2_planned=plan["omega2"],
+        periods=float(a["periods_run"]), omega2_planned=plan["omega2"].real,
         omega2_measured=float(a["omega2_measured"]),
         omega2_measured_fd=float(a["omega2_measured_fd"]),
         fit_residual=float(a["fit_residual"]), fit_form=str(a["fit_form"]),
