@@ -132,7 +132,7 @@ def test_scene_plans_the_run_and_the_study_records_it():
     row = cc.run_case(null)
     assert row["status"] == "null mode" and abs(row["omega2_planned"]) < 1e-20
     assert row["n_particles"] == 0 and np.isnan(row["omega2_measured"])
-    for kernel in cc.KERNELS:
+    for kernel in cc.TABLE_KERNELS:
         for lattice in ("square", "hexagonal"):
             for h in (1.0, 1.3, 1.5, 2.0):
                 c = cc.box_cells(kernel, lattice, h)
@@ -205,3 +205,12 @@ def test_cli_help():
     r = subprocess.run([sys.executable, "-m", "studies.cross_check", "--help"],
                        check=False, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "--scheduler" in r.stdout and "--full" in r.stdout
+
+
+def test_any_kernel_of_the_engine_can_be_cross_checked():
+    """The table's kernels are a default, not a second list of kernels: any of
+    dispersion.KERNELS is accepted, an unknown one is refused naming it."""
+    cases = cc.case_table(kernels=["wendland_c4"], lattices=["square"])
+    assert cases and {c["kernel"] for c in cases} == {"wendland_c4"}
+    with pytest.raises(ValueError, match="kernel"):
+        cc.case_table(kernels=["sinc"])

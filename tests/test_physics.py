@@ -179,3 +179,17 @@ def test_critical_eps_checks_its_arguments_once(monkeypatch):
     dispersion.critical_eps(kernel=["cubic_spline", "quintic"], lattice=["square", "chain"],
                             k_points=4, refine_iters=0, n_directions=2)
     assert len(calls) == 1
+
+
+def test_the_main_job_checks_its_options_once(monkeypatch, tmp_path, capsys):
+    """python -m studies.critical_eps checks the map's options once (before, the command
+    line and compute each did), and a bad --chunk is a one-line error (exit 2)."""
+    import studies.critical_eps as ce
+    calls = []
+    real = ce.check_critical_args
+    monkeypatch.setattr(ce, "check_critical_args", lambda **k: calls.append(1) or real(**k))
+    ce.main(ce.SMOKE + ["--out", str(tmp_path)])
+    assert calls == [1]
+    with pytest.raises(SystemExit) as exc:
+        ce.main(ce.SMOKE + ["--chunk", "0", "--out", str(tmp_path)])
+    assert exc.value.code == 2 and "chunk must be an integer >= 1" in capsys.readouterr().err

@@ -102,6 +102,20 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
     >>> ds.eps_crit.dims
     ('lattice', 'model', 'h_over_dp', 'n', 'rho_ratio')
     """
+    jobs, h = map_jobs(kernel=kernel, lattice=lattice, n=n, h_over_dp=h_over_dp,
+                       rho_ratio=rho_ratio, model=model, eps=eps, direction=direction,
+                       local_R=local_R, k_points=k_points, n_directions=n_directions,
+                       refine_iters=refine_iters, chunk=chunk, h_mode=h_mode,
+                       dp_follows_h=dp_follows_h, density=density, eos=eos)
+    return run_jobs(jobs, h, scheduler=scheduler, progress=progress)
+
+
+def map_jobs(*, kernel, lattice, n, h_over_dp, rho_ratio, model, eps, direction, local_R,
+             k_points, n_directions, refine_iters, chunk, h_mode, dp_follows_h, density,
+             eos):
+    """Every option of :func:`compute` checked (once, before any work: ValueError naming
+    the value) and the map cut into its tasks: (the keyword sets of
+    :func:`dispersion.critical_eps`, one per chunk of h/Δp; the h/Δp values)."""
     kw = dict(kernel=kernel, lattice=list(np.atleast_1d(lattice)) if not isinstance(
         lattice, str) else lattice, n=np.atleast_1d(np.asarray(n, float)),
               rho_ratio=np.atleast_1d(np.asarray(rho_ratio, float)),
@@ -120,6 +134,11 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     jobs = [dict(kw, h_over_dp=part) for part in split(h, chunk)]
+    return jobs, h
+
+
+def run_jobs(jobs, h, *, scheduler=None, progress=True) -> xr.Dataset:
+    """The tasks of :func:`map_jobs` computed through dask and put together as one map."""
     parts = compute_chunks(_job, jobs, scheduler=scheduler, progress=progress)
     ds = xr.concat(parts, dim="h_over_dp", data_vars="all", coords="minimal",
                    compat="override", join="outer", combine_attrs="override")
@@ -283,28 +302,22 @@ def main(argv=None):
         p.error(f"--direction must be 'zone', 'wedge' or an angle in degrees, got "
                 f"{a.direction!r}")
     models = a.model or (DEFAULTS["model"] if a.h_mode == "fixed" else ["full"])
-    hopts = {} if a.h_mode == "fixed" and not a.dp_fixed and a.density is None else dict(
-        h_mode=a.h_mode, dp_follows_h=not a.dp_fixed, density=a.density)
     try:
         h, n = grid_values(a)
         rho = float_range(a.rho, "rho_ratio")
-        check_critical_args(kernel=a.kernel, lattice=a.lattice, h_over_dp=h, n=n,
-                            rho_ratio=rho, model=models, direction=direction, gamma=7.0,
-                            eps=a.eps, eos=a.eos, positive_term=None, k_points=a.k_points,
-                            n_directions=a.n_directions, refine_iters=a.refine_iters,
-                            **hopts)
+        jobs, h = map_jobs(kernel=a.kernel, lattice=a.lattice, n=n, h_over_dp=h,
+                           rho_ratio=rho, model=models, eps=a.eps, direction=direction,
+                           local_R=not a.frozen_R, k_points=a.k_points,
+                           n_directions=a.n_directions, refine_iters=a.refine_iters,
+                           chunk=a.chunk, h_mode=a.h_mode, dp_follows_h=not a.dp_fixed,
+                           density=a.density, eos=a.eos)
         if "full" not in models:
             raise ValueError(f"--model must include 'full' (the table's answer), got {models}")
         out = output_dir(a.out)
         check_scheduler(a.scheduler)
     except ValueError as exc:
         fail(p, exc)
-    ds = compute(kernel=a.kernel, lattice=a.lattice, n=n, h_over_dp=h, rho_ratio=rho,
-                 model=models, eps=a.eps, direction=direction, local_R=not a.frozen_R,
-                 k_points=a.k_points, n_directions=a.n_directions,
-                 refine_iters=a.refine_iters, chunk=a.chunk,
-                 scheduler=a.scheduler or "processes", progress=not a.quiet, eos=a.eos,
-                 **{k: v for k, v in hopts.items()})
+    ds = run_jobs(jobs, h, scheduler=a.scheduler or "processes", progress=not a.quiet)
     nc = save(ds, out / "critical_eps.nc", title=ds.attrs["title"], argv=argv,
               source="python -m studies.critical_eps",
               param_names=parameter_names(dispersion.critical_eps))

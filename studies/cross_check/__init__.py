@@ -58,11 +58,11 @@ from .cases import (
     DEFAULTS,
     FLUID_GROUPS,
     GROUPS,
-    KERNELS,
     LATTICES,
     MODELS,
     REL_TOL,
     SPOT_POINTS,
+    TABLE_KERNELS,
     box_cells,
     case_table,
     dt_cases,
@@ -75,7 +75,7 @@ from .cases import (
 from .cli import main
 from .run import Result, compute, run_case, to_dataset
 
-__all__ = ["ABS_TOL", "DEFAULTS", "FLUID_GROUPS", "GROUPS", "KERNELS", "LATTICES", "MODELS", "REL_TOL",
+__all__ = ["ABS_TOL", "DEFAULTS", "FLUID_GROUPS", "GROUPS", "LATTICES", "MODELS", "TABLE_KERNELS", "REL_TOL",
            "SMOKE", "SPOT_POINTS", "Result", "box_cells", "case_table", "compute", "dt_cases",
            "dt_order", "hmode_cases", "main", "quick_table", "run_case", "spot_cases", "summarise",
            "table_modes", "to_dataset", "unstable_cases"]

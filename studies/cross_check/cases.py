@@ -15,22 +15,26 @@ from numbers import Integral, Real
 import numpy as np
 
 import dispersion
+from dispersion.api import MODELS as _ENGINE_MODELS
 from simulate.mode_analysis import eps_crit_at, nearest_commensurate, propagation_angle
 from simulate.scenes import lattice_mode
 
 __all__ = ["ABS_TOL", "CASE_FIELDS", "CASE_META", "DEFAULTS", "FLUID_GROUPS", "GROUPS", "HMODE_DEFAULTS",
-           "HMODE_POINTS", "HMODE_VARIANTS", "INTEGRATOR", "KERNELS", "LATTICES", "MODELS",
-           "ONE_BRANCH", "REL_TOL", "SCENE_KEYS", "SPOT_POINTS", "TABLES", "box_cells",
+           "HMODE_POINTS", "HMODE_VARIANTS", "INTEGRATOR", "LATTICES", "MODELS",
+           "ONE_BRANCH", "REL_TOL", "SCENE_KEYS", "SPOT_POINTS", "TABLE_KERNELS", "TABLES", "box_cells",
            "case_table", "dt_cases", "hmode_cases", "quick_table", "spot_cases", "table_modes",
            "unstable_cases"]
 
-#: Dispersion models compared (attrs ``omega2_<model>`` of the lattice_mode scene).
-MODELS = ("paper", "longitudinal", "full_frozen", "full_local")
+#: The predictions compared (attrs ``omega2_<model>`` of the lattice_mode scene): the
+#: engine's models (:data:`dispersion.api.MODELS`), the full one with R frozen and local.
+MODELS = tuple(m for m in _ENGINE_MODELS if m != "full") + ("full_frozen", "full_local")
 #: The integrator whose error the ``dt`` group measures (appendix A4–A8), pinned.
 INTEGRATOR = "leapfrog"
 #: One-branch models describe only the longitudinal branch.
 ONE_BRANCH = ("paper", "longitudinal")
-KERNELS = ("cubic_spline", "quintic", "wendland_c2")
+#: The kernels of the default table (any of :data:`dispersion.KERNELS` may be given).
+TABLE_KERNELS = ("cubic_spline", "quintic", "wendland_c2")
+#: The lattices the lattice-mode runs of this study tabulate (the scene's 1D and 2D ones).
 LATTICES = ("chain", "square", "hexagonal")
 #: The fluid groups (the ``lattice_mode`` scene, one Dataset ``cross_check.nc``).
 FLUID_GROUPS = ("table", "dt", "spot", "unstable", "hmode")
@@ -44,7 +48,7 @@ REL_TOL = 0.01
 ABS_TOL = 1e-4
 
 DEFAULTS = {
-    "kernels": KERNELS,                  # kernels of the table
+    "kernels": TABLE_KERNELS,            # kernels of the table
     "lattices": LATTICES,                # chain (1D), square and hexagonal (2D)
     "h_over_dp": (1.0, 1.3, 1.5),        # smoothing length / particle spacing
     "eps": (0.0, 0.1, 0.2),              # artificial-pressure coefficient ε
@@ -245,7 +249,7 @@ def case_table(*, full=False, kernels=DEFAULTS["kernels"], lattices=DEFAULTS["la
     >>> len(case_table()), len(case_table(full=True))
     (279, 1350)
     """
-    kernels = check_names("kernel", kernels, KERNELS)
+    kernels = check_names("kernel", kernels, tuple(dispersion.KERNELS))
     lattices = check_names("lattice", lattices, LATTICES)
     hs = check_floats("h_over_dp", h_over_dp, low=0.0, strict=True)
     es = check_floats("eps", eps, low=0.0, strict=False)
