@@ -57,7 +57,10 @@ def run(scene, *, out=None, progress=True, threads=None, vtk=False, **params) ->
         ``NAME_vtk/*.vtu``, :mod:`simulate.vtk`; needs ``out`` and meshio, both checked
         before any work).
     **params
-        Fields of the scene's ``Params``; unknown names raise ValueError.
+        Fields of the scene's ``Params``; unknown names raise ValueError.  ``physics=`` (a
+        :class:`dispersion.Physics`) sets every field it names, as the engine takes it
+        (:func:`simulate.scenes.make_params`): ``run("lattice_mode", physics=solid)`` runs
+        the physics that ``dispersion.omega2(k, physics=solid)`` predicts.
 
     Examples
     --------

@@ -193,3 +193,22 @@ def test_the_main_job_checks_its_options_once(monkeypatch, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         ce.main(ce.SMOKE + ["--chunk", "0", "--out", str(tmp_path)])
     assert exc.value.code == 2 and "chunk must be an integer >= 1" in capsys.readouterr().err
+
+
+def test_a_scene_takes_a_physics_as_its_keywords():
+    """simulate.run(scene, physics=Physics(...)) is the run of the same keywords, bit for
+    bit; a keyword that contradicts it, or a field the scene lacks, is refused naming it."""
+    import simulate
+    solid = dispersion.Physics(mu=0.22, eos="linear", eps=0.2, stress_rule="principal",
+                               stress=[[0.01, 0.005], [0.005, -0.01]], xsph=0.5)
+    run = dict(cells=10, mode="1,1", periods=0.1, steps_per_period=30, rho_ratio=1.0,
+               h_over_dp=1.5, progress=False)
+    a = simulate.run("lattice_mode", physics=solid, **run)
+    b = simulate.run("lattice_mode", mu=0.22, eos="linear", eps=0.2, stress_rule="principal",
+                     stress="0.01,0.005,-0.01", xsph=0.5, **run)
+    np.testing.assert_array_equal(a.x.values, b.x.values)
+    assert a.attrs["solid"] == 1 and a.attrs["omega2_measured"] == b.attrs["omega2_measured"]
+    with pytest.raises(ValueError, match="eps=0.1 conflicts with physics.eps=0.2"):
+        simulate.run("lattice_mode", physics=solid, eps=0.1, **run)
+    with pytest.raises(ValueError, match=r"scene .disk. has no field\(s\) eos, stress_rule, mu, stress:"):
+        simulate.run("disk", physics=solid, progress=False)

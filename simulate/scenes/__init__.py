@@ -186,18 +186,77 @@ def get_scene(name):
     return mod
 
 
-def make_params(scene, **overrides):
+def make_params(scene, *, physics=None, **overrides):
     """``Params`` of a scene with overrides; unknown keys and bad shared fields raise
-    ValueError."""
+    ValueError.
+
+    ``physics`` (a :class:`dispersion.Physics`) sets every field of the scene's Params
+    that it names — its units ``rho0``, ``c0`` too — (a prestress matrix as the ``stress``
+    string; an unset ``density``, ``positive_term`` or ``stress_rule`` as the rule the
+    Physics resolves it to where the scene needs a value); a field the scene does not have
+    must be at its Physics default (a fluid scene cannot take ``mu``), and an override that
+    differs from the Physics' value is an error naming it.
+
+    Examples
+    --------
+    >>> import dispersion
+    >>> p = make_params("lattice_mode", physics=dispersion.Physics(eps=0.3, kernel="quintic"))
+    >>> p.eps, p.kernel, p.n
+    (0.3, 'quintic', 4.0)
+    >>> make_params("disk", physics=dispersion.Physics(mu=0.2))
+    Traceback (most recent call last):
+    ...
+    ValueError: scene 'disk' has no field(s) mu: its Physics must leave them at their defaults
+    """
     mod = get_scene(scene) if isinstance(scene, str) else scene
+    name = mod.__name__.split(".")[-1]
     names = {f.name for f in dataclasses.fields(mod.Params)}
     bad = sorted(set(overrides) - names)
     if bad:
-        raise ValueError(f"unknown parameter(s) {bad} for scene {mod.__name__.split('.')[-1]!r}; "
+        raise ValueError(f"unknown parameter(s) {bad} for scene {name!r}; "
                          f"known: {sorted(names)}")
+    if physics is not None:
+        defaults = {f.name: f.default for f in dataclasses.fields(mod.Params)}
+        overrides = {**_physics_fields(physics, defaults, name, overrides), **overrides}
     p = dataclasses.replace(mod.Params(), **overrides)
     check_shared(p)
     return p
+
+
+def _physics_fields(physics, field_defaults, scene, overrides):
+    """The Params values a Physics sets (make_params): every field of the scene it names."""
+    from dispersion.physics import FIELDS, _canonical_defaults
+    if not isinstance(physics, Physics):
+        raise ValueError(f"physics must be a dispersion.Physics, got {physics!r}")
+    base = _canonical_defaults()
+    missing = [f for f in FIELDS
+               if f not in field_defaults and getattr(physics, f) != getattr(base, f)]
+    if missing:
+        raise ValueError(f"scene {scene!r} has no field(s) {', '.join(missing)}: its Physics "
+                         "must leave them at their defaults")
+    out = {}
+    for f in FIELDS:
+        v = getattr(physics, f)
+        if f not in field_defaults:
+            continue
+        if f == "stress":
+            S = np.zeros((0, 0)) if v is None else np.asarray(v, float)
+            v = ",".join(repr(float(x)) for x in S[np.triu_indices(len(S))]) or "0"
+        elif isinstance(v, tuple) and f in ("eps", "n", "gamma"):
+            if len(v) != 1:
+                raise ValueError(f"{f}={v!r}: a scene runs one value, not an axis")
+            v = v[0]
+        elif f == "kernel" and not isinstance(v, str):
+            raise ValueError("a scene runs a kernel of dispersion.KERNELS by name, got "
+                             f"physics.kernel={v!r}")
+        if v is None and field_defaults[f] is not None:   # unset: the physics' own choice
+            v = {"density": physics.density_rule, "positive_term": not physics.solid,
+                 "stress_rule": "component"}[f]
+        if f in overrides and overrides[f] != v:
+            raise ValueError(f"{f}={overrides[f]!r} conflicts with physics.{f}={v!r}: give the "
+                             "option in the Physics or as a keyword, not both")
+        out[f] = v
+    return out
 
 
 def checked_once(validate):
