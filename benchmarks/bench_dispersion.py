@@ -1,6 +1,6 @@
 """Benchmark of the ``full`` 2D dispersion model on 10⁶ (k, parameter) points (~10 s).
 
-    python benchmarks/bench_dispersion.py [--nk 1000] [--repeat 3] [--profile]
+    python -m benchmarks.bench_dispersion [--nk 1000] [--repeat 3] [--profile] [--out FILE]
 
 Times ``dispersion.omega2(model="full")`` on the square lattice with 1000 k values ×
 1000 parameter combinations (10 ε × 10 ρ̄ × 10 n), for R frozen (real symmetric D)
@@ -12,7 +12,9 @@ and R linearised (``local_R=True``, complex eigenvalues), and prints
   result.  The engine does fewer: the sums depend only on (k, h, n), and D is linear
   in the (ε, ρ̄) coefficients, so they are contracted once and combined.
 
-``--profile`` adds a cProfile listing of the slowest functions.
+``--profile`` adds a cProfile listing of the slowest functions.  The numbers (wall and CPU
+time of the best run, with the load average) go to ``benchmarks/results/dispersion.json``
+(``--out``; ``--out ''`` writes nothing).
 """
 from __future__ import annotations
 
@@ -25,6 +27,9 @@ import time
 import numpy as np
 
 import dispersion
+from benchmarks.saved import RESULTS_DIR, command, load_average, write_atomic
+
+RESULTS = os.path.join(RESULTS_DIR, "dispersion.json")
 
 
 def _cores():
@@ -61,22 +66,25 @@ def offsets_in_support(lattice="square", kernel="cubic_spline", h=1.3):
 
 
 def run(nk=1000, repeat=3, local_R=False):
-    """Best-of-``repeat`` wall time (s) and number of points of one benchmark call.
+    """Best-of-``repeat`` wall time (s), the CPU time of that run (s, all threads) and the
+    number of points of one benchmark call.
 
     Examples
     --------
-    >>> t, npts = run(nk=10, repeat=1)
+    >>> t, cpu, npts = run(nk=10, repeat=1)
     >>> npts
     10000
     """
     kw = setup(nk=nk)
-    best = np.inf
+    best, best_cpu = np.inf, np.nan
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         w2 = dispersion.omega2(local_R=local_R, **kw)
-        best = min(best, time.perf_counter() - t0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if wall < best:
+            best, best_cpu = wall, cpu
     npts = w2.size // w2.sizes["branch"]
-    return best, npts
+    return best, best_cpu, npts
 
 
 def main(argv=None):
@@ -84,7 +92,7 @@ def main(argv=None):
 
     Examples
     --------
-    >>> main(["--nk", "2", "--repeat", "1"])           # doctest: +ELLIPSIS
+    >>> main(["--nk", "2", "--repeat", "1", "--out", ""])   # doctest: +ELLIPSIS
     cores available: ...
     square lattice, cubic spline, h = 1.3Δp: 20 offsets inside the support
     full model, local_R=False: 2e+03 points in ...
@@ -94,15 +102,29 @@ def main(argv=None):
     ap.add_argument("--nk", type=int, default=1000, help="number of k values (× 1000 params)")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     ap.add_argument("--profile", action="store_true", help="print a cProfile listing")
+    ap.add_argument("--out", default=RESULTS, help="results file (JSON); '' for none")
     a = ap.parse_args(argv)
+    started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    if a.nk < 1 or a.repeat < 1:
+        ap.exit(2, f"bench_dispersion: --nk and --repeat must be >= 1, got {a.nk}, {a.repeat}\n")
     M = offsets_in_support()
     print(f"cores available: {_cores()}  (numpy {np.__version__})")
     print(f"square lattice, cubic spline, h = 1.3Δp: {M} offsets inside the support")
+    rows = []
     for local_R in (False, True):
         dispersion.omega2(local_R=local_R, **setup(nk=8))          # warm the caches
-        t, npts = run(a.nk, a.repeat, local_R)
+        load = load_average()
+        t, cpu, npts = run(a.nk, a.repeat, local_R)
+        rows.append({"local_R": local_R, "points": npts, "offsets": M, "best_wall": t,
+                     "cpu": cpu, "points_per_s": npts / t, "repeat": a.repeat,
+                     "load_before": load, "load_after": load_average()})
         print(f"full model, local_R={local_R!s:5}: {npts:.3g} points in {t:.3f} s  ->  "
               f"{npts / t:.3g} points/s, {npts * M / t:.3g} lattice-term evaluations/s")
+    if a.out:
+        write_atomic(a.out, {"command": command("benchmarks.bench_dispersion", argv),
+                             "machine": {"cores": _cores(), "numpy": np.__version__},
+                             "started": started, "rows": rows})
+        print(f"results written to {a.out}")
     if a.profile:
         prof = cProfile.Profile()
         prof.enable()

@@ -8,7 +8,8 @@ summation mass, cubic spline h = 1.3Δp, ε = 0.2, R local, summation density), 
 peak resident memory (``ru_maxrss``) is its own; reported per particle.  Targets: 10⁴ in
 ≤ 30 s and 10⁵ in ≤ 5 min on 2 cores.  The machine's load (``os.getloadavg``) is
 printed with every row, and the process's CPU time (all its threads) beside the wall
-time: on a shared machine compare only rows of one run.
+time: on a shared machine compare only rows of one run.  The rows go to
+``benchmarks/results/particle_modes.json`` (``--out``; ``--out ''`` writes nothing).
 """
 from __future__ import annotations
 
@@ -21,6 +22,10 @@ import sys
 import time
 
 import numpy as np
+
+from benchmarks.saved import RESULTS_DIR, command, write_atomic
+
+RESULTS = os.path.join(RESULTS_DIR, "particle_modes.json")
 
 
 def one(n_particles, n_modes):
@@ -52,10 +57,16 @@ def main(argv=None):
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
     ap.add_argument("--modes", type=int, default=20)
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--out", default=RESULTS, help="results file (JSON); '' for none")
     a = ap.parse_args(argv)
     if a.one:
         print(json.dumps(one(a.one, a.modes)))
         return
+    if a.modes < 1 or any(n < 4 for n in a.sizes):
+        ap.exit(2, f"bench_particle_modes: --modes must be >= 1 and --sizes >= 4, got "
+                   f"{a.modes}, {a.sizes}\n")
+    started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    rows = []
     print(f"{'N':>7} {'build s':>8} {'eigs s':>8} {'total s':>8} {'nnz/row':>8} "
           f"{'cpu s':>8} {'B/particle':>10} {'growth':>7} {'load':>5}")
     for n in a.sizes:
@@ -67,6 +78,12 @@ def main(argv=None):
               f"{r['build_s'] + r['eigs_s']:>8.1f} {r['nnz_per_row']:>8.0f} {r['cpu_s']:>8.1f} "
               f"{r['peak_rss_bytes'] / r['N']:>10.0f} {r['growth_max']:>7.4f} {r['load']:>5.1f}",
               flush=True)
+        rows.append(r)
+        if a.out:
+            write_atomic(a.out, {"command": command("benchmarks.bench_particle_modes", argv),
+                                 "started": started, "modes": a.modes, "rows": rows})
+    if a.out:
+        print(f"results written to {a.out}")
 
 
 if __name__ == "__main__":

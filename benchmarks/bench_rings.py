@@ -26,6 +26,8 @@ import pstats
 import sys
 import time
 
+from benchmarks.saved import command
+
 
 def _load():
     try:
@@ -71,13 +73,13 @@ def profile(t_end, top=18):
 SCALE_DP = (0.1, 0.05, 0.025)
 
 
-def scale(steps, out):
+def scale(steps, out, cmd=None):
     """Short runs at each Δp of :data:`SCALE_DP`: the cost of a run to t = 140 cm/c₀."""
     import json
 
     import numpy as np
 
-    from benchmarks.bench_threads import write_atomic
+    from benchmarks.saved import write_atomic
     from simulate.scenes.rings import Params, build
 
     rows = []
@@ -100,7 +102,8 @@ def scale(steps, out):
         print(f"{dp:6.3f} {n:9d} {dt:8.4f} {total:9d} {per:10.3g} {1 / per:10.3g} "
               f"{row['estimated_cpu_s_140'] / 60:12.1f} {load:5.1f}", flush=True)
     write_atomic(out, {"note": "CPU time per particle-step of a short one-thread run; "
-                       "estimates assume it stays constant over the run", "rows": rows})
+                       "estimates assume it stays constant over the run", "command": cmd,
+                       "rows": rows})
     print(f"results written to {out}")
     return json.dumps(rows)
 
@@ -122,7 +125,7 @@ def main(argv=None):
     if a.scale:
         if a.scale_steps < 1:
             ap.exit(2, "bench_rings: --scale-steps must be positive\n")
-        scale(a.scale_steps, a.out)
+        scale(a.scale_steps, a.out, command("benchmarks.bench_rings", argv))
         return
     if a.repeat < 1 or not a.t_end > 0 or any(t < 1 for t in a.threads):
         ap.exit(2, "bench_rings: --repeat, --t-end and --threads must be positive\n")

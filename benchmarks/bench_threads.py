@@ -27,8 +27,9 @@ import os
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
+
+from benchmarks.saved import command, write_atomic
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(HERE, "benchmarks", "results", "threads.json")
@@ -104,15 +105,6 @@ def stop_busy(procs):
             p.wait(timeout=5)
         except subprocess.TimeoutExpired:
             p.kill()
-
-
-def write_atomic(path, obj):
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(obj, f, indent=1)
-        f.write("\n")
-    os.replace(tmp, path)
 
 
 def _summary(rows):
@@ -196,7 +188,7 @@ def main(argv=None):
                           "python": sys.version.split()[0]},
               "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
               "note": "wall times on a machine shared with other jobs unless load ~ 0",
-              "cases": []}
+              "command": command("benchmarks.bench_threads", argv), "cases": []}
     print(f"{'scene':6} {'cond':5} {'setting':14} {'best s':>7} {'median s':>8} "
           f"{'p-steps/s':>10} {'threads':>7} {'load':>11}")
     for scene in a.scenes:

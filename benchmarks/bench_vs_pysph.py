@@ -179,7 +179,7 @@ def _args(argv):
 
 
 def main(argv=None):
-    from benchmarks.bench_threads import write_atomic
+    from benchmarks.saved import command, write_atomic
     a = _args(argv)
     try:
         load = os.getloadavg()
@@ -210,6 +210,7 @@ def main(argv=None):
               f" to the same time {ok[1]['wall'] / ok[0]['wall']:.1f}x")
     write_atomic(a.out, {"started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                          "load_1min": [load[0], load_end], "params": vars(a) | {"out": None},
+                         "command": command("benchmarks.bench_vs_pysph", argv),
                          "rows": rows})
     print(f"results written to {a.out}")
 
