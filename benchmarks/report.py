@@ -63,7 +63,9 @@ def _g(x, digits=3):
         return "yes" if x else "no"
     if isinstance(x, int):
         return str(x)
-    if x != 0 and (abs(x) >= 10 ** 6 or abs(x) < 10 ** -3):
+    if 10 ** digits <= abs(x) < 10 ** 9:                  # 12345.6 -> 12,300
+        return f"{float(f'{x:.{digits}g}'):,.0f}"
+    if x != 0 and abs(x) < 10 ** -3:
         return f"{x:.{digits - 1}e}"
     return f"{x:.{digits}g}"
 
@@ -78,7 +80,7 @@ def _load(lo, hi):
 
 def _numeric(cell):
     try:
-        float(cell.replace("–", "-", 1) if cell[:1] == "–" else cell)
+        float(cell.replace(",", ""))
     except ValueError:
         return cell == "–"
     return True

@@ -1,6 +1,7 @@
 """Sphinx configuration: the API from the numpy-style docstrings (numpydoc),
 the Markdown pages through MyST, and a gallery of short examples run at build time."""
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -9,6 +10,37 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import dispersion  # noqa: E402
+
+_CODE = re.compile(r"(``.*?``|`[^`]*`)")
+
+
+def _escape_bars(app, what, name, obj, options, lines):
+    """The docstrings are written for the terminal, where |k| is an absolute value; in reST
+    it would be a substitution reference.  Escape every bar outside literals (inline
+    ``code``, roles such as :math:, literal blocks after ``::`` and doctest blocks)."""
+    literal_indent = None
+    doctest = False
+    for i, line in enumerate(lines):
+        stripped = line.lstrip()
+        indent = len(line) - len(stripped)
+        if literal_indent is not None:
+            if stripped and indent <= literal_indent:
+                literal_indent = None
+            else:
+                continue
+        if stripped.startswith(">>>"):
+            doctest = True
+        elif not stripped:
+            doctest = False
+        if not doctest and "|" in line:
+            lines[i] = "".join(part if _CODE.fullmatch(part) else part.replace("|", r"\|")
+                               for part in _CODE.split(line))
+        if not doctest and stripped.endswith("::"):
+            literal_indent = indent
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _escape_bars)
 
 project = "Tensile"
 copyright = "2026, the Tensile authors"
@@ -30,13 +62,11 @@ numpydoc_xref_param_type = False
 numpydoc_validation_checks = set()
 myst_enable_extensions = ["dollarmath", "amsmath"]
 myst_heading_anchors = 3
-# the write-ups link each other and the source tree by relative path (read on GitHub too);
-# docstrings are written for the terminal first: their reST quirks are not the site's
-suppress_warnings = ["myst.xref_missing", "myst.header", "autosummary", "docutils",
-                     "ref.python", "autodoc", "toc.not_included", "misc.highlighting_failure",
-                     "myst.domains", "app.add_directive"]
 nitpicky = False
 html_theme = "alabaster"
+# wide enough for the 90-column code of the examples and the one-command answer unscrolled
+html_theme_options = {"page_width": "1240px", "sidebar_width": "250px",
+                      "body_max_width": "960px"}
 html_static_path = []
 sphinx_gallery_conf = {
     "examples_dirs": "examples",
