@@ -271,9 +271,10 @@ def claims(rows):
     for rule in RULES:
         r0 = by.get((0.0, rule, 0.5, 0.0))
         if r0:
+            verdict = "yes" if broke(r0) else "NO" if r0["rebound_reached"] else NOT_REACHED
             out.append(f"[{rule}] eps=0 fractures (fragments later reattach): "
                        f"fragments max {r0['fragments_max']}, end {r0['fragments_end']} -> "
-                       f"{'yes' if broke(r0) else 'NO'}{', reattach' if heals(r0) else ''}")
+                       f"{verdict}{', reattach' if heals(r0) else ''}")
         r1 = by.get((0.1, rule, 0.5, 0.0))
         if r1:
             closes = broke(r1) and r1["t_fracture_end"] < r1["t_contact_end"]
@@ -295,9 +296,14 @@ def claims(rows):
                            f"{verdict}")
         rx, rn = by.get((0.2, rule, 0.5, 0.0)), by.get((0.2, rule, 0.0, 0.0))
         if rx and rn:
+            if broke(rx) or (rn["rebound_reached"] and not broke(rn)):
+                verdict = "NO"                  # XSPH breaks too, or none breaks without it
+            elif broke(rn) and rx["rebound_reached"]:
+                verdict = "yes"
+            else:                               # a whole run ended before separation
+                verdict = NOT_REACHED
             out.append(f"[{rule}] XSPH needed even with eps=0.2: fragments max with XSPH "
-                       f"{rx['fragments_max']}, without {rn['fragments_max']} -> "
-                       f"{'yes' if broke(rn) and not broke(rx) else 'NO'}")
+                       f"{rx['fragments_max']}, without {rn['fragments_max']} -> {verdict}")
         rr = by.get((0.2, rule, 0.5, 30.0))
         if rx and rr:
             out.append(f"[{rule}] rotated 30 deg: fragments max {rr['fragments_max']} vs "
@@ -426,13 +432,16 @@ def main(argv=None):
 
 def stops_fracturing(rows, rule, xsph=0.5):
     """The smallest ε of the sweep from which on (every larger ε too) no ring breaks
-    (NaN if none)."""
+    (NaN if none, or if a run above it is whole only because it ended before the rings
+    separated)."""
     rs = sorted((r for r in rows if r["stress_rule"] == rule and r["xsph"] == xsph
                  and r["rotate"] == 0.0), key=lambda r: r["eps"])
     out = float("nan")
     for r in reversed(rs):
         if r["fragments_max"] > 1:
             break
+        if not r["rebound_reached"]:        # whole so far, but the rings have not separated:
+            return float("nan")             # it may still break (undecided)
         out = r["eps"]
     return out
 
@@ -467,7 +476,9 @@ def _explain(folder, rows, *, quick, argv):
         lines.append(f"  (growth in c0/dp at eps = {'/'.join(f'{e:g}' for e in EPS_GROWTH)}; "
                      f"1 cm/c0 = {1 / dp:g} dp/c0)")
     for rule in RULES:
-        lines.append(f"the sweep stops fracturing from eps = {stops_fracturing(rows, rule)} "
+        e = stops_fracturing(rows, rule)
+        lines.append(f"the sweep stops fracturing from eps = "
+                     f"{fmt(e, 'g', 'not reached (no eps whole to separation)')} "
                      f"({rule} rule, XSPH 0.5)")
     if parts:
         ds = xr.concat(parts, dim="run", combine_attrs="drop")

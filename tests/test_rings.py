@@ -307,7 +307,7 @@ def test_short_run_reports_no_rebound(short_collision):
     """Through the impact but not past it: the rings are still approaching or in contact
     (relative axial velocity ≤ 0), so the rebound diagnostics are NaN and flagged "not
     reached" — never t_end or a negative rebound speed — and the claim checks say so."""
-    from studies.rings import NOT_REACHED, claims, summarise
+    from studies.rings import NOT_REACHED, claims, stops_fracturing, summarise
 
     for rule, ds in short_collision.items():
         v = ds.com_v_axial.values
@@ -323,6 +323,17 @@ def test_short_run_reports_no_rebound(short_collision):
                    wall_time=0.0)
         line = next(x for x in claims([row]) if "bounces without fracture" in x)
         assert line.endswith(NOT_REACHED) or line.endswith("NO (fractured)"), line
+        # the fracture claims and the sweep's ε are undecided while a run is whole and the
+        # rings have not separated, never "NO" (they may still break)
+        whole = dict(row, fragments_max=1, fragments_end=1)
+        rows = [dict(whole, eps=0.0), whole, dict(whole, xsph=0.0)]
+        lines = claims(rows)
+        assert next(x for x in lines if "eps=0 fractures" in x).endswith(NOT_REACHED)
+        assert next(x for x in lines if "XSPH needed" in x).endswith(NOT_REACHED)
+        assert np.isnan(stops_fracturing([whole], rule))
+        sep = dict(whole, rebound_reached=1)
+        assert claims([dict(sep, eps=0.0)])[0].endswith("-> NO")
+        assert stops_fracturing([sep], rule) == 0.2
 
 
 @pytest.mark.slow
