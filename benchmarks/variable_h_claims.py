@@ -68,7 +68,7 @@ def growth(w2):
 def table_expansion():
     import simulate
     from simulate.scenes.expansion_1d import exact_rho
-    print("\n0. expansion_1d, eps = 0.2, alpha = 0, t_end = 5 (seed 1e-6 dp): issue says > 10 % "
+    print("\n0. expansion_1d, eps = 0.2, alpha = 0, t_end = 5 (seed 1e-6 dp): claimed > 10 % "
           "off at t ~ 4.25 (4.249-4.256), ~500 % at t = 5, growth 3.3-3.6 per unit time")
     ds = simulate.run("expansion_1d", eps=0.2, alpha=0.0, t_end=5.0, progress=False)
     t = ds.step_time.values
@@ -95,7 +95,7 @@ def table_expansion():
 def table_static_chain():
     print("\n1. Static chain, h = 1.5 m/rho_a, eps = 0.2, n = 4, linear EOS, R local: growth "
           "rate gamma in c0/dp (dp = current spacing) [expansion units 1/time = 10 r gamma]")
-    print("   issue: 0.7 / 1.25 / 1.7 c0/dp at r = 0.5 / 0.3 / 0.2 (variable h), none with h "
+    print("   claimed: 0.7 / 1.25 / 1.7 c0/dp at r = 0.5 / 0.3 / 0.2 (variable h), none with h "
           "fixed")
     k = np.linspace(np.pi / 256, np.pi, 256)
     print(f"   {'mode':38s}" + "".join(f"  r={r:<4} g(pi/2)  g_max@k  " for r in RHOS))
@@ -115,7 +115,7 @@ def table_static_chain():
 def table_critical_path():
     print("\n2. Critical eps along the expansion path (chain, h = 1.5 m/rho, n = 4, linear "
           "EOS, R local; exact search over the zone): eps_c [eps_max]")
-    print("   issue: variable h needs ~0.38 at r = 0.5 and ~0.58 at r = 0.2; fixed-h engine "
+    print("   claimed: variable h needs ~0.38 at r = 0.5 and ~0.58 at r = 0.2; fixed-h engine "
           "0.13-0.16")
     ref = dispersion.critical_eps(lattice="chain", h_over_dp=1.5, n=4, eos="linear",
                                   rho_ratio=np.array(PATH))

@@ -65,7 +65,7 @@ def fig_rates(data):
     ax.set_xlabel("t (scene time units)")
     ax.set_ylabel("growth rate of the fastest mode (1/time)")
     ax.set_ylim(bottom=-0.5)
-    err = ds.attrs.get("rate_issue_case_max_rel_error", np.nan)
+    err = ds.attrs.get("rate_reference_case_max_rel_error", np.nan)
     seeds = sorted({float(s) for s in ds.seed.values[ds.rate_run.values]})
     alphas = sorted({float(a) for a in ds.alpha.values[ds.rate_run.values]})
     ax.set_title("1D expansion: lines = engine at the run's frozen state, dots = Fourier "

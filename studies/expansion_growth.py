@@ -342,12 +342,12 @@ def gather(rows, *, quick=False):
         err = np.abs(ds.rate_rel_error.where(win))
         ds["rate_max_rel_error_window"] = err.max("time")
         ds["rate_compared_in_window"] = (cmp & win).sum("time").astype(np.int32)
-        issue = [j for j, i in enumerate(rr) if rows[i]["label"] == RATE[0][0]]
-        if issue:
-            ds.attrs["rate_issue_case_max_rel_error"] = float(
-                ds.rate_max_rel_error_window.values[issue[0]])
-            ds.attrs["rate_issue_case_compared_times"] = int(
-                ds.rate_compared_in_window.values[issue[0]])
+        first = [j for j, i in enumerate(rr) if rows[i]["label"] == RATE[0][0]]
+        if first:
+            ds.attrs["rate_reference_case_max_rel_error"] = float(
+                ds.rate_max_rel_error_window.values[first[0]])
+            ds.attrs["rate_reference_case_compared_times"] = int(
+                ds.rate_compared_in_window.values[first[0]])
     # seed group: onsets against the linear prediction
     sr = [i for i, r in enumerate(rows) if r["group"] == "seed"]
     onset_pred = np.full(len(rows), np.nan)

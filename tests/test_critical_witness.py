@@ -69,7 +69,7 @@ def hex_case():
 
 
 def test_band_closing_onto_mirror_line_is_found(hex_case):
-    """The complex band near the Γ–M line (30° in the wedge; 86.9° in the issue's frame)
+    """The complex band near the Γ–M line (30° in the wedge; 86.9° in the reporter's frame)
     ends, over the zone, at the limit t → 0 of its upper end a distance t off the line.
     Brute force: the largest upper discriminant root on a dense window 26°–30° ×
     3.1–3.3/Δp (angles up to 1e-4° from the line).  The reported every-branch start must

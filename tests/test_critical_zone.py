@@ -137,7 +137,7 @@ def _check(ds, grids, *, n_scan=24, **kw):
 def test_hexagonal_union_of_two_intervals_fast():
     """Hexagonal, h = 1.3Δp, ρ̄ = 0.95, n = 4 (the reported case): every branch is stable on
     [0.0185, 0.01992) ∪ (0.03934, 2.3362]; between them a complex pair in a strip
-    |k| ≈ 2.807–2.864 that moves from 0° to 30° as ε grows.  (The issue's 0.0202 and
+    |k| ≈ 2.807–2.864 that moves from 0° to 30° as ε grows.  (The reported 0.0202 and
     0.0394 come from a coarser scan; the brute force here resolves 0.0199.)"""
     kw = dict(lattice="hexagonal", h_over_dp=1.3, n=4.0, rho_ratio=0.95)
     ds = dispersion.critical_eps(**kw)
@@ -176,7 +176,7 @@ def test_zone_search_agrees_with_brute_force(case):
 
 
 def test_issue_h11_cases_now_correct():
-    """The issue's h = 1.1Δp square-lattice cases (full model, R local, n = 4): the old
+    """The reported h = 1.1Δp square-lattice cases (full model, R local, n = 4): the old
     7-direction scan reported the all-branch ε_c = 0.1787 at every ρ̄ (windows of zero
     width at 0.9 and 0.98).  The zone search: ρ̄ = 0.9 stable on [0.18026, 0.19872],
     0.95 on [0.17865, 0.19872], 0.98 never — a complex sheet at the X point closes the

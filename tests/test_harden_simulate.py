@@ -71,7 +71,7 @@ def test_the_bool_fields_found_are_the_issues():
 
 
 def test_h_follows_is_gone_and_h_mode_is_a_choice():
-    """The issue's ``h_follows="False"`` (a string taken as True) is now the choice
+    """The reported ``h_follows="False"`` (a string taken as True) is now the choice
     ``h_mode``: the old name and a string outside the choices are refused by name."""
     with pytest.raises(ValueError, match="h_follows"):
         simulate.run("expansion_1d", h_follows="False", progress=False)

@@ -40,7 +40,7 @@ def _radial_integral(f, kernel, h):
 
 
 def test_every_registered_kernel_has_every_dimension():
-    # The issue asks for 1D/2D/3D forms of every kernel.
+    # Every kernel has its 1D/2D/3D forms.
     assert CASES == [(n, d) for n in NAMES for d in (1, 2, 3)]
 
 

@@ -152,7 +152,7 @@ def test_fixed_h_reference_matches_todays_engine():
 
 @pytest.mark.parametrize("h_mode,density", [("variable", "continuity"), ("grad_h", "summation")])
 def test_chain_at_h_1_5_support_edge(h_mode, density):
-    """The issue's chain, h = 1.5 m/ρ_a: the third neighbour sits on the support edge r = 2h,
+    """The reported chain, h = 1.5 m/ρ_a: the third neighbour sits on the support edge r = 2h,
     where the pair force ∝ (2 − q)² has a jump in its second derivative, so central
     differences are only O(δ) there (measured 5e-5 at δ = 1e-5, 6e-7 at 1e-7; round-off
     stops the decrease below): δ = 1e-7 and 2e-6 here; the clean 1e-6 tests use h = 1.4."""
