@@ -145,7 +145,6 @@ __all__ = ["NullModeError", "Params", "RunCappedWarning", "SMOKE", "branch_index
            "prestress", "scene_mass", "scene_modes", "scene_physics", "seed_mode", "validate", "wavevector"]
 
 LATTICES = ("chain", "square", "hexagonal", "cubic")
-EOSES = ("tait", "linear")
 UNIT_SYSTEM = "reduced"   # outputs in dp = rho0 = c0 = 1 (dispersion.io.units_of)
 SKIN = 0.05          # Verlet skin, fraction of the kernel support (Model(skin=SKIN))
 
@@ -161,8 +160,8 @@ class Params:
     eps: float = shared("eps", 0.0, "artificial-pressure (2.8) or -stress (4.13) coefficient "
                         "epsilon")
     rho_ratio: float = shared("rho_ratio", 0.95)
-    eos: str = param("tait", "equation of state: tait (2.2) or linear P = c0^2 (rho - rho0) "
-                     "(4.7)", choices=EOSES)
+    eos: str = param("tait", "equation of state of dispersion.EOSES: tait (2.2), linear P = "
+                     "c0^2 (rho - rho0) (4.7), polytropic, isothermal")
     gamma: float = shared("gamma", 7.0)
     local_R: bool = shared("local_R", True)
     positive_term: bool | None = shared("positive_term", None, "0.01 positive-pressure term "
@@ -281,7 +280,7 @@ def _reduce_to_zone(lat, k):
 def validate(p: Params):
     check_shared(p)                 # types, and the shared fields by their declaration
     check_choice(p, "lattice", LATTICES)
-    check_choice(p, "eos", EOSES)
+    check_choice(p, "eos", dispersion.EOSES)
     dim = dispersion.get_lattice(p.lattice).dim
     physics = scene_physics(p, dim)     # the rules between the physics fields, once
     if physics.solid and p.integrator == "leapfrog1":
@@ -318,8 +317,7 @@ def validate(p: Params):
 def _sound_speed(p, physics):
     """c̄ of the CFL bound: the EOS's at ρ̄, with a solid's shear the continuum
     longitudinal speed √(c² + 2μ(1 − t_f)/ρ̄)."""
-    c2 = dispersion.get_eos(p.eos).sound_speed2(p.rho_ratio, gamma=p.gamma) \
-        if p.eos == "tait" else dispersion.get_eos(p.eos).sound_speed2(p.rho_ratio)
+    c2 = dispersion.get_eos(p.eos).sound_speed2(p.rho_ratio, gamma=p.gamma)
     if physics.solid:
         c2 = c2 + 2 * p.mu * (1 - p.trace_factor) / p.rho_ratio
     return float(np.sqrt(c2))
@@ -405,8 +403,7 @@ def seed_mode(model, state, xi, *, xsph=0.0, mu=0.0, trace_factor=1 / 3, S_bar=N
 def _terms(p, physics, dim, mass):
     """The run's terms and smoothing for the scene's physics."""
     r = physics.resolve(dim)
-    eos = EquationOfState(eos=p.eos, rho0=1.0, c0=1.0,
-                          **({"gamma": p.gamma} if p.eos == "tait" else {}))
+    eos = EquationOfState(eos=p.eos, rho0=1.0, c0=1.0, gamma=p.gamma)
     dens = ContinuityDensity() if r.density == "continuity" else SummationDensity()
     R_from = "local" if p.local_R else "frozen"
     if physics.solid:
@@ -426,6 +423,16 @@ def _terms(p, physics, dim, mass):
     if p.xsph > 0:
         terms.append(XSPH(eps_x=p.xsph))
     return tuple(terms), smoothing
+
+
+def _snapshot_times(steps, dt, t_end, snapshots):
+    """Snapshots on whole steps (every step is dt: the finite-difference ω² needs it), or
+    evenly in time when there are fewer steps than snapshots (the solver subdivides)."""
+    if steps < snapshots:
+        return np.linspace(0, t_end, snapshots + 1)
+    times = np.round(np.linspace(0, steps, snapshots + 1)) * dt
+    times[-1] = t_end
+    return times
 
 
 def build(p: Params) -> Built:
@@ -449,8 +456,7 @@ def build(p: Params) -> Built:
     shape_fn = np.cos(r0 @ kvec)
     xi = p.amplitude * shape_fn[:, None] * X[None, :]
     N = r0.shape[0]
-    P_bar = float(dispersion.get_eos(p.eos).pressure(p.rho_ratio, gamma=p.gamma)
-                  if p.eos == "tait" else dispersion.get_eos(p.eos).pressure(p.rho_ratio))
+    P_bar = float(dispersion.get_eos(p.eos).pressure(p.rho_ratio, gamma=p.gamma))
     fields = {"x": r0.copy(), "v": np.zeros_like(r0), "rho": np.full(N, p.rho_ratio),
               "m": np.full(N, mass), "h": np.full(N, p.h_over_dp)}
     S_bar = prestress(p.stress, dim)
@@ -480,13 +486,8 @@ def build(p: Params) -> Built:
         disp = minimum_image(state.x - r0, box)
         return {"mode_amplitude": float(np.sum((disp @ X) * shape_fn) / norm)}
 
-    if rp["steps"] >= p.snapshots:
-        # snapshots on whole steps: every step is dt (the finite-difference ω² needs it)
-        snap_times = np.round(np.linspace(0, rp["steps"], p.snapshots + 1)) * dt
-        snap_times[-1] = t_end
-    else:                   # fewer steps than snapshots: the solver subdivides to land
-        snap_times = np.linspace(0, t_end, p.snapshots + 1)
-    run = {"integrator": p.integrator, "dt": dt, "t_end": t_end, "snapshot_times": snap_times}
+    run = {"integrator": p.integrator, "dt": dt, "t_end": t_end,
+           "snapshot_times": _snapshot_times(rp["steps"], dt, t_end, p.snapshots)}
 
     def finish(ds):
         if ds.sizes["step"] >= 5:
