@@ -39,7 +39,7 @@ CASES = {
         "import dispersion, numpy as np; k = np.linspace(0.05, 3.1, 200); "
         "d = np.linspace(0, np.pi / 4, 16)",
         "dispersion.omega2(k, direction=d, eps=[0.0, 0.2, 0.4], lattice='hexagonal')"),
-    "critical_eps one case, whole zone": (
+    "critical_eps one case (whole zone)": (
         "import dispersion",
         "dispersion.critical_eps(kernel='cubic_spline', lattice='square', h_over_dp=1.3, "
         "n=4.0, rho_ratio=0.95, model='full')"),

@@ -187,10 +187,42 @@ def run_job(*, case, file, folder, params, threads=1, reuse=False):
         wall = float(ds.attrs.get("wall_time", np.nan))
     row = {"case": case, "file": file, "eps": float(params["eps"]),
            "stress_rule": params["stress_rule"], "xsph": float(params["xsph"]),
-           "rotate": float(params.get("rotate", 0.0))}
+           "rotate": float(params.get("rotate", 0.0)), "dp": float(ds.attrs["param_dp"])}
     row.update(summarise(ds))
     row["wall_time"] = wall
     return row
+
+
+def _dp_list(text):
+    """``--dp``: one spacing or a comma list (cm)."""
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--dp takes numbers (cm), e.g. 0.1 or 0.1,0.05; "
+                                         f"got {text!r}") from None
+
+
+def resolution_lines(rows):
+    """The resolution table: per Δp and ε (principal rule, XSPH 0.5), whether the rings stay
+    whole, and from which ε on they do (text lines)."""
+    out = ["Does the eps that keeps the rings whole move with resolution? (principal rule, "
+           "XSPH 0.5; 'whole' needs the run to reach separation)",
+           f"{'dp cm':>6s} {'eps':>5s} {'particles':>9s} {'frag max':>8s} {'frag end':>8s} "
+           f"{'t_fr cm/c0':>10s} {'t_sep':>6s} {'restitution':>11s} {'verdict':>12s}"]
+    for r in sorted(rows, key=lambda r: (-r["dp"], r["eps"])):
+        broke = r["fragments_max"] > 1
+        verdict = "fractures" if broke else ("whole" if r["rebound_reached"]
+                                             else "not reached")
+        tf = ("-" if np.isnan(r["t_fracture_start"]) else
+              f"{r['t_fracture_start']:.0f}-{r['t_fracture_end']:.0f}")
+        out.append(f"{r['dp']:6g} {r['eps']:5g} {r['n_particles']:9d} {r['fragments_max']:8d} "
+                   f"{r['fragments_end']:8d} {tf:>10s} {r['t_contact_end']:6.1f} "
+                   f"{fmt(r['restitution'], '.3f', 'n/a'):>11s} {verdict:>12s}")
+    for d in sorted({r["dp"] for r in rows}, reverse=True):
+        e = stops_fracturing([r for r in rows if r["dp"] == d], "principal")
+        out.append(f"dp = {d:g} cm: whole from eps = "
+                   f"{fmt(e, 'g', 'none of the sweep (or not reached)')}")
+    return out
 
 
 def _label(eps, rule, xsph, rotate):
@@ -205,15 +237,27 @@ def jobs(*, cases="all", quick=False, dp=None, t_end=None, eps=None):
     >>> len(jobs()), len(jobs(cases="key")), jobs(cases="key")[0]["case"]
     (26, 10, 'eps0_component_xsph0.5')
     """
-    if cases not in ("all", "key"):
-        raise ValueError(f"--cases must be all or key, got {cases!r}")
+    if cases not in CASE_SETS:
+        raise ValueError(f"--cases must be one of {', '.join(CASE_SETS)}, got {cases!r}")
     base = {}
     if quick:
         base.update(dp=0.4, t_end=12.0, snapshot_every=1.0)
-    if dp is not None:
-        base["dp"] = float(dp)
     if t_end is not None:
         base["t_end"] = float(t_end)
+    dps = [None] if dp is None else [float(v) for v in np.atleast_1d(dp)]
+    if cases == "resolution":            # the ε that keeps the rings whole, per Δp
+        out = []
+        for d in (dps if dp is not None else [0.1, 0.05, 0.025]):
+            for e in RESOLUTION_EPS:
+                label = _label(e, "principal", 0.5, 0.0) + f"_dp{d:g}"
+                out.append(dict(case=label, file=f"rings_{label}.nc",
+                                params=dict(base, dp=d, eps=e, stress_rule="principal",
+                                            xsph=0.5, rotate=0.0)))
+        return out
+    if len(dps) > 1:
+        raise ValueError(f"several --dp values ({dp!r}) go with --cases resolution only")
+    if dps[0] is not None:
+        base["dp"] = dps[0]
     if cases == "all":
         grid = [(e, r, x, 0.0) for x in (0.5, 0.0) for r in RULES
                 for e in (EPS_ALL if eps is None else eps)]
@@ -251,6 +295,13 @@ def _table(rows):
                  "impact; dE: energy drift / E_kin(0); s1_q99: 99th percentile of the largest "
                  "principal stress at maximum compression (rho0 c0^2); wall: s.")
     return "\n".join(lines)
+
+
+#: The case sets of the study (``--cases``).
+CASE_SETS = ("all", "key", "resolution")
+#: ε of the resolution set (principal rule, XSPH 0.5): 0.15 fails late and 0.2 works at
+#: Δp = 0.1 cm — does that move with Δp?
+RESOLUTION_EPS = (0.1, 0.15, 0.2)
 
 
 #: The verdict of a claim about the rebound in a run that ended before it.
@@ -372,11 +423,16 @@ def main(argv=None):
     """Command line (``python -m studies.rings --help``); returns the table rows."""
     ap = argparse.ArgumentParser(prog="python -m studies.rings",
                                  description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", default="all", choices=("all", "key"),
-                    help="all (26 runs, ≈ 50 min on 2 cores; the default) or key (10 runs)")
+    ap.add_argument("--cases", default="all", choices=CASE_SETS,
+                    help="all (26 runs, ≈ 50 min on 2 cores; the default), key (10 runs) or "
+                         "resolution (eps 0.1, 0.15, 0.2, principal rule, XSPH 0.5 at each "
+                         "--dp; default dp 0.1,0.05,0.025 cm: ≈ 2.2 CPU-hours, of which "
+                         "0.1,0.05 take 23 CPU-min)")
     ap.add_argument("--quick", action="store_true",
                     help="coarse and short (dp 0.4 cm, t_end 12 cm/c0): smoke test")
-    ap.add_argument("--dp", type=float, default=None, help="grid spacing (cm; default 0.1)")
+    ap.add_argument("--dp", type=_dp_list, default=None,
+                    help="grid spacing (cm; default 0.1); with --cases resolution a comma "
+                         "list, e.g. 0.1,0.05")
     ap.add_argument("--t-end", type=float, default=None, help="end time (cm/c0; default 140)")
     ap.add_argument("--threads", type=int, default=1, help="threads of each run (default 1)")
     ap.add_argument("--no-explain", action="store_true",
@@ -389,23 +445,25 @@ def main(argv=None):
     try:
         folder = output_dir(args.out)
         for name in ("dp", "t_end"):
-            v = getattr(args, name)
-            if v is not None and not (np.isfinite(v) and v > 0):
-                raise ValueError(f"--{name.replace('_', '-')} must be a positive number, "
-                                 f"got {v!r}")
+            for v in np.atleast_1d(getattr(args, name) if getattr(args, name) is not None
+                                   else []):
+                if not (np.isfinite(v) and v > 0):
+                    raise ValueError(f"--{name.replace('_', '-')} must be a positive "
+                                     f"number, got {v!r}")
         if args.threads < 1:
             raise ValueError(f"--threads must be >= 1, got {args.threads!r}")
+        todo = jobs(cases=args.cases, quick=args.quick, dp=args.dp, t_end=args.t_end)
         scheduler = connect(args.scheduler or "processes")
     except ValueError as exc:
         fail(ap, exc)
-    todo = jobs(cases=args.cases, quick=args.quick, dp=args.dp, t_end=args.t_end)
     with closing(scheduler):
         rows = compute_chunks(run_job, [dict(j, folder=str(folder), threads=args.threads,
                                              reuse=args.reuse)
                                         for j in todo],
                               scheduler=scheduler, progress=not args.quiet)
     text = _table(rows)
-    extra = claims(rows) + _rotation_lines(folder, rows)
+    extra = (resolution_lines(rows) if args.cases == "resolution"
+             else claims(rows) + _rotation_lines(folder, rows))
     if args.quick or args.dp is not None or args.t_end is not None:
         warn = ("NOTE: not the paper's run (--quick / --dp / --t-end): the verdicts below "
                 "are for this coarse or short run only, not a test of the paper's claims")
@@ -417,7 +475,8 @@ def main(argv=None):
     save(_summary(rows), folder / "rings.nc", source="python -m studies.rings", argv=argv,
          title="Monaghan (2000) section 4.3 colliding rubber rings: sweep summary",
          params={"cases": args.cases, "quick": args.quick,
-                 "dp": args.dp if args.dp is not None else (0.4 if args.quick else 0.1),
+                 "dp": (",".join(f"{v:g}" for v in args.dp) if args.dp is not None
+                        else (0.4 if args.quick else 0.1)),
                  "t_end": args.t_end if args.t_end is not None else (12.0 if args.quick
                                                                      else 140.0)},
          comment="one run per row; each run's own Dataset is the file named in 'file'; "

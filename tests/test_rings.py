@@ -347,3 +347,29 @@ def test_long_coarse_run_rebounds():
     assert a["rebound_reached"] == 1 and a["rebound_status"] == "reached"
     assert 0 < a["restitution"] <= 1 and (np.asarray(a["rebound_speed"]) > 0).all()
     assert a["t_impact"] < a["t_max_compression"] < 100.0
+
+
+def test_resolution_case_set_and_its_table():
+    """--cases resolution: ε 0.1, 0.15, 0.2 (principal, XSPH 0.5) at each Δp; the table
+    says 'whole' only for a run that reached separation, and from which ε on it holds."""
+    from studies.rings import jobs, main, resolution_lines
+    js = jobs(cases="resolution", dp=[0.4, 0.2])
+    assert [j["params"]["dp"] for j in js] == [0.4] * 3 + [0.2] * 3
+    assert {j["params"]["eps"] for j in js} == {0.1, 0.15, 0.2}
+    assert len({j["file"] for j in js}) == 6
+    with pytest.raises(ValueError, match="resolution only"):
+        jobs(cases="key", dp=[0.4, 0.2])
+    row = dict(stress_rule="principal", xsph=0.5, rotate=0.0, n_particles=288,
+               fragments_end=1, t_fracture_start=np.nan, t_fracture_end=np.nan,
+               t_contact_end=60.0, restitution=0.4, rebound_reached=1)
+    rows = [dict(row, dp=0.4, eps=0.1, fragments_max=3, t_fracture_start=40.0,
+                 t_fracture_end=50.0),
+            dict(row, dp=0.4, eps=0.15, fragments_max=1),
+            dict(row, dp=0.4, eps=0.2, fragments_max=1),
+            dict(row, dp=0.2, eps=0.1, fragments_max=1, rebound_reached=0)]
+    text = "\n".join(resolution_lines(rows))
+    assert "dp = 0.4 cm: whole from eps = 0.15" in text
+    assert "not reached" in text and "fractures" in text
+    with pytest.raises(SystemExit) as exc:
+        main(["--cases", "resolution", "--dp", "0.1,-1", "--quiet"])
+    assert exc.value.code == 2
