@@ -33,6 +33,7 @@ import xarray as xr
 import dispersion
 from dispersion.io import atomic_write_text
 
+from ._atlas_onset import ONSET_RTOL
 from ._common import (
     add_common_args,
     check_scheduler,
@@ -362,6 +363,39 @@ def claims(p, path):
     return ds
 
 
+def onset(a, *, kernel, lattice, n_max, points, k_points, n_directions, refine_iters,
+          rtol, out, argv):
+    """``--onset``: compute and save the bisected pairing onset, print its table from the
+    saved file (:mod:`studies._atlas_onset`)."""
+    from figures._io import load
+
+    from ._atlas_onset import compute_onset, onset_rows
+    ds = compute_onset(kernel=kernel, lattice=lattice, n_max=n_max, points=points, n=a.n,
+                       k_points=k_points, n_directions=n_directions,
+                       refine_iters=refine_iters, h_mode=a.h_mode, rtol=rtol,
+                       scheduler=a.scheduler or "processes", progress=not a.quiet)
+    params = {"kernel": " ".join(kernel), "lattice": " ".join(lattice), "points": points,
+              "k_points": k_points, "refine_iters": refine_iters, "onset_rtol": rtol,
+              "h_mode": " ".join(a.h_mode), "quick": int(a.quick),
+              "n_max": " ".join(f"{float(n_max[d]):g}" for d in (1, 2, 3))}
+    nc = save(ds, out / "kernel_atlas_onset.nc", title=ds.attrs["title"], argv=argv,
+              source="python -m studies.kernel_atlas --onset", params=params)
+    saved = load(nc)
+    import contextlib
+    import io
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        print(f"Pairing onset ({saved.attrs['state']}): longitudinal growth > "
+              f"{saved.attrs['growth_tol']:g} c0/dp; first grid bracket bisected in N_H to "
+              f"N_hi/N_lo <= 1 + {saved.attrs['onset_rtol']:g}")
+        print_table(*onset_rows(saved))
+    text = buf.getvalue().rstrip("\n")
+    print(text)
+    txt = atomic_write_text(text + "\n", out / "kernel_atlas_onset.txt")
+    print(f"wrote {nc} and {txt}")
+    return saved
+
+
 def main(argv=None):
     """Command line entry point (``python -m studies.kernel_atlas --help``)."""
     p = argparse.ArgumentParser(prog="python -m studies.kernel_atlas",
@@ -387,6 +421,14 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true",
                    help="cubic spline, quartic and Wendland C2 on chain, square and cubic, "
                         "4 N_H, a coarser zone grid")
+    p.add_argument("--onset", action="store_true",
+                   help="instead of the atlas: the pairing onset (ideal gas, longitudinal "
+                        "branch) per kernel, lattice and h rule, bracketed on the N_H grid "
+                        "and bisected to --onset-rtol; writes kernel_atlas_onset.nc and "
+                        "kernel_atlas_onset.txt")
+    p.add_argument("--onset-rtol", type=float, default=None,
+                   help="relative tolerance of the onset bisection in N_H, N_hi/N_lo <= "
+                        "1 + rtol (dimensionless; default 0.01)")
     p.add_argument("--claims", metavar="FILE", default=None,
                    help="print the literature's claims checked against a saved atlas file "
                         "(kernel_atlas.nc) and the 1D k = pi check of Swegle et al., and exit")
@@ -413,10 +455,19 @@ def main(argv=None):
             raise ValueError(f"--n must be a finite number >= 0, got {a.n}")
         for d in sorted({lt.dim for lt in lats}):
             n_grid(d, [lt.name for lt in lats if lt.dim == d], float(n_max[d]), points)
+        rtol = ONSET_RTOL if a.onset_rtol is None else a.onset_rtol
+        if not (np.isfinite(rtol) and 0 < rtol < 1):
+            raise ValueError(f"--onset-rtol must be in (0, 1), got {rtol}")
+        if a.onset_rtol is not None and not a.onset:
+            raise ValueError("--onset-rtol needs --onset")
         out = output_dir(a.out)
         check_scheduler(a.scheduler)
     except ValueError as exc:
         fail(p, exc)
+    if a.onset:
+        return onset(a, kernel=kernel, lattice=lattice, n_max=n_max, points=points,
+                     k_points=kpts, n_directions=base["n_directions"], refine_iters=refine,
+                     rtol=rtol, out=out, argv=argv)
     ds = compute(kernel=kernel, lattice=lattice, n_max=n_max, points=points, n=a.n,
                  k_points=kpts, n_directions=base["n_directions"], refine_iters=refine,
                  h_mode=a.h_mode, scheduler=a.scheduler or "processes", progress=not a.quiet)
