@@ -83,8 +83,8 @@ def _growth(kernel, lattice, N, *, h_mode, n, k_points, n_directions, refine_ite
     hop = np.atleast_1d(lat.support_for_neighbours(np.asarray(N, float))
                         / dispersion.get_kernel(kernel).radius)
     return _job(kernel=kernel, lattice=lattice, h_over_dp=hop, h_mode=h_mode,
-                state=ONSET_STATE, n=n, k_points=k_points, n_directions=n_directions,
-                refine_iters=refine_iters)["growth_longitudinal"]
+                states=(ONSET_STATE,), n=n, k_points=k_points, n_directions=n_directions,
+                refine_iters=refine_iters)[ONSET_STATE]["growth_longitudinal"]
 
 
 def onset_job(*, kernel, lattice, N_grid, h_mode, rtol, n, k_points, n_directions,

@@ -95,17 +95,40 @@ def n_grid(dim, lattices, n_max, points):
     return np.geomspace(lo, n_max, points)
 
 
-def _job(*, kernel, lattice, h_over_dp, h_mode, state, n, k_points, n_directions,
+def state_groups(states=tuple(STATES)):
+    """The states solved together: those with one EOS and γ, in one
+    :func:`dispersion.critical_eps` call over their ρ̄ (the lattice sums and the zone
+    search shared).  All are solved without the 0.01 positive-pressure term (2.9): the
+    positive-pressure states have none by definition, and a tension state (ρ̄ < ρ₀,
+    P̄ < 0) gives it nothing to act on — the same numbers with or without it."""
+    groups = {}
+    for st in states:
+        s = STATES[st]
+        if s["ap"] and not s["rho_ratio"] < 1:
+            raise ValueError(f"state {st!r}: artificial pressure needs rho_ratio < 1")
+        groups.setdefault((s["eos"], s["gamma"]), []).append(st)
+    return [tuple(g) for g in groups.values()]
+
+
+def _job(*, kernel, lattice, h_over_dp, h_mode, states, n, k_points, n_directions,
          refine_iters):
-    s = STATES[state]
-    kw = dict(kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, eps=0.0,
-              rho_ratio=s["rho_ratio"], gamma=s["gamma"], eos=s["eos"], model="full",
-              k_points=k_points, n_directions=n_directions, refine_iters=refine_iters)
-    if not s["ap"]:
-        kw["positive_term"] = False
+    """The atlas outputs of one kernel, lattice and h rule for a group of states
+    (:func:`state_groups`): ``{state: {name: array over h_over_dp}}``."""
+    s0 = STATES[states[0]]
+    rho = np.array([STATES[st]["rho_ratio"] for st in states], dtype=float)
+    kw = dict(kernel=kernel, lattice=lattice, h_over_dp=np.atleast_1d(h_over_dp), n=n,
+              eps=0.0, rho_ratio=rho, gamma=s0["gamma"], eos=s0["eos"], model="full",
+              k_points=k_points, n_directions=n_directions, refine_iters=refine_iters,
+              positive_term=False)
     if h_mode != "fixed":
         kw.update(h_mode=h_mode, density="summation")
-    ds = dispersion.critical_eps(**kw)
+    full = dispersion.critical_eps(**kw)
+    return {st: _outputs(full.isel(rho_ratio=i), lattice, STATES[st]["ap"])
+            for i, st in enumerate(states)}
+
+
+def _outputs(ds, lattice, ap):
+    """The atlas variables of one state from its critical_eps Dataset (dim h_over_dp)."""
     lat = dispersion.get_lattice(lattice)
     branches = list(ds.branch.values)
     il = branches.index("longitudinal")
@@ -130,9 +153,11 @@ def _job(*, kernel, lattice, h_over_dp, h_mode, state, n, k_points, n_directions
     out = {"growth": grow, "growth_longitudinal": glong, "growth_transverse": gtrans,
            "fastest_polarisation": np.where(stable, -1, fast).astype(np.int8),
            "fastest_k": kabs, "fastest_k_zone": np.where(stable, np.nan, kabs / kbz)}
-    if s["ap"]:
-        out.update(eps_crit=ds.eps_crit.values, eps_max=ds.eps_max.values,
-                   n_stable_intervals=ds.n_stable_intervals.values.astype(np.int16))
+    if ap:
+        out.update(eps_crit=np.atleast_1d(ds.eps_crit.values),
+                   eps_max=np.atleast_1d(ds.eps_max.values),
+                   n_stable_intervals=np.atleast_1d(ds.n_stable_intervals.values)
+                   .astype(np.int16))
     else:
         nan = np.full(glong.shape, np.nan)
         out.update(eps_crit=nan, eps_max=nan, n_stable_intervals=np.zeros(glong.shape,
@@ -175,19 +200,22 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"],
     for a, k in enumerate(kernels):
         for b, lt in enumerate(lats):
             for hm in h_mode:
-                for st in STATES:
-                    keys.append((a, b, hm, st))
+                for group in state_groups():
+                    keys.append((a, b, hm))
                     jobs.append(dict(kernel=k, lattice=lt.name, h_over_dp=hop[a, b],
-                                     h_mode=hm, state=st, n=float(n), k_points=k_points,
+                                     h_mode=hm, states=group, n=float(n),
+                                     k_points=k_points,
                                      n_directions=int(n_directions[lt.dim]),
                                      refine_iters=refine_iters))
     parts = compute_chunks(_job, jobs, scheduler=scheduler, progress=progress)
     shape = (len(kernels), len(lats), len(h_mode), len(STATES), points)
-    names = list(parts[0])
-    data = {nm: np.zeros(shape, dtype=np.asarray(parts[0][nm]).dtype) for nm in names}
-    for (a, b, hm, st), part in zip(keys, parts):
-        for nm in names:
-            data[nm][a, b, list(h_mode).index(hm), list(STATES).index(st)] = part[nm]
+    first = next(iter(parts[0].values()))
+    names = list(first)
+    data = {nm: np.zeros(shape, dtype=np.asarray(first[nm]).dtype) for nm in names}
+    for (a, b, hm), part in zip(keys, parts):
+        for st, out in part.items():
+            for nm in names:
+                data[nm][a, b, list(h_mode).index(hm), list(STATES).index(st)] = out[nm]
     dv = ("kernel", "lattice", "h_mode", "state", "point")
     ds = xr.Dataset({nm: (dv, v) for nm, v in data.items()},
                     coords={"kernel": kernels, "lattice": [lt.name for lt in lats],
