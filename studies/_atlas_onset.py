@@ -2,18 +2,19 @@
 (``python -m studies.kernel_atlas --onset``; docs/kernel_atlas.md).
 
 Per kernel × lattice × h rule, in the ideal-gas state (no artificial pressure), the
-longitudinal growth rate is first evaluated on the atlas's N_H grid (the same grid as
-:func:`studies.kernel_atlas.n_grid`).  The first grid bracket [last stable, first
-unstable] of the longitudinal branch (growth > GROWTH_TOL) is scanned at a spacing of
-SUBSCAN × rtol in one vectorised evaluation — the onset need not be monotone in N_H (the
-truncated Gaussian's chain pairs, is stable again when a neighbour crosses the truncation
-radius, and pairs again) — and its first stable→unstable step is bisected geometrically,
-N_mid = √(N_lo N_hi), until N_hi/N_lo ≤ 1 + rtol: the onset lies in the final
-[N_lo, N_hi] *as the zone grid resolves it* (the same k grid and refinement at every N_H).
-Not seen: an unstable window lying wholly between two stable grid points, or inside the
-bracket one narrower than the sub-scan spacing.  Points above the onset found stable again
-(grid or sub-scan) are reported (``restabilises``).  A brute-force fine scan checks the
-onset (tests/test_atlas_onset.py).
+longitudinal growth rate is scanned over the atlas's N_H range (from the grid of
+:func:`studies.kernel_atlas.n_grid`, its points included) at a spacing of SUBSCAN × rtol
+(4 % at rtol = 1 %), in one vectorised evaluation.  The onset need not be monotone in
+N_H: the quartic's square lattice pairs in a window (N_H ≈ 31-35) that falls between two
+points of the 12-point atlas grid, and the truncated Gaussian's chain pairs, is stable
+again when a neighbour crosses the truncation radius, and pairs again.  The scan's first
+stable→unstable step [last stable, first unstable] (growth > GROWTH_TOL) is then bisected
+geometrically, N_mid = √(N_lo N_hi), until N_hi/N_lo ≤ 1 + rtol: the onset lies in the
+final [N_lo, N_hi] *as the zone grid resolves it* (the same k grid and refinement at every
+N_H).  Not seen: an unstable window narrower than the scan's spacing lying wholly between
+two stable scan points.  The first scan point above the onset that is stable again is
+reported (``restabilises``).  A brute-force fine scan checks the onset
+(tests/test_atlas_onset.py).
 """
 from __future__ import annotations
 
@@ -22,13 +23,13 @@ import xarray as xr
 
 import dispersion
 
-__all__ = ["ONSET_RTOL", "ONSET_STATE", "SUBSCAN", "bisect_onset", "first_bracket", "onset_job",
-           "compute_onset", "onset_rows"]
+__all__ = ["ONSET_RTOL", "ONSET_STATE", "SUBSCAN", "bisect_onset", "first_bracket",
+           "scan_points", "onset_job", "compute_onset", "onset_rows"]
 
 #: Default relative tolerance of the bisection: N_hi/N_lo ≤ 1 + ONSET_RTOL.
 ONSET_RTOL = 0.01
-#: The first grid bracket is scanned at a spacing of SUBSCAN × rtol (one vectorised
-#: evaluation) before the bisection: the first crossing, not any crossing, is bisected.
+#: The N_H range is scanned at a spacing of SUBSCAN × rtol (one vectorised evaluation)
+#: before the bisection: the first crossing, not any crossing, is bisected.
 SUBSCAN = 4
 #: The state whose longitudinal branch is bisected (positive pressure, no AP).
 ONSET_STATE = "ideal_gas"
@@ -87,43 +88,53 @@ def _growth(kernel, lattice, N, *, h_mode, n, k_points, n_directions, refine_ite
                 refine_iters=refine_iters)[ONSET_STATE]["growth_longitudinal"]
 
 
+def scan_points(N_grid, rtol):
+    """The scan of the onset: geometric from the grid's first to its last N_H at a spacing
+    of at most SUBSCAN × rtol, the grid's points included.
+
+    Examples
+    --------
+    >>> pts = scan_points([10.0, 20.0], 0.01)
+    >>> pts[0], pts[-1], bool(np.all(pts[1:] / pts[:-1] <= 1.04 + 1e-12))
+    (10.0, 20.0, True)
+    """
+    N_grid = np.asarray(N_grid, float)
+    out = [N_grid[:1]]
+    for lo, hi in zip(N_grid[:-1], N_grid[1:]):
+        m = max(int(np.ceil(np.log(hi / lo) / np.log1p(SUBSCAN * rtol))), 1)
+        out.append(np.geomspace(lo, hi, m + 1)[1:])
+    return np.concatenate(out)
+
+
 def onset_job(*, kernel, lattice, N_grid, h_mode, rtol, n, k_points, n_directions,
               refine_iters):
-    """The grid scan, the sub-scan of the first bracket and the bisection of one
-    (kernel, lattice, h rule)."""
+    """The scan (one vectorised evaluation) and the bisection of the first
+    stable→unstable step of one (kernel, lattice, h rule)."""
     from .kernel_atlas import GROWTH_TOL
     kw = dict(h_mode=h_mode, n=n, k_points=k_points, n_directions=n_directions,
               refine_iters=refine_iters)
     N_grid = np.asarray(N_grid, float)
-    g = _growth(kernel, lattice, N_grid, **kw)
+    pts = scan_points(N_grid, rtol)
+    g = _growth(kernel, lattice, pts, **kw)
     unstable = g > GROWTH_TOL
-    i_lo, i_hi = first_bracket(N_grid, unstable)
-    out = {"growth_grid": g, "grid_lo": np.nan, "grid_hi": np.nan, "onset_lo": np.nan,
-           "onset_hi": np.nan, "evaluations": 0, "subscan": 0, "restabilises": 0,
-           "restable_N": np.nan}
+    on_grid = np.isin(pts, N_grid)
+    i_lo, i_hi = first_bracket(pts, unstable)
+    out = {"growth_grid": g[on_grid], "scan": pts.size, "grid_lo": np.nan,
+           "grid_hi": np.nan, "onset_lo": np.nan, "onset_hi": np.nan, "evaluations": 0,
+           "restabilises": 0, "restable_N": np.nan}
     if i_hi is None:
         return out
-    back = []                                 # N_H above the onset found stable again
-    if i_lo is None:                          # unstable from the first grid point
-        out.update(grid_hi=N_grid[0], onset_hi=N_grid[0])
+    if i_lo is None:                          # unstable from the first point
+        out.update(grid_hi=pts[0], onset_hi=pts[0])
     else:
-        lo, hi = N_grid[i_lo], N_grid[i_hi]
-        m = max(int(np.ceil(np.log(hi / lo) / np.log1p(SUBSCAN * rtol))), 1)
-        pts = np.geomspace(lo, hi, m + 1)
-        u = np.ones(pts.size, bool)
-        u[0] = False
-        if m > 1:
-            u[1:-1] = _growth(kernel, lattice, pts[1:-1], **kw) > GROWTH_TOL
-        j = int(np.argmax(u))
-        back += list(pts[j:][~u[j:]])
         lo, hi, nev = bisect_onset(
             lambda N: bool(_growth(kernel, lattice, [N], **kw)[0] > GROWTH_TOL),
-            pts[j - 1], pts[j], rtol=rtol)
-        out.update(grid_lo=N_grid[i_lo], grid_hi=N_grid[i_hi], onset_lo=lo, onset_hi=hi,
-                   evaluations=nev, subscan=m - 1)
-    back += list(N_grid[i_hi:][~unstable[i_hi:]])
-    if back:
-        out.update(restabilises=1, restable_N=min(back))
+            pts[i_lo], pts[i_hi], rtol=rtol)
+        out.update(grid_lo=pts[i_lo], grid_hi=pts[i_hi], onset_lo=lo, onset_hi=hi,
+                   evaluations=nev)
+    back = np.nonzero(~unstable[i_hi:])[0]    # stable again above the onset
+    if back.size:
+        out.update(restabilises=1, restable_N=pts[i_hi + back[0]])
     return out
 
 
@@ -154,7 +165,7 @@ def compute_onset(*, kernel, lattice, n_max, points, n, k_points, n_directions,
     shape = (len(kernels), len(lats), len(h_mode))
     data = {nm: np.full(shape, np.nan) for nm in ("grid_lo", "grid_hi", "onset_lo",
                                                   "onset_hi", "restable_N")}
-    data.update(evaluations=np.zeros(shape, np.int16), subscan=np.zeros(shape, np.int16),
+    data.update(evaluations=np.zeros(shape, np.int16), scan=np.zeros(shape, np.int16),
                 restabilises=np.zeros(shape, np.int8))
     grid_g = np.zeros(shape + (points,))
     for (a, b, c), part in zip(keys, parts):
@@ -166,10 +177,10 @@ def compute_onset(*, kernel, lattice, n_max, points, n, k_points, n_directions,
     ds = xr.Dataset(
         {"pairing_onset_lo": (dv, data["onset_lo"]),
          "pairing_onset_hi": (dv, data["onset_hi"]),
-         "grid_bracket_lo": (dv, data["grid_lo"]),
-         "grid_bracket_hi": (dv, data["grid_hi"]),
+         "scan_bracket_lo": (dv, data["grid_lo"]),
+         "scan_bracket_hi": (dv, data["grid_hi"]),
          "bisection_steps": (dv, data["evaluations"]),
-         "subscan_points": (dv, data["subscan"]),
+         "scan_points": (dv, data["scan"]),
          "restabilises": (dv, data["restabilises"]),
          "restable_N_H": (dv, data["restable_N"]),
          "growth_longitudinal": (dv + ("point",), grid_g)},
@@ -181,13 +192,13 @@ def compute_onset(*, kernel, lattice, n_max, points, n, k_points, n_directions,
     meta = {
         "pairing_onset_lo": ("1", "largest N_H found stable below the onset (bisection)"),
         "pairing_onset_hi": ("1", "smallest N_H found pairing (bisection; nan: none)"),
-        "grid_bracket_lo": ("1", "last stable N_H of the grid below the first pairing one"),
-        "grid_bracket_hi": ("1", "first pairing N_H of the grid"),
+        "scan_bracket_lo": ("1", "last stable N_H of the scan below the first pairing one"),
+        "scan_bracket_hi": ("1", "first pairing N_H of the scan"),
         "bisection_steps": ("1", "bisection evaluations"),
-        "subscan_points": ("1", "interior points of the sub-scan of the grid bracket"),
-        "restabilises": ("1", "1 if an N_H above the onset (grid or sub-scan) is stable"),
-        "restable_N_H": ("1", "first N_H above the onset (grid or sub-scan) found stable"),
-        "growth_longitudinal": ("c0/dp", "longitudinal growth on the N_H grid"),
+        "scan_points": ("1", "N_H values of the scan"),
+        "restabilises": ("1", "1 if an N_H of the scan above the onset is stable again"),
+        "restable_N_H": ("1", "first N_H of the scan above the onset found stable again"),
+        "growth_longitudinal": ("c0/dp", "longitudinal growth on the atlas N_H grid"),
         "N_H": ("1", "neighbour number, continuum c_d H^d n"),
         "kernel_support": ("h", "support radius of the kernel in units of h"),
         "lattice_dim": ("1", "dimension of the lattice"),
@@ -207,9 +218,9 @@ def compute_onset(*, kernel, lattice, n_max, points, n, k_points, n_directions,
         "n_directions": repr({int(d): int(v) for d, v in n_directions.items()}),
         "n_max": repr({int(d): float(v) for d, v in n_max.items()}),
         "subscan_factor": SUBSCAN,
-        "method": "longitudinal growth > growth_tol on the atlas N_H grid; the first "
-                  "stable-to-unstable grid bracket scanned at a spacing of "
-                  "subscan_factor*onset_rtol, its first crossing bisected geometrically to "
+        "method": "longitudinal growth > growth_tol scanned over the atlas N_H range at a "
+                  "spacing of subscan_factor*onset_rtol (the atlas grid included); the "
+                  "first stable-to-unstable step bisected geometrically to "
                   "N_hi/N_lo <= 1 + onset_rtol (the same zone grid at every N_H)",
         "units": "N_H dimensionless, growth in c0/dp",
     })
@@ -228,7 +239,7 @@ def onset_rows(ds):
             for hm in ds.h_mode.values:
                 s = ds.sel(kernel=k, lattice=lt, h_mode=hm)
                 lo, hi = float(s.pairing_onset_lo), float(s.pairing_onset_hi)
-                glo, ghi = float(s.grid_bracket_lo), float(s.grid_bracket_hi)
+                glo, ghi = float(s.scan_bracket_lo), float(s.scan_bracket_hi)
                 Nmax = float(s.N_H.values[-1])
                 if not np.isfinite(hi):
                     grid, onset, hop, width = f"none up to {Nmax:.0f}", "-", "-", "-"
@@ -243,6 +254,6 @@ def onset_rows(ds):
                 back = (f"yes, at {float(s.restable_N_H):.3g}" if int(s.restabilises)
                         else "no")
                 rows.append([str(k), str(lt), str(hm), grid, onset, hop, width, back])
-    heads = ["kernel", "lattice", "h rule", "grid bracket N_H", "bisected onset N_H",
+    heads = ["kernel", "lattice", "h rule", "scan bracket N_H", "bisected onset N_H",
              "h/dp there", "width", "stable again above"]
     return rows, heads

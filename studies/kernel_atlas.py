@@ -407,7 +407,7 @@ def onset(a, *, kernel, lattice, n_max, points, k_points, n_directions, refine_i
               "h_mode": " ".join(a.h_mode), "quick": int(a.quick),
               "n_max": " ".join(f"{float(n_max[d]):g}" for d in (1, 2, 3))}
     nc = save(ds, out / "kernel_atlas_onset.nc", title=ds.attrs["title"], argv=argv,
-              source="python -m studies.kernel_atlas --onset", params=params)
+              source="python -m studies.kernel_atlas", params=params)
     saved = load(nc)
     import contextlib
     import io
