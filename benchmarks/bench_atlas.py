@@ -5,6 +5,7 @@
     python -m benchmarks.bench_atlas --case default       # the whole atlas
     python -m benchmarks.bench_atlas --case onset         # the bisected pairing onset
     python -m benchmarks.bench_atlas --case default -- --kernel cubic_spline   # a part
+    python -m benchmarks.bench_atlas --case parts         # CPU per job of one kernel
 
 Runs ``python -m studies.kernel_atlas`` in a child process (its default scheduler, local
 processes, unless ``--`` passes another) and records the wall time, the CPU time of the
@@ -13,7 +14,10 @@ average before and after, the cores and thread settings, and the exact command. 
 shared machine the wall time is not the cost: the CPU time is (and CPU / cores is the
 wall time the run would take on idle cores if it parallelised perfectly).  The results
 go to ``benchmarks/results/atlas.json`` (``--results``), written atomically; a case
-replaces its earlier entry.
+replaces its earlier entry.  ``--case parts`` runs, in this process and one after the
+other, every job of the default atlas for one kernel (``--kernel``, default the cubic
+spline): the CPU time of each (lattice, h rule, group of states solved together), where
+the default's time goes.
 """
 from __future__ import annotations
 
@@ -88,6 +92,40 @@ def run(case, extra=(), out=None):
     }
 
 
+def parts(kernel):
+    """CPU time of every job of the default atlas for one kernel (in this process)."""
+    import dispersion
+    from studies import kernel_atlas as ka
+    d = ka.DEFAULTS
+    load0, rows = _load(), []
+    t_all = time.process_time()
+    for lat in ka.LATTICES:
+        L = dispersion.get_lattice(lat)
+        same = [x for x in ka.LATTICES if dispersion.get_lattice(x).dim == L.dim]
+        grid = ka.n_grid(L.dim, same, d["n_max"][L.dim], d["points"])
+        hop = L.support_for_neighbours(grid) / dispersion.get_kernel(kernel).radius
+        for hm in ka.H_MODES:
+            for group in ka.state_groups():
+                t = time.process_time()
+                ka._job(kernel=kernel, lattice=lat, h_over_dp=hop, h_mode=hm, states=group,
+                        n=d["n"], k_points=d["k_points"],
+                        n_directions=d["n_directions"][L.dim],
+                        refine_iters=d["refine_iters"])
+                rows.append({"lattice": lat, "h_mode": hm, "states": "+".join(group),
+                             "cpu_s": round(time.process_time() - t, 2)})
+    per_lattice = {}
+    for r in rows:
+        per_lattice[r["lattice"]] = round(per_lattice.get(r["lattice"], 0) + r["cpu_s"], 2)
+    return {"case": "parts", "kernel": kernel,
+            "command": f"python -m benchmarks.bench_atlas --case parts --kernel {kernel}",
+            "settings": "studies.kernel_atlas.DEFAULTS, scheduler: none (in process)",
+            "cpu_s": round(time.process_time() - t_all, 2), "cpu_per_lattice_s": per_lattice,
+            "jobs": rows, "load_before": load0, "load_after": _load(), "cores": _cores(),
+            "threads": {v: os.environ.get(v) for v in THREAD_VARS},
+            "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                timespec="seconds")}
+
+
 def write_atomic(path, obj):
     """Write JSON to ``path`` through a temporary file in the same folder."""
     folder = os.path.dirname(os.path.abspath(path))
@@ -107,9 +145,12 @@ def write_atomic(path, obj):
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m benchmarks.bench_atlas",
                                 description=__doc__.splitlines()[0])
-    p.add_argument("--case", choices=tuple(CASES), default="quick",
-                   help="quick (--quick), default (the whole atlas) or onset "
-                        "(--onset --h-mode fixed); default quick")
+    p.add_argument("--case", choices=tuple(CASES) + ("parts",), default="quick",
+                   help="quick (--quick), default (the whole atlas), onset "
+                        "(--onset --h-mode fixed) or parts (CPU per job of one kernel); "
+                        "default quick")
+    p.add_argument("--kernel", default="cubic_spline",
+                   help="--case parts: the kernel (default cubic_spline)")
     p.add_argument("--results", default=RESULTS,
                    help="results file (JSON; default benchmarks/results/atlas.json)")
     p.add_argument("--out", default=None,
@@ -125,6 +166,18 @@ def main(argv=None):
     except (OSError, ValueError) as exc:
         p.exit(2, f"{p.prog}: error: --results {a.results!r}: not a readable JSON file "
                   f"({exc})\n")
+    if a.case == "parts":
+        try:
+            import dispersion
+            dispersion.get_kernel(a.kernel)
+        except ValueError as exc:
+            p.exit(2, f"{p.prog}: error: {exc}\n")
+        rec = parts(a.kernel)
+        results.setdefault("cases", {})[f"parts {a.kernel}"] = rec
+        write_atomic(a.results, results)
+        print(f"{rec['command']}: CPU {rec['cpu_s']} s, per lattice "
+              f"{rec['cpu_per_lattice_s']}; written to {a.results}")
+        return rec
     rec = run(a.case, a.extra, a.out)
     key = a.case if not a.extra else f"{a.case} {' '.join(a.extra)}"
     results.setdefault("note", "wall time on a shared machine is not the cost: see cpu_s "

@@ -1,4 +1,4 @@
-"""Study: the kernel atlas — tensile and pairing instability for every kernel, lattice and neighbour number (measured in parts at coarser settings: 5.1 CPU-minutes; docs/kernel_atlas.md).
+"""Study: the kernel atlas — tensile and pairing instability for every kernel, lattice and neighbour number (docs/kernel_atlas.md; cost: python -m benchmarks.bench_atlas).
 
 ``python -m studies.kernel_atlas`` answers, for every kernel (M4 cubic, M5 quartic, M6
 quintic, Wendland C2/C4/C6, Gaussian) × lattice (chain; square, hexagonal; simple cubic,
@@ -21,6 +21,11 @@ the fastest mode's polarisation and |k|, and the kernel's Fourier-transform sign
 ``--out`` (default ``out/kernel_atlas/``) and prints the table: per kernel and dimension,
 the N_H free of pairing (both positive-pressure states, every lattice of that dimension)
 and curable in tension (finite ε_c), with the ε it needs there.  docs/kernel_atlas.md.
+
+``--onset`` computes instead the pairing onset in N_H per kernel, lattice and h rule
+(ideal gas, longitudinal branch): a 4 % scan of the atlas's N_H range and a bisection of
+its first stable→unstable step to ``--onset-rtol`` (1 %) (:mod:`studies._atlas_onset`),
+saved to ``kernel_atlas_onset.nc``; ``--claims`` on that file prints its table again.
 """
 from __future__ import annotations
 
@@ -367,6 +372,9 @@ def claims(p, path):
         ds = load(path)
     except (OSError, ValueError) as exc:
         fail(p, ValueError(f"--claims {path!r}: not a readable atlas file ({exc})"))
+    if "pairing_onset_hi" in ds:             # a file written by --onset
+        print(onset_text(ds))
+        return ds
     print("Swegle et al. 1995: chain, k = pi, eps = 0, Tait at 0.95 and 1.05 rho0; cases "
           "where the sign of omega2(pi) is predicted by W''(dp) sigma > 0 (Swegle) and by "
           "the exact odd-neighbour sum sigma sum_odd W''(b dp) > 0")
@@ -391,13 +399,29 @@ def claims(p, path):
     return ds
 
 
+def onset_text(ds):
+    """The onset table of a saved ``kernel_atlas_onset.nc`` (:mod:`studies._atlas_onset`)."""
+    import contextlib
+    import io
+
+    from ._atlas_onset import onset_rows
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        print(f"Pairing onset ({ds.attrs['state']}): longitudinal growth > "
+              f"{ds.attrs['growth_tol']:g} c0/dp; the first stable-to-unstable step of a scan "
+              f"at {100 * ds.attrs['subscan_factor'] * ds.attrs['onset_rtol']:g} % spacing "
+              f"bisected in N_H to N_hi/N_lo <= 1 + {ds.attrs['onset_rtol']:g}")
+        print_table(*onset_rows(ds))
+    return buf.getvalue().rstrip("\n")
+
+
 def onset(a, *, kernel, lattice, n_max, points, k_points, n_directions, refine_iters,
           rtol, out, argv):
     """``--onset``: compute and save the bisected pairing onset, print its table from the
     saved file (:mod:`studies._atlas_onset`)."""
     from figures._io import load
 
-    from ._atlas_onset import compute_onset, onset_rows
+    from ._atlas_onset import compute_onset
     ds = compute_onset(kernel=kernel, lattice=lattice, n_max=n_max, points=points, n=a.n,
                        k_points=k_points, n_directions=n_directions,
                        refine_iters=refine_iters, h_mode=a.h_mode, rtol=rtol,
@@ -409,15 +433,7 @@ def onset(a, *, kernel, lattice, n_max, points, k_points, n_directions, refine_i
     nc = save(ds, out / "kernel_atlas_onset.nc", title=ds.attrs["title"], argv=argv,
               source="python -m studies.kernel_atlas", params=params)
     saved = load(nc)
-    import contextlib
-    import io
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        print(f"Pairing onset ({saved.attrs['state']}): longitudinal growth > "
-              f"{saved.attrs['growth_tol']:g} c0/dp; first grid bracket bisected in N_H to "
-              f"N_hi/N_lo <= 1 + {saved.attrs['onset_rtol']:g}")
-        print_table(*onset_rows(saved))
-    text = buf.getvalue().rstrip("\n")
+    text = onset_text(saved)
     print(text)
     txt = atomic_write_text(text + "\n", out / "kernel_atlas_onset.txt")
     print(f"wrote {nc} and {txt}")
@@ -459,7 +475,8 @@ def main(argv=None):
                         "1 + rtol (dimensionless; default 0.01)")
     p.add_argument("--claims", metavar="FILE", default=None,
                    help="print the literature's claims checked against a saved atlas file "
-                        "(kernel_atlas.nc) and the 1D k = pi check of Swegle et al., and exit")
+                        "(kernel_atlas.nc) and the 1D k = pi check of Swegle et al., or the "
+                        "onset table of a kernel_atlas_onset.nc, and exit")
     add_common_args(p, name="kernel_atlas", local="processes")
     a = p.parse_args(argv)
     if a.claims is not None:

@@ -77,6 +77,8 @@ def test_onset_command_saves_and_prints_from_the_file(tmp_path, capsys):
         row = f"{float(q.pairing_onset_lo):.4g}-{float(q.pairing_onset_hi):.4g}"
     assert row in out and "none up to 24" in out
     assert row in (tmp_path / "kernel_atlas_onset.txt").read_text()
+    kernel_atlas.main(["--claims", str(tmp_path / "kernel_atlas_onset.nc")])
+    assert row in capsys.readouterr().out                # the table again from the file
 
 
 @pytest.mark.parametrize("argv,needle", [
