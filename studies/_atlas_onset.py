@@ -95,7 +95,7 @@ def scan_points(N_grid, rtol):
     Examples
     --------
     >>> pts = scan_points([10.0, 20.0], 0.01)
-    >>> pts[0], pts[-1], bool(np.all(pts[1:] / pts[:-1] <= 1.04 + 1e-12))
+    >>> float(pts[0]), float(pts[-1]), bool(np.all(pts[1:] / pts[:-1] <= 1.04 + 1e-12))
     (10.0, 20.0, True)
     """
     N_grid = np.asarray(N_grid, float)
