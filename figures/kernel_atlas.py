@@ -1,7 +1,9 @@
 """The kernel atlas figure: stable/unstable bands over the neighbour number N_H, one row
 per kernel and one column per lattice, with the critical ε of the tension state.
 
-Reads only the file written by ``python -m studies.kernel_atlas``.
+Reads only the files written by ``python -m studies.kernel_atlas`` (and, if given, the
+bisected pairing onsets of ``python -m studies.kernel_atlas --onset``, drawn as ▼ on the
+ideal-gas bands).
 """
 from __future__ import annotations
 
@@ -37,9 +39,11 @@ def _edges(N):
     return np.concatenate([[N[0] ** 2 / mid[0]], mid, [N[-1] ** 2 / mid[-1]]])
 
 
-def atlas_figure(src, path):
-    """Write the atlas figure for a saved atlas (path or Dataset) to ``path``."""
+def atlas_figure(src, path, onset=None):
+    """Write the atlas figure for a saved atlas (path or Dataset) to ``path``; ``onset``: a
+    saved ``kernel_atlas_onset.nc`` (path or Dataset) whose bisected onsets are marked."""
     ds = load(src)
+    ons = None if onset is None else load(onset)
     kernels, lattices = list(ds.kernel.values), list(ds.lattice.values)
     bands = [b for b in BANDS if b[1] in ds.h_mode.values]
     nk, nl = len(kernels), len(lattices)
@@ -58,6 +62,13 @@ def atlas_figure(src, path):
                 code[b] = np.where(np.maximum(gl, gt) <= tol, 0, np.where(gl >= gt, 1, 2))
             ax.pcolormesh(_edges(N), np.arange(len(bands) + 1), code, cmap=_COLOURS,
                           vmin=-0.5, vmax=2.5, shading="flat")
+            for b, (st, hm, _) in enumerate(bands):
+                if (ons is None or st != "ideal_gas" or k not in ons.kernel.values
+                        or lt not in ons.lattice.values or hm not in ons.h_mode.values):
+                    continue
+                x = float(ons.pairing_onset_hi.sel(kernel=k, lattice=lt, h_mode=hm))
+                if np.isfinite(x):
+                    ax.plot([x], [b + 0.5], "kv", ms=5)
             ax.set_xscale("log")
             ax.xaxis.set_minor_formatter(NullFormatter())
             ax.xaxis.set_major_formatter(ScalarFormatter())
@@ -91,6 +102,10 @@ def atlas_figure(src, path):
                plt.Line2D([], [], color="k", ls="-", marker=".", label="eps_c fixed h "
                           "(right axis; x: no eps stabilises)"),
                plt.Line2D([], [], color="k", ls="--", marker=".", label="eps_c grad-h")]
+    if ons is not None:
+        handles.append(plt.Line2D([], [], color="k", ls="", marker="v",
+                                  label=f"first pairing onset, bisected to "
+                                        f"{100 * float(ons.attrs['onset_rtol']):g} % in N_H"))
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
     fig.suptitle("Kernel atlas: stability of perfect SPH lattices over the neighbour number\n"
                  f"tension: Tait, rho = 0.95 rho0, n = {ds.attrs['n']:g};  ideal gas gamma = 5/3 "

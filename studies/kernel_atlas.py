@@ -358,6 +358,20 @@ def _text(ds):
     return buf.getvalue().rstrip("\n")
 
 
+def _onset_file(path):
+    """The Dataset of a saved onset file, None if not given; ValueError if not one."""
+    if path is None:
+        return None
+    from figures._io import load
+    try:
+        ds = load(path)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"--onset-file {path!r}: not a readable onset file ({exc})") from None
+    if "pairing_onset_hi" not in ds:
+        raise ValueError(f"--onset-file {path!r}: no pairing_onset_hi (not written by --onset)")
+    return ds
+
+
 def _positive_int(p, name, v):
     if v < 1:
         fail(p, ValueError(f"--{name} must be a positive integer, got {v}"))
@@ -473,6 +487,9 @@ def main(argv=None):
     p.add_argument("--onset-rtol", type=float, default=None,
                    help="relative tolerance of the onset bisection in N_H, N_hi/N_lo <= "
                         "1 + rtol (dimensionless; default 0.01)")
+    p.add_argument("--onset-file", metavar="FILE", default=None,
+                   help="mark the bisected onsets of a saved kernel_atlas_onset.nc (from "
+                        "--onset) on the atlas figure")
     p.add_argument("--claims", metavar="FILE", default=None,
                    help="print the literature's claims checked against a saved atlas file "
                         "(kernel_atlas.nc) and the 1D k = pi check of Swegle et al., or the "
@@ -505,6 +522,7 @@ def main(argv=None):
             raise ValueError(f"--onset-rtol must be in (0, 1), got {rtol}")
         if a.onset_rtol is not None and not a.onset:
             raise ValueError("--onset-rtol needs --onset")
+        onset_file = _onset_file(a.onset_file)
         out = output_dir(a.out)
         check_scheduler(a.scheduler)
     except ValueError as exc:
@@ -524,7 +542,7 @@ def main(argv=None):
     nc = save(ds, out / "kernel_atlas.nc", title=ds.attrs["title"], argv=argv,
               source="python -m studies.kernel_atlas", params=params)
     from figures.kernel_atlas import atlas_figure
-    png = atlas_figure(nc, out / "kernel_atlas.png")
+    png = atlas_figure(nc, out / "kernel_atlas.png", onset=onset_file)
     text = _text(ds)
     print(text)
     txt = atomic_write_text(text + "\n", out / "kernel_atlas_table.txt")

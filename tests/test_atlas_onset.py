@@ -79,11 +79,19 @@ def test_onset_command_saves_and_prints_from_the_file(tmp_path, capsys):
     assert row in (tmp_path / "kernel_atlas_onset.txt").read_text()
     kernel_atlas.main(["--claims", str(tmp_path / "kernel_atlas_onset.nc")])
     assert row in capsys.readouterr().out                # the table again from the file
+    # the atlas figure marks the saved onsets
+    atlas = tmp_path / "atlas"
+    kernel_atlas.main(["--kernel", "quartic", "--lattice", "chain", "--points", "3",
+                       "--k-points", "6", "--refine-iters", "2", "--h-mode", "fixed",
+                       "--scheduler", "sync", "--quiet", "--out", str(atlas),
+                       "--onset-file", str(tmp_path / "kernel_atlas_onset.nc")])
+    assert (atlas / "kernel_atlas.png").stat().st_size > 0
 
 
 @pytest.mark.parametrize("argv,needle", [
     (["--onset", "--onset-rtol", "0"], "--onset-rtol must be in (0, 1), got 0.0"),
     (["--onset-rtol", "0.02"], "--onset-rtol needs --onset"),
+    (["--onset-file", "/nonexistent/onset.nc"], "--onset-file '/nonexistent/onset.nc': not a"),
 ])
 def test_bad_onset_input_is_one_line_exit_2(argv, needle, capsys, tmp_path):
     with pytest.raises(SystemExit) as exc:
