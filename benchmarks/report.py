@@ -260,9 +260,44 @@ def _particle_modes(name, d):
             f"{_source(name, d, '')}\n")
 
 
+def _atlas(name, d):
+    rows = []
+    for label, c in d["cases"].items():
+        load = (_load(c["load_before"][0], c["load_after"][0]) if "load_before" in c
+                else "")
+        rows.append([label, f"`{c['command']}`", _f(c["cpu_s"], 1),
+                     _f(c["wall_s"], 1) if c.get("wall_s") is not None else "",
+                     _f(c["target_wall_s"], 0) if c.get("target_wall_s") else "", load])
+    what = ("The kernel atlas (`python -m studies.kernel_atlas`): each case in a fresh "
+            "process; CPU is the study's and its worker processes' (user + system).  "
+            "The file's note: " + d.get("note", "") + ".")
+    table = _table(["case", "command", "CPU s", "wall s", "target wall s", "load"], rows)
+    return (f"## Kernel atlas: `{name}`\n\n{_para(what)}\n\n{table}\n\n"
+            f"{_source(name, d, 'python -m benchmarks.bench_atlas --case quick|default|onset|parts')}\n")
+
+
+def _ab(name, d):
+    rows = [[c["case"], _f(c["before"]["wall"], 3), _f(c["before"]["cpu"], 3),
+             _f(c["after"]["wall"], 3), _f(c["after"]["cpu"], 3), _f(c["wall_ratio"], 3),
+             _f(c["cpu_ratio"], 3)] for c in d["cases"]]
+    what = (f"Before/after in one alternating run (`benchmarks/ab.py`): before = commit "
+            f"{d['before']['commit']}, after = {d['after']['commit']}; each case in a fresh "
+            f"process per repeat, alternating, timed after a warm-up call, best of "
+            f"{len(d['cases'][0]['repeats']['before']) if d['cases'] else 0}.  "
+            f"{'One busy process per core ran throughout. ' if d['busy'] else ''}"
+            f"Solver threads: {d['threads'] if d['threads'] else 'the default policy'}.  "
+            f"Load average {_f(d['load_average_start'], 1)} at the start, "
+            f"{_f(d['load_average_end'], 1)} at the end; {d['date']}.")
+    table = _table(["case", "before wall s", "before CPU s", "after wall s", "after CPU s",
+                    "after/before wall", "after/before CPU"], rows)
+    return (f"## Before and after: `{name}`\n\n{_para(what)}\n\n{table}\n\n"
+            f"{_source(name, d, d['command'])}\n")
+
+
 #: results file name (without .json, before any ``_suffix``) -> section renderer
 SECTIONS = {"threads": _threads, "vs_pysph": _vs_pysph, "rings_scale": _rings_scale,
-            "dispersion": _dispersion, "tank": _tank, "particle_modes": _particle_modes}
+            "dispersion": _dispersion, "tank": _tank, "particle_modes": _particle_modes,
+            "atlas": _atlas, "ab": _ab}
 
 #: (what, command) of the benchmarks that save no results file
 NOT_SAVED = [

@@ -1,4 +1,4 @@
-"""Study: the kernel atlas — tensile and pairing instability for every kernel, lattice and neighbour number (measured in parts at coarser settings: 5.1 CPU-minutes; docs/kernel_atlas.md).
+"""Study: the kernel atlas — tensile and pairing instability for every kernel, lattice and neighbour number (docs/kernel_atlas.md; cost: python -m benchmarks.bench_atlas).
 
 ``python -m studies.kernel_atlas`` answers, for every kernel (M4 cubic, M5 quartic, M6
 quintic, Wendland C2/C4/C6, Gaussian) × lattice (chain; square, hexagonal; simple cubic,
@@ -21,6 +21,11 @@ the fastest mode's polarisation and |k|, and the kernel's Fourier-transform sign
 ``--out`` (default ``out/kernel_atlas/``) and prints the table: per kernel and dimension,
 the N_H free of pairing (both positive-pressure states, every lattice of that dimension)
 and curable in tension (finite ε_c), with the ε it needs there.  docs/kernel_atlas.md.
+
+``--onset`` computes instead the pairing onset in N_H per kernel, lattice and h rule
+(ideal gas, longitudinal branch): a 4 % scan of the atlas's N_H range and a bisection of
+its first stable→unstable step to ``--onset-rtol`` (1 %) (:mod:`studies._atlas_onset`),
+saved to ``kernel_atlas_onset.nc``; ``--claims`` on that file prints its table again.
 """
 from __future__ import annotations
 
@@ -33,6 +38,7 @@ import xarray as xr
 import dispersion
 from dispersion.io import atomic_write_text
 
+from ._atlas_onset import ONSET_RTOL
 from ._common import (
     add_common_args,
     check_scheduler,
@@ -45,8 +51,8 @@ from ._common import (
 
 __all__ = ["DEFAULTS", "QUICK", "STATES", "compute", "table_rows", "main"]
 
-KERNELS = ("cubic_spline", "quartic", "quintic", "wendland_c2", "wendland_c4", "wendland_c6",
-           "gaussian")
+#: Every kernel of the engine (:data:`dispersion.KERNELS`).
+ATLAS_KERNELS = tuple(dispersion.KERNELS)
 LATTICES = ("chain", "square", "hexagonal", "cubic", "bcc", "fcc")
 
 #: The states: (EOS, ρ̄/ρ₀, γ, with artificial pressure?).
@@ -55,7 +61,9 @@ STATES = {
     "ideal_gas": dict(eos="polytropic", rho_ratio=1.0, gamma=5.0 / 3.0, ap=False),
     "tait_compressed": dict(eos="tait", rho_ratio=1.05, gamma=7.0, ap=False),
 }
-H_MODES = ("fixed", "grad_h")
+#: The smoothing rules the atlas compares (of :data:`dispersion.physics.H_MODES`): h fixed,
+#: and grad-h with the summation density as Dehnen & Aly (2012) use it.
+ATLAS_H_MODES = ("fixed", "grad_h")
 #: Smallest support radius of the N_H grid (Δp): just beyond the first shell, so that
 #: W(Δp) > 0 and f = W/W(Δp) is defined.
 H_MIN = 1.15
@@ -63,7 +71,7 @@ H_MIN = 1.15
 GROWTH_TOL = 1e-4
 
 DEFAULTS = {
-    "kernel": list(KERNELS),                  # kernels
+    "kernel": list(ATLAS_KERNELS),                  # kernels
     "lattice": list(LATTICES),                # lattices
     "n_max": {1: 24.0, 2: 120.0, 3: 400.0},   # largest N_H per dimension
     "points": 12,                             # N_H values per lattice (geometric)
@@ -71,7 +79,7 @@ DEFAULTS = {
     "k_points": 12,                           # radial levels of the zone grid
     "n_directions": {1: 1, 2: 6, 3: 4},       # zone-grid directions per dimension
     "refine_iters": 8,                        # golden-section iterations
-    "h_mode": list(H_MODES),
+    "h_mode": list(ATLAS_H_MODES),
 }
 #: --quick: three kernels, one lattice per dimension, four N_H.
 QUICK = dict(kernel=["cubic_spline", "quartic", "wendland_c2"],
@@ -94,17 +102,40 @@ def n_grid(dim, lattices, n_max, points):
     return np.geomspace(lo, n_max, points)
 
 
-def _job(*, kernel, lattice, h_over_dp, h_mode, state, n, k_points, n_directions,
+def state_groups(states=tuple(STATES)):
+    """The states solved together: those with one EOS and γ, in one
+    :func:`dispersion.critical_eps` call over their ρ̄ (the lattice sums and the zone
+    search shared).  All are solved without the 0.01 positive-pressure term (2.9): the
+    positive-pressure states have none by definition, and a tension state (ρ̄ < ρ₀,
+    P̄ < 0) gives it nothing to act on — the same numbers with or without it."""
+    groups = {}
+    for st in states:
+        s = STATES[st]
+        if s["ap"] and not s["rho_ratio"] < 1:
+            raise ValueError(f"state {st!r}: artificial pressure needs rho_ratio < 1")
+        groups.setdefault((s["eos"], s["gamma"]), []).append(st)
+    return [tuple(g) for g in groups.values()]
+
+
+def _job(*, kernel, lattice, h_over_dp, h_mode, states, n, k_points, n_directions,
          refine_iters):
-    s = STATES[state]
-    kw = dict(kernel=kernel, lattice=lattice, h_over_dp=h_over_dp, n=n, eps=0.0,
-              rho_ratio=s["rho_ratio"], gamma=s["gamma"], eos=s["eos"], model="full",
-              k_points=k_points, n_directions=n_directions, refine_iters=refine_iters)
-    if not s["ap"]:
-        kw["positive_term"] = False
+    """The atlas outputs of one kernel, lattice and h rule for a group of states
+    (:func:`state_groups`): ``{state: {name: array over h_over_dp}}``."""
+    s0 = STATES[states[0]]
+    rho = np.array([STATES[st]["rho_ratio"] for st in states], dtype=float)
+    kw = dict(kernel=kernel, lattice=lattice, h_over_dp=np.atleast_1d(h_over_dp), n=n,
+              eps=0.0, rho_ratio=rho, gamma=s0["gamma"], eos=s0["eos"], model="full",
+              k_points=k_points, n_directions=n_directions, refine_iters=refine_iters,
+              positive_term=False)
     if h_mode != "fixed":
         kw.update(h_mode=h_mode, density="summation")
-    ds = dispersion.critical_eps(**kw)
+    full = dispersion.critical_eps(**kw)
+    return {st: _outputs(full.isel(rho_ratio=i), lattice, STATES[st]["ap"])
+            for i, st in enumerate(states)}
+
+
+def _outputs(ds, lattice, ap):
+    """The atlas variables of one state from its critical_eps Dataset (dim h_over_dp)."""
     lat = dispersion.get_lattice(lattice)
     branches = list(ds.branch.values)
     il = branches.index("longitudinal")
@@ -129,9 +160,11 @@ def _job(*, kernel, lattice, h_over_dp, h_mode, state, n, k_points, n_directions
     out = {"growth": grow, "growth_longitudinal": glong, "growth_transverse": gtrans,
            "fastest_polarisation": np.where(stable, -1, fast).astype(np.int8),
            "fastest_k": kabs, "fastest_k_zone": np.where(stable, np.nan, kabs / kbz)}
-    if s["ap"]:
-        out.update(eps_crit=ds.eps_crit.values, eps_max=ds.eps_max.values,
-                   n_stable_intervals=ds.n_stable_intervals.values.astype(np.int16))
+    if ap:
+        out.update(eps_crit=np.atleast_1d(ds.eps_crit.values),
+                   eps_max=np.atleast_1d(ds.eps_max.values),
+                   n_stable_intervals=np.atleast_1d(ds.n_stable_intervals.values)
+                   .astype(np.int16))
     else:
         nan = np.full(glong.shape, np.nan)
         out.update(eps_crit=nan, eps_max=nan, n_stable_intervals=np.zeros(glong.shape,
@@ -159,8 +192,8 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"],
     kernels = [dispersion.get_kernel(k).name for k in kernel]
     lats = [dispersion.get_lattice(lt) for lt in lattice]
     for hm in h_mode:
-        if hm not in H_MODES:
-            raise ValueError(f"h_mode must be among {H_MODES}, got {hm!r}")
+        if hm not in ATLAS_H_MODES:
+            raise ValueError(f"h_mode must be among {ATLAS_H_MODES}, got {hm!r}")
     if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 1:
         raise ValueError(f"points must be a positive integer, got {points!r}")
     dims = sorted({lt.dim for lt in lats})
@@ -174,19 +207,22 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"],
     for a, k in enumerate(kernels):
         for b, lt in enumerate(lats):
             for hm in h_mode:
-                for st in STATES:
-                    keys.append((a, b, hm, st))
+                for group in state_groups():
+                    keys.append((a, b, hm))
                     jobs.append(dict(kernel=k, lattice=lt.name, h_over_dp=hop[a, b],
-                                     h_mode=hm, state=st, n=float(n), k_points=k_points,
+                                     h_mode=hm, states=group, n=float(n),
+                                     k_points=k_points,
                                      n_directions=int(n_directions[lt.dim]),
                                      refine_iters=refine_iters))
     parts = compute_chunks(_job, jobs, scheduler=scheduler, progress=progress)
     shape = (len(kernels), len(lats), len(h_mode), len(STATES), points)
-    names = list(parts[0])
-    data = {nm: np.zeros(shape, dtype=np.asarray(parts[0][nm]).dtype) for nm in names}
-    for (a, b, hm, st), part in zip(keys, parts):
-        for nm in names:
-            data[nm][a, b, list(h_mode).index(hm), list(STATES).index(st)] = part[nm]
+    first = next(iter(parts[0].values()))
+    names = list(first)
+    data = {nm: np.zeros(shape, dtype=np.asarray(first[nm]).dtype) for nm in names}
+    for (a, b, hm), part in zip(keys, parts):
+        for st, out in part.items():
+            for nm in names:
+                data[nm][a, b, list(h_mode).index(hm), list(STATES).index(st)] = out[nm]
     dv = ("kernel", "lattice", "h_mode", "state", "point")
     ds = xr.Dataset({nm: (dv, v) for nm, v in data.items()},
                     coords={"kernel": kernels, "lattice": [lt.name for lt in lats],
@@ -324,6 +360,20 @@ def _text(ds):
     return buf.getvalue().rstrip("\n")
 
 
+def _onset_file(path):
+    """The Dataset of a saved onset file, None if not given; ValueError if not one."""
+    if path is None:
+        return None
+    from figures._io import load
+    try:
+        ds = load(path)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"--onset-file {path!r}: not a readable onset file ({exc})") from None
+    if "pairing_onset_hi" not in ds:
+        raise ValueError(f"--onset-file {path!r}: no pairing_onset_hi (not written by --onset)")
+    return ds
+
+
 def _positive_int(p, name, v):
     if v < 1:
         fail(p, ValueError(f"--{name} must be a positive integer, got {v}"))
@@ -338,6 +388,9 @@ def claims(p, path):
         ds = load(path)
     except (OSError, ValueError) as exc:
         fail(p, ValueError(f"--claims {path!r}: not a readable atlas file ({exc})"))
+    if "pairing_onset_hi" in ds:             # a file written by --onset
+        print(onset_text(ds))
+        return ds
     print("Swegle et al. 1995: chain, k = pi, eps = 0, Tait at 0.95 and 1.05 rho0; cases "
           "where the sign of omega2(pi) is predicted by W''(dp) sigma > 0 (Swegle) and by "
           "the exact odd-neighbour sum sigma sum_odd W''(b dp) > 0")
@@ -362,12 +415,53 @@ def claims(p, path):
     return ds
 
 
+def onset_text(ds):
+    """The onset table of a saved ``kernel_atlas_onset.nc`` (:mod:`studies._atlas_onset`)."""
+    import contextlib
+    import io
+
+    from ._atlas_onset import onset_rows
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        print(f"Pairing onset ({ds.attrs['state']}): longitudinal growth > "
+              f"{ds.attrs['growth_tol']:g} c0/dp; the first stable-to-unstable step of a scan "
+              f"at {100 * ds.attrs['subscan_factor'] * ds.attrs['onset_rtol']:g} % spacing "
+              f"bisected in N_H to N_hi/N_lo <= 1 + {ds.attrs['onset_rtol']:g}")
+        print_table(*onset_rows(ds))
+    return buf.getvalue().rstrip("\n")
+
+
+def onset(a, *, kernel, lattice, n_max, points, k_points, n_directions, refine_iters,
+          rtol, out, argv):
+    """``--onset``: compute and save the bisected pairing onset, print its table from the
+    saved file (:mod:`studies._atlas_onset`)."""
+    from figures._io import load
+
+    from ._atlas_onset import compute_onset
+    ds = compute_onset(kernel=kernel, lattice=lattice, n_max=n_max, points=points, n=a.n,
+                       k_points=k_points, n_directions=n_directions,
+                       refine_iters=refine_iters, h_mode=a.h_mode, rtol=rtol,
+                       scheduler=a.scheduler or "processes", progress=not a.quiet)
+    params = {"kernel": " ".join(kernel), "lattice": " ".join(lattice), "points": points,
+              "k_points": k_points, "refine_iters": refine_iters, "onset_rtol": rtol,
+              "h_mode": " ".join(a.h_mode), "quick": int(a.quick),
+              "n_max": " ".join(f"{float(n_max[d]):g}" for d in (1, 2, 3))}
+    nc = save(ds, out / "kernel_atlas_onset.nc", title=ds.attrs["title"], argv=argv,
+              source="python -m studies.kernel_atlas", params=params)
+    saved = load(nc)
+    text = onset_text(saved)
+    print(text)
+    txt = atomic_write_text(text + "\n", out / "kernel_atlas_onset.txt")
+    print(f"wrote {nc} and {txt}")
+    return saved
+
+
 def main(argv=None):
     """Command line entry point (``python -m studies.kernel_atlas --help``)."""
     p = argparse.ArgumentParser(prog="python -m studies.kernel_atlas",
                                 description=__doc__.splitlines()[0])
     p.add_argument("--kernel", nargs="+", default=None,
-                   help=f"kernels (default all: {' '.join(KERNELS)})")
+                   help=f"kernels (default all: {' '.join(ATLAS_KERNELS)})")
     p.add_argument("--lattice", nargs="+", default=None,
                    help=f"lattices (default all: {' '.join(LATTICES)})")
     p.add_argument("--n-max", nargs=3, type=float, default=None, metavar=("N1", "N2", "N3"),
@@ -382,14 +476,26 @@ def main(argv=None):
                    help=f"radial levels of the zone grid (default {DEFAULTS['k_points']})")
     p.add_argument("--refine-iters", type=int, default=None,
                    help=f"golden-section iterations (default {DEFAULTS['refine_iters']})")
-    p.add_argument("--h-mode", nargs="+", default=list(H_MODES), choices=H_MODES,
+    p.add_argument("--h-mode", nargs="+", default=list(ATLAS_H_MODES), choices=ATLAS_H_MODES,
                    help="h rules: fixed and/or grad_h (summation density; default both)")
     p.add_argument("--quick", action="store_true",
                    help="cubic spline, quartic and Wendland C2 on chain, square and cubic, "
                         "4 N_H, a coarser zone grid")
+    p.add_argument("--onset", action="store_true",
+                   help="instead of the atlas: the pairing onset (ideal gas, longitudinal "
+                        "branch) per kernel, lattice and h rule, bracketed on the N_H grid "
+                        "and bisected to --onset-rtol; writes kernel_atlas_onset.nc and "
+                        "kernel_atlas_onset.txt")
+    p.add_argument("--onset-rtol", type=float, default=None,
+                   help="relative tolerance of the onset bisection in N_H, N_hi/N_lo <= "
+                        "1 + rtol (dimensionless; default 0.01)")
+    p.add_argument("--onset-file", metavar="FILE", default=None,
+                   help="mark the bisected onsets of a saved kernel_atlas_onset.nc (from "
+                        "--onset) on the atlas figure")
     p.add_argument("--claims", metavar="FILE", default=None,
                    help="print the literature's claims checked against a saved atlas file "
-                        "(kernel_atlas.nc) and the 1D k = pi check of Swegle et al., and exit")
+                        "(kernel_atlas.nc) and the 1D k = pi check of Swegle et al., or the "
+                        "onset table of a kernel_atlas_onset.nc, and exit")
     add_common_args(p, name="kernel_atlas", local="processes")
     a = p.parse_args(argv)
     if a.claims is not None:
@@ -413,10 +519,20 @@ def main(argv=None):
             raise ValueError(f"--n must be a finite number >= 0, got {a.n}")
         for d in sorted({lt.dim for lt in lats}):
             n_grid(d, [lt.name for lt in lats if lt.dim == d], float(n_max[d]), points)
+        rtol = ONSET_RTOL if a.onset_rtol is None else a.onset_rtol
+        if not (np.isfinite(rtol) and 0 < rtol < 1):
+            raise ValueError(f"--onset-rtol must be in (0, 1), got {rtol}")
+        if a.onset_rtol is not None and not a.onset:
+            raise ValueError("--onset-rtol needs --onset")
+        onset_file = _onset_file(a.onset_file)
         out = output_dir(a.out)
         check_scheduler(a.scheduler)
     except ValueError as exc:
         fail(p, exc)
+    if a.onset:
+        return onset(a, kernel=kernel, lattice=lattice, n_max=n_max, points=points,
+                     k_points=kpts, n_directions=base["n_directions"], refine_iters=refine,
+                     rtol=rtol, out=out, argv=argv)
     ds = compute(kernel=kernel, lattice=lattice, n_max=n_max, points=points, n=a.n,
                  k_points=kpts, n_directions=base["n_directions"], refine_iters=refine,
                  h_mode=a.h_mode, scheduler=a.scheduler or "processes", progress=not a.quiet)
@@ -428,7 +544,7 @@ def main(argv=None):
     nc = save(ds, out / "kernel_atlas.nc", title=ds.attrs["title"], argv=argv,
               source="python -m studies.kernel_atlas", params=params)
     from figures.kernel_atlas import atlas_figure
-    png = atlas_figure(nc, out / "kernel_atlas.png")
+    png = atlas_figure(nc, out / "kernel_atlas.png", onset=onset_file)
     text = _text(ds)
     print(text)
     txt = atomic_write_text(text + "\n", out / "kernel_atlas_table.txt")

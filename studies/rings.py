@@ -452,10 +452,13 @@ def main(argv=None):
                                      f"number, got {v!r}")
         if args.threads < 1:
             raise ValueError(f"--threads must be >= 1, got {args.threads!r}")
-        todo = jobs(cases=args.cases, quick=args.quick, dp=args.dp, t_end=args.t_end)
+        if args.dp is not None and len(args.dp) > 1 and args.cases != "resolution":
+            raise ValueError(f"several --dp values ({','.join(map(str, args.dp))}) go with "
+                             "--cases resolution only")
         scheduler = connect(args.scheduler or "processes")
     except ValueError as exc:
         fail(ap, exc)
+    todo = jobs(cases=args.cases, quick=args.quick, dp=args.dp, t_end=args.t_end)
     with closing(scheduler):
         rows = compute_chunks(run_job, [dict(j, folder=str(folder), threads=args.threads,
                                              reuse=args.reuse)

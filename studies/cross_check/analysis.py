@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cases import MODELS
+from .cases import PREDICTIONS
 
 __all__ = ["attrs_from_summary", "dt_order", "hmode_summary", "select", "summarise"]
 
@@ -91,7 +91,7 @@ def summarise(ds):
                    "omega2_planned")}
         for i in np.flatnonzero(tab_all.status.values != "ok")]
     if tab.sizes.get("case", 0):
-        for m in MODELS:
+        for m in PREDICTIONS:
             ap = tab[f"applies_{m}"].astype(bool).values
             rel = np.abs(tab[f"rel_diff_{m}"].values[ap])
             ab = np.abs(tab[f"abs_diff_{m}"].values[ap])

@@ -20,14 +20,14 @@ from simulate.mode_analysis import eps_crit_at, nearest_commensurate, propagatio
 from simulate.scenes import lattice_mode
 
 __all__ = ["ABS_TOL", "CASE_FIELDS", "CASE_META", "DEFAULTS", "FLUID_GROUPS", "GROUPS", "HMODE_DEFAULTS",
-           "HMODE_POINTS", "HMODE_VARIANTS", "INTEGRATOR", "LATTICES", "MODELS",
+           "HMODE_POINTS", "HMODE_VARIANTS", "INTEGRATOR", "LATTICES", "PREDICTIONS",
            "ONE_BRANCH", "REL_TOL", "SCENE_KEYS", "SPOT_POINTS", "TABLE_KERNELS", "TABLES", "box_cells",
            "case_table", "dt_cases", "hmode_cases", "quick_table", "spot_cases", "table_modes",
            "unstable_cases"]
 
 #: The predictions compared (attrs ``omega2_<model>`` of the lattice_mode scene): the
 #: engine's models (:data:`dispersion.api.MODELS`), the full one with R frozen and local.
-MODELS = tuple(m for m in _ENGINE_MODELS if m != "full") + ("full_frozen", "full_local")
+PREDICTIONS = tuple(m for m in _ENGINE_MODELS if m != "full") + ("full_frozen", "full_local")
 #: The integrator whose error the ``dt`` group measures (appendix A4–A8), pinned.
 INTEGRATOR = "leapfrog"
 #: One-branch models describe only the longitudinal branch.

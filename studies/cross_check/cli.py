@@ -18,7 +18,7 @@ from .cases import (
     DEFAULTS,
     FLUID_GROUPS,
     GROUPS,
-    MODELS,
+    PREDICTIONS,
     REL_TOL,
     TABLES,
     case_table,
@@ -58,9 +58,9 @@ def print_summary(ds, summ, elapsed):
             print("\npaper's point (cubic spline, square, h/dp=1.3, n=4, eps=0.2, rho=0.95):")
             rows = [[str(sel["mode"].values[i]), str(sel.branch.values[i]), sel.k.values[i],
                      sel.omega2_measured.values[i]]
-                    + [sel[f"omega2_{m}"].values[i] for m in MODELS]
+                    + [sel[f"omega2_{m}"].values[i] for m in PREDICTIONS]
                     for i in range(sel.sizes["case"])]
-            print_table(rows, ["mode", "branch", "k", "measured"] + list(MODELS))
+            print_table(rows, ["mode", "branch", "k", "measured"] + list(PREDICTIONS))
     for d in summ["dt_order"]:
         print(f"\ndt order ({d['branch']} mode {d['mode']}, ω² = {d['omega2_full_local']:.4g}):"
               f" fit {d['order_fit']:.3f}, model-free {np.round(d['order_model_free'], 3)}; "

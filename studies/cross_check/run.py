@@ -26,8 +26,8 @@ from .cases import (
     DEFAULTS,
     HMODE_DEFAULTS,
     INTEGRATOR,
-    MODELS,
     ONE_BRANCH,
+    PREDICTIONS,
     REL_TOL,
     SCENE_KEYS,
     check_names,
@@ -93,7 +93,7 @@ class Result:
 
 #: Column types of the Result fields (annotations are strings under __future__.annotations).
 _RESULT_TYPES = typing.get_type_hints(Result)
-assert {f"omega2_{m}" for m in MODELS} <= set(_RESULT_TYPES), "Result lacks a model"
+assert {f"omega2_{m}" for m in PREDICTIONS} <= set(_RESULT_TYPES), "Result lacks a model"
 
 
 def _scene_params(case, *, steps_per_period, periods, amplitude):
@@ -185,7 +185,7 @@ def measure(case, *, steps_per_period, periods, t_cap, amplitude) -> Result:
         energy_drift_relative=float(a["energy_drift_relative"]),
         dt_max=float(a["dt_max"]), dt_limited=int(a["dt_limited"]),
         run_capped=int(a["run_capped"]),
-        **{f"omega2_{m}": float(a[f"omega2_{m}"]) for m in MODELS},
+        **{f"omega2_{m}": float(a[f"omega2_{m}"]) for m in PREDICTIONS},
         omega2_full_local_imag=float(a.get("omega2_full_local_imag", 0.0)),
         kx=float(kv[0]), ky=float(kv[1]) if kv.size > 1 else 0.0)
 
@@ -220,7 +220,7 @@ def to_dataset(rows, *, options):
     ran = ds.status == "ok"
     is_long = (ds.branch == "longitudinal") & ran
     fixed_h = ds.h_mode == "fixed"          # the one-branch models exist for fixed h only
-    for m in MODELS:
+    for m in PREDICTIONS:
         d = ds[f"omega2_{m}"] - meas
         ds[f"abs_diff_{m}"] = d
         ds[f"rel_diff_{m}"] = d / scale
@@ -235,7 +235,7 @@ def to_dataset(rows, *, options):
                                   | ({"units": units} if units else {}))
     ds.attrs.update({
         "title": "cross-check: dispersion models against the time-domain solver",
-        "models": ",".join(MODELS), "rel_tol": REL_TOL, "abs_tol": ABS_TOL,
+        "models": ",".join(PREDICTIONS), "rel_tol": REL_TOL, "abs_tol": ABS_TOL,
         "match_rule": "|omega2_model - omega2_measured| <= max(rel_tol |omega2_measured|, "
                       "abs_tol); paper/longitudinal apply to the longitudinal branch of "
                       "fixed h only",
@@ -260,7 +260,7 @@ def _descriptions():
         "tolerance": ("(c0/dp)^2", "match tolerance max(rel_tol |omega2|, abs_tol)"),
         "integrator_rel_error_estimate": ("(c0/dp)^2", "leapfrog error estimate "
                                           "omega^2 dt^2/12")})
-    for m in MODELS:
+    for m in PREDICTIONS:
         out.update({
             f"abs_diff_{m}": ("(c0/dp)^2", f"omega2_{m} - omega2_measured"),
             f"rel_diff_{m}": ("1", f"(omega2_{m} - omega2_measured) / |omega2_measured|"),
