@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import operator as op
+from .compiled import classify_small
 
 __all__ = ["eps_intervals", "stable_window", "next_stable", "run_end", "classify",
            "labelled_eigvals",
@@ -425,6 +426,18 @@ def classify(D0, D1, khat, *, symmetric, exact_labels=True) -> Intervals:
     >>> iv.start[:n].round(6).tolist(), iv.stable[:n, 0].tolist(), iv.stable[:n, 1].tolist()
     ([0.0, 0.25, 0.333333, 0.5], [False, True, True, True], [True, True, True, False])
     """
+    D0 = np.asarray(D0, dtype=float)
+    D1 = np.asarray(D1, dtype=float)
+    if D0.shape[-1] <= 2:
+        return Intervals(*classify_small(
+            D0, D1, khat, symmetric=symmetric, exact_labels=exact_labels, eps_cap=EPS_CAP,
+            stable_tol=STABLE_TOL, margin=LABEL_MARGIN))
+    return _classify_array(D0, D1, khat, symmetric=symmetric, exact_labels=exact_labels)
+
+
+def _classify_array(D0, D1, khat, *, symmetric, exact_labels=True) -> Intervals:
+    """:func:`classify` in array operations (any d ≤ 3; d ≤ 2 is compiled,
+    :mod:`dispersion.critical.compiled`, and checked against this)."""
     D0 = np.asarray(D0, dtype=float)
     D1 = np.asarray(D1, dtype=float)
     d = D0.shape[-1]
