@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .compiled import local_extrema
 from .eps_window import EPS_CAP, EPS_TOL, _polys, _polyval, classify  # noqa: F401
 from .zone import refine
 
@@ -73,12 +74,9 @@ def _degeneracy(D0, D1):
 
 
 def _local_extrema(g, neighbours, *, maximum):
-    """Discrete local maxima (or minima) of g (..., K) over the grid neighbours."""
-    sign = 1.0 if maximum else -1.0
-    gg = sign * g
-    nb = np.where(neighbours >= 0, neighbours, 0)
-    gn = np.where(neighbours >= 0, gg[..., nb], -np.inf)              # (..., K, nnb)
-    return np.isfinite(gg) & (gg >= gn.max(axis=-1))
+    """Discrete local maxima (or minima) of g (..., K) over the grid neighbours
+    (:func:`dispersion.critical.compiled.local_extrema`)."""
+    return local_extrema(g, neighbours, maximum=maximum)
 
 
 def _top(mask, score, n):

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["classify_small"]
+__all__ = ["classify_small", "local_extrema", "running_max"]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
@@ -100,11 +100,14 @@ def _roots12(p, n, out, o, eps_cap):
 
 
 @_jit
-def _root_in(p, n, u, v, fu):
-    """The root of p (degree n) in [u, v] where p changes sign (fu = p(u)): safeguarded
-    Newton (bisection when a step leaves the bracket)."""
+def _root_in(p, n, u, v, fu, fv):
+    """The root of p (degree n) in [u, v] where p changes sign (fu = p(u), fv = p(v)):
+    Newton steps from the false-position point, kept inside the shrinking bracket
+    (bisection when a step leaves it)."""
     a, b = u, v
-    x = 0.5 * (a + b)
+    x = u - fu * (v - u) / (fv - fu)
+    if not (x > a and x < b):
+        x = 0.5 * (a + b)
     for _ in range(200):
         f = _horner(p, n, x)
         if f == 0.0:
@@ -141,7 +144,7 @@ def _isolate(p, n, lo, hi, crit, nc, out):
             out[m] = u
             m += 1
         elif fv != 0.0 and (fu < 0) != (fv < 0):
-            out[m] = _root_in(p, n, u, v, fu)
+            out[m] = _root_in(p, n, u, v, fu, fv)
             m += 1
         u, fu = v, fv
     if fu == 0.0 and (m == 0 or out[m - 1] != u):
@@ -151,9 +154,9 @@ def _isolate(p, n, lo, hi, crit, nc, out):
 
 
 @_jit
-def _roots4(p, out, o, eps_cap):
+def _roots4(p, out, o, eps_cap, w):
     """Non-negative real roots (< eps_cap) of the quartic p into out[o:o + 4] (sorted,
-    NaN padded), by isolation."""
+    NaN padded), by isolation; w: a work array of 21 floats."""
     for i in range(4):
         out[o + i] = np.nan
     scale = 0.0
@@ -161,16 +164,34 @@ def _roots4(p, out, o, eps_cap):
         scale = max(scale, abs(p[i]))
     if scale == 0.0:
         return
-    q = p / scale
-    lo, hi = -1e-12, eps_cap
-    d1 = np.empty(4)
-    d2 = np.empty(3)
+    q, d1, d2, c2, c1, r = w[0:5], w[5:9], w[9:12], w[12:14], w[14:17], w[17:21]
+    for i in range(5):
+        q[i] = p[i] / scale
+    lo = -1e-12
+    # Descartes: no sign change among the coefficients and none on [lo, 0] — no root
+    changes = 0
+    last = 0.0
+    for i in range(5):
+        if q[i] != 0.0:
+            if last != 0.0 and (q[i] < 0) != (last < 0):
+                changes += 1
+            last = q[i]
+    if changes == 0:
+        f_lo = _horner(q, 4, lo)
+        if q[0] != 0.0 and f_lo != 0.0 and (f_lo < 0) == (q[0] < 0):
+            return
+    # every root is within the Cauchy bound 1 + max|q_i / q_4|
+    hi = eps_cap
+    if q[4] != 0.0:
+        bound = 0.0
+        for i in range(4):
+            bound = max(bound, abs(q[i] / q[4]))
+        hi = min(hi, 1.0 + bound)
     for i in range(4):
         d1[i] = (i + 1) * q[i + 1]
     for i in range(3):
         d2[i] = (i + 1) * d1[i + 1]
     # critical points of p': roots of p'' (a quadratic) in [lo, hi]
-    c2 = np.empty(2)
     n2 = 0
     a, b, c = d2[2], d2[1], d2[0]
     if a != 0.0:
@@ -182,18 +203,18 @@ def _roots4(p, out, o, eps_cap):
             r2 = c / qq if qq != 0 else 0.0
             if r1 > r2:
                 r1, r2 = r2, r1
-            for r in (r1, r2):
-                if r > lo and r < hi:
-                    c2[n2] = r
-                    n2 += 1
+            if r1 > lo and r1 < hi:
+                c2[n2] = r1
+                n2 += 1
+            if r2 > lo and r2 < hi:
+                c2[n2] = r2
+                n2 += 1
     elif b != 0.0:
-        r = -c / b
-        if r > lo and r < hi:
-            c2[0] = r
+        r1 = -c / b
+        if r1 > lo and r1 < hi:
+            c2[0] = r1
             n2 = 1
-    c1 = np.empty(3)
     n1 = _isolate(d1, 3, lo, hi, c2, n2, c1)       # critical points of p
-    r = np.empty(4)
     n0 = _isolate(q, 4, lo, hi, c1, n1, r)
     m = 0
     for i in range(n0):
@@ -204,11 +225,20 @@ def _roots4(p, out, o, eps_cap):
 
 
 @_jit
-def _kernel(D0, D1, kh, symmetric, exact, eps_cap, stable_tol, margin,
-            c_out, right_out, ok_out, kind_out, cplx_out, pos_out):
+def _kernel(D0, D1, kh, symmetric, exact, nc, eps_cap, stable_tol, margin):
     M = D0.shape[0]
     d = D0.shape[1]
-    nc = c_out.shape[1]
+    c_out = np.empty((M, nc))
+    right_out = np.empty((M, nc))
+    ok_out = np.empty((M, nc, d + 1), np.bool_)
+    kind_out = np.empty((M, nc), np.int64)
+    cplx_out = np.empty((M, nc), np.bool_)
+    pos_out = np.empty((M, nc, d), np.int64)
+    work = np.empty(21)
+    A2 = np.empty(3)
+    QR = np.empty(3)
+    W = np.empty(3)
+    S = np.empty(3)
     c = np.empty(nc)
     kind = np.empty(nc, np.int64)
     p = np.empty(5)
@@ -256,18 +286,20 @@ def _kernel(D0, D1, kh, symmetric, exact, eps_cap, stable_tol, margin,
             if exact:
                 # 16a²(a² + qr) − m²((q + r)² + 4a²)², a = (s − p)/2 (eps_window._mixed_poly)
                 al0, al1 = 0.5 * (ss0 - pp0), 0.5 * (ss1 - pp1)
-                A2 = np.array([al0 * al0, 2 * al0 * al1, al1 * al1])
-                QR = np.array([qq0 * rr0, qq0 * rr1 + qq1 * rr0, qq1 * rr1])
+                A2[0], A2[1], A2[2] = al0 * al0, 2 * al0 * al1, al1 * al1
+                QR[0], QR[1], QR[2] = qq0 * rr0, qq0 * rr1 + qq1 * rr0, qq1 * rr1
                 w0, w1 = qq0 + rr0, qq1 + rr1
-                W = np.array([w0 * w0 + 4 * A2[0], 2 * w0 * w1 + 4 * A2[1],
-                              w1 * w1 + 4 * A2[2]])
-                S = A2 + QR
+                W[0] = w0 * w0 + 4 * A2[0]
+                W[1] = 2 * w0 * w1 + 4 * A2[1]
+                W[2] = w1 * w1 + 4 * A2[2]
+                for i in range(3):
+                    S[i] = A2[i] + QR[i]
                 for i in range(5):
                     p[i] = 0.0
                 for i in range(3):
                     for k in range(3):
                         p[i + k] += 16 * A2[i] * S[k] - margin * margin * W[i] * W[k]
-                _roots4(p, c, j, eps_cap)
+                _roots4(p, c, j, eps_cap, work)
                 for i in range(4):
                     kind[j + i] = 4
         # ---- sort (stable), NaN → inf
@@ -357,6 +389,7 @@ def _kernel(D0, D1, kh, symmetric, exact, eps_cap, stable_tol, margin,
             ok_out[m, i, 1] = okL and fin
             ok_out[m, i, 2] = okT and okL and fin
             cplx_out[m, i] = cx and not point and fin
+    return c_out, right_out, ok_out, kind_out, cplx_out, pos_out
 
 
 def classify_small(D0, D1, khat, *, symmetric, exact_labels, eps_cap, stable_tol, margin):
@@ -374,15 +407,55 @@ def classify_small(D0, D1, khat, *, symmetric, exact_labels, eps_cap, stable_tol
     else:
         kh = np.zeros((M, 2))
         nc = 2
+    c, right, ok, kind, cplx, pos = _kernel(D0f, D1f, kh, bool(symmetric), bool(exact_labels),
+                                            nc, float(eps_cap), float(stable_tol),
+                                            float(margin))
     nb = d
-    c = np.empty((M, nc))
-    right = np.empty((M, nc))
-    ok = np.empty((M, nc, nb + 1), bool)
-    kind = np.empty((M, nc), np.int64)
-    cplx = np.empty((M, nc), bool)
-    pos = np.empty((M, nc, nb), np.int64)
-    _kernel(D0f, D1f, kh, bool(symmetric), bool(exact_labels), float(eps_cap),
-            float(stable_tol), float(margin), c, right, ok, kind, cplx, pos)
     shp = lead + (nc,)
     return (c.reshape(shp), right.reshape(shp), ok.reshape(shp + (nb + 1,)),
             kind.reshape(shp), cplx.reshape(shp), pos.reshape(shp + (nb,)))
+
+
+@_jit
+def _extrema(g, nb, sign, out):
+    R, K = g.shape
+    for r in range(R):
+        for j in range(K):
+            v = sign * g[r, j]
+            ok = np.isfinite(v)
+            if ok:
+                for c in range(nb.shape[1]):
+                    n = nb[j, c]
+                    if n >= 0 and not v >= sign * g[r, n]:
+                        ok = False
+                        break
+            out[r, j] = ok
+
+
+def local_extrema(g, neighbours, *, maximum):
+    """Discrete local maxima (or minima) of g (..., K) over the grid neighbours (K, nnb;
+    −1: none): finite and not exceeded by any neighbour."""
+    g = np.asarray(g, dtype=float)
+    gf = np.ascontiguousarray(g.reshape(-1, g.shape[-1]))
+    out = np.empty(gf.shape, np.bool_)
+    _extrema(gf, np.ascontiguousarray(neighbours, dtype=np.int64), 1.0 if maximum else -1.0,
+             out)
+    return out.reshape(g.shape)
+
+
+@_jit
+def _running_max(x, new, out):
+    m = -np.inf
+    for i in range(x.size):
+        if new[i] or x[i] > m or np.isnan(x[i]):
+            m = x[i]
+        out[i] = m
+
+
+def running_max(x, new):
+    """Running maximum of x restarted wherever ``new`` is True (segments of a sorted key),
+    as np.maximum.accumulate per segment."""
+    x = np.ascontiguousarray(x, dtype=float)
+    out = np.empty_like(x)
+    _running_max(x, np.ascontiguousarray(new, dtype=np.bool_), out)
+    return out

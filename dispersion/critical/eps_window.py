@@ -84,6 +84,15 @@ def _polys(D0, D1, symmetric):
     """det(D₀ + εD₁) and (non-symmetric, d ≥ 2) the discriminant of its characteristic
     polynomial, as coefficient arrays in ε."""
     d = D0.shape[-1]
+    if d == 2:                                  # closed form (the search's hot path)
+        a0, b0, c0, e0 = D0[..., 0, 0], D0[..., 0, 1], D0[..., 1, 0], D0[..., 1, 1]
+        a1, b1, c1, e1 = D1[..., 0, 0], D1[..., 0, 1], D1[..., 1, 0], D1[..., 1, 1]
+        det = np.stack([a0 * e0 - b0 * c0, (a0 * e1 + a1 * e0) - (b0 * c1 + b1 * c0),
+                        a1 * e1 - b1 * c1], axis=-1)
+        if symmetric:
+            return [det]
+        t0, t1 = a0 + e0, a1 + e1
+        return [det, np.stack([t0 * t0, 2 * t0 * t1, t1 * t1], axis=-1) - 4 * det]
     E = [[np.stack([D0[..., i, j], D1[..., i, j]], axis=-1) for j in range(d)]
          for i in range(d)]
     det = _minor_poly(E, tuple(range(d)))
@@ -555,7 +564,7 @@ def labelled_eigvals(D0, D1, khat, eps, *, symmetric, iv=None, exact_labels=True
     lead = np.broadcast_shapes(D0.shape[:-2], np.shape(D1)[:-2], eps.shape)
     D0 = np.broadcast_to(D0, lead + D0.shape[-2:])
     D1 = np.broadcast_to(np.asarray(D1, dtype=float), lead + D0.shape[-2:])
-    if iv is None or iv.start.shape[:-1] != lead:
+    if iv is None or np.broadcast_shapes(iv.start.shape[:-1], lead) != lead:
         iv = classify(D0, D1, khat, symmetric=symmetric, exact_labels=exact_labels)
     eps = np.broadcast_to(eps, lead)
     i = iv.at(eps)

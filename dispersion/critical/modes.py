@@ -129,8 +129,10 @@ def growth(sampler, grid, D0, D1, eps, *, extra=None, iters=20, iv=None):
         ks, ps = extra
         a, b = sampler.points(ks, ps)
         khs = ks / np.maximum(np.linalg.norm(ks, axis=1), 1e-300)[:, None]
+        ivs = classify(a, b, khs, symmetric=sampler.symmetric)      # once, for every ε
         gs = _label_growth(a[:, None], b[:, None], khs[:, None], eps[ps],
-                           sampler.symmetric, shift=sh)                   # (S, E, nb)
+                           sampler.symmetric, iv=type(ivs)(*(x[:, None] for x in ivs)),
+                           shift=sh)                                     # (S, E, nb)
         for e in range(E):
             for b_ in range(nb):
                 v = gs[:, e, b_]

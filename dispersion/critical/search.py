@@ -42,6 +42,7 @@ from .bands import (
     _sheets,
     _top,
 )
+from .compiled import running_max
 from .eps_window import EPS_TOL, classify, stable_set
 from .lines import Lines, refine_lines
 from .zone import refine
@@ -117,10 +118,7 @@ class _Pool:
         order = np.lexsort((lo, key))
         key, lo, hi, idl, idh = key[order], lo[order], hi[order], idl[order], idh[order]
         new_key = np.r_[True, key[1:] != key[:-1]]
-        bounds = np.r_[np.flatnonzero(new_key), key.size]
-        cm = np.empty_like(hi)
-        for a, b in zip(bounds[:-1], bounds[1:]):       # a running max per (param, column)
-            cm[a:b] = np.maximum.accumulate(hi[a:b])
+        cm = running_max(hi, new_key)                     # per (param, column)
         prev = np.r_[-np.inf, cm[:-1]]
         start = new_key | (lo > prev)
         run = np.cumsum(start) - 1
