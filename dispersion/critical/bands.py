@@ -214,9 +214,13 @@ def _sheets(sampler, grid, ivg, pool, iters):
         rr, cc = _top(ext, gg, N_EDGE)
         if rr.size:
             cand.append((rr, cc, which))
-    for rr, cc, which in cand:
-        ref = _refine_band(sampler, grid, pool, grid.kvec[cc], rr, iters,
-                           np.full(rr.size, which == "upper"))
+    for rr, _cc, which in cand:
+        stats[f"sheet_{which}"] = int(rr.size)
+    if cand:                # both ends in one lock-step refinement (each entry independent)
+        rr = np.concatenate([x[0] for x in cand])
+        cc = np.concatenate([x[1] for x in cand])
+        up = np.concatenate([np.full(x[0].size, x[2] == "upper") for x in cand])
+        ref = _refine_band(sampler, grid, pool, grid.kvec[cc], rr, iters, up)
         if ref["p"].size:
             seed_lo = lo[rr[ref["seed"]], cc[ref["seed"]], 0]
             seed_hi = hi[rr[ref["seed"]], cc[ref["seed"]], 0]
@@ -225,7 +229,6 @@ def _sheets(sampler, grid, ivg, pool, iters):
             sid = rr[ref["seed"]] * K + cc[ref["seed"]]
             pool.add_bands(ref["p"], L, H, np.where(ref["lo"] <= seed_lo, ref["ids"], sid),
                            np.where(ref["hi"] >= seed_hi, ref["ids"], sid), sid, ref["ids"])
-        stats[f"sheet_{which}"] = int(rr.size)
     return stats
 
 
