@@ -10,6 +10,7 @@ Module map
 ``args``        the input checks of :func:`critical_eps` (every value, before any work).
 ``zone``        the wavevector side: D₀, D₁ at any k, the grids over the zone, refinement.
 ``eps_window``  the ε axis at one wavevector, classified exactly (ε-polynomials, windows).
+``compiled``    that classification for 1×1 and 2×2 D, and grid helpers, in compiled loops.
 ``search``      the whole-zone search: grid, complex bands, bubbles, every end refined.
 ``bands``       complex bands along degeneracy curves and the search's small helpers.
 ``lines``       the wedge's mirror lines and zone edge, sampled just inside and refined.
