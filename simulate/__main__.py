@@ -24,9 +24,9 @@ def _bool(s):
     raise argparse.ArgumentTypeError(f"expected a boolean (true/false), got {s!r}")
 
 
-def build_parser(scene):
+def build_parser(scene, prog="python -m simulate"):
     mod = get_scene(scene)
-    p = argparse.ArgumentParser(prog=f"python -m simulate {scene}",
+    p = argparse.ArgumentParser(prog=f"{prog} {scene}",
                                 description=(mod.__doc__ or "").strip().splitlines()[0])
     for f in dataclasses.fields(mod.Params):
         typ = f.metadata.get("type") or {bool: _bool, int: int, float: float}.get(
@@ -51,17 +51,17 @@ def build_parser(scene):
     return p
 
 
-def main(argv=None):
+def main(argv=None, *, prog="python -m simulate"):
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print(f"usage: python -m simulate SCENE [options] [--out FILE.nc]\nscenes: {', '.join(SCENES)}"
-              "\n(python -m simulate SCENE --help lists a scene's parameters)")
+        print(f"usage: {prog} SCENE [options] [--out FILE.nc]\nscenes: {', '.join(SCENES)}"
+              f"\n({prog} SCENE --help lists a scene's parameters)")
         return 0
     scene = argv[0]
     if scene not in SCENES:
         print(f"error: unknown scene {scene!r}; choose one of {SCENES}", file=sys.stderr)
         return 2
-    ns = build_parser(scene).parse_args(argv[1:])
+    ns = build_parser(scene, prog).parse_args(argv[1:])
     args = vars(ns)
     out, quiet, nthreads = args.pop("out"), args.pop("quiet"), args.pop("threads")
     vtk = args.pop("vtk")

@@ -185,7 +185,8 @@ def main(argv=None):
     if cmd == "eps":
         return _eps(rest)
     if cmd == "run":
-        return _forward("simulate", "python -m simulate", rest)
+        from simulate.__main__ import main as run_main
+        return run_main(rest, prog="tensile run")
     if cmd == "study":
         import pkgutil
 

@@ -76,3 +76,13 @@ def test_bad_input_one_line_exit_2(argv):
                        text=True, timeout=300, check=False)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines()[-1].startswith("tensile"), r.stderr
+
+
+def test_run_speaks_of_the_command_the_user_typed(capsys):
+    """`tensile run SCENE --help` shows 'tensile run SCENE' (not python -m simulate), and a
+    bad scene is exit 2."""
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "disk", "--help"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.startswith("usage: tensile run disk")
+    assert main(["run", "box"]) == 2
