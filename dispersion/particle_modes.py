@@ -11,12 +11,20 @@ assume symmetry) asked for the eigenvalues of smallest real part (``which="SR"``
 more are asked for than returned (n_modes + max(10, n_modes/2), with 4× as many Arnoldi
 vectors), so that a complex pair of slightly larger real part but faster growth is among
 them, and all are then sorted by growth.  A complex pair whose real part lies beyond
-those would be missed: the dense solve (``n_modes=None``) has no such limit.
-The dense solve (``n_modes=None``) is :func:`numpy.linalg.eig` of the full matrix.
+those would be missed.  The elastic solid has such pairs (flutter: the Jaumann terms and
+the local artificial stress make D far from symmetric, and an unstable pair can have
+Re λ > 0), so for a solid a second Arnoldi solve finds the rightmost eigenvalues s of
+the first-order system [[0, I], [−D, 0]] (s² = −λ, Re s = Im √λ exactly the growth
+rate, ``which="LR"``), and its unstable eigenpairs are merged with the first set.
+The dense solve (``n_modes=None``) is :func:`numpy.linalg.eig` of the full matrix and has
+no such limit.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 import xarray as xr
 
@@ -43,12 +51,27 @@ def growth_of(lam):
 
 
 def _order(lam):
-    """Fastest growing first; the stable ones by increasing Re λ."""
-    return np.lexsort((lam.real, -np.round(growth_of(lam), 12)))
+    """Fastest growing first; the stable ones by increasing Re λ; a conjugate pair with
+    −Im λ first."""
+    return np.lexsort((lam.imag, np.round(lam.real, 12), -np.round(growth_of(lam), 12)))
 
 
-def _eigen(D, n_modes):
-    """Eigenvalues and eigenvectors (columns) of D, the n_modes fastest (all if None)."""
+def _flutter(D, k):
+    """The unstable eigenpairs of D found as the rightmost eigenvalues s of the first-order
+    system [[0, I], [−D, 0]] (s² = −λ, Re s = Im √λ the growth rate): each unstable λ,
+    real or complex, is one s with Re s > 0; stable ones (Re s = 0) are dropped."""
+    dN = D.shape[0]
+    A = sps.bmat([[None, sps.identity(dN)], [-D, None]], format="csr")
+    s, v = spla.eigs(A, k=min(k, 2 * dN - 2), ncv=min(4 * k, 2 * dN - 1), which="LR",
+                     tol=1e-10, maxiter=max(20 * dN, 5000))
+    keep = s.real > 1e-9 * max(1.0, float(np.max(np.abs(s))))
+    return -(s[keep] ** 2), v[:dN, keep]
+
+
+def _eigen(D, n_modes, flutter=False):
+    """Eigenvalues and eigenvectors (columns) of D, the n_modes fastest (all if None);
+    ``flutter``: also the rightmost of the first-order system (:func:`_flutter`), merged
+    (a complex pair of positive real part is beyond the smallest-real-part set)."""
     dN = D.shape[0]
     if n_modes is None or n_modes >= dN - 1:
         if dN > DENSE_MAX:
@@ -60,6 +83,11 @@ def _eigen(D, n_modes):
         k = min(n_modes + max(10, n_modes // 2), dN - 2)
         lam, vec = spla.eigs(D, k=k, ncv=min(4 * k, dN - 1), which="SR", tol=1e-10,
                              maxiter=max(20 * dN, 5000))
+        if flutter:
+            lf, vf = _flutter(D, k)
+            scale = max(1.0, float(np.max(np.abs(lam))))
+            new = np.min(np.abs(lf[:, None] - lam[None, :]), axis=1) > 1e-8 * scale
+            lam, vec = np.concatenate([lam, lf[new]]), np.concatenate([vec, vf[:, new]], 1)
     o = _order(lam)
     if n_modes is not None:
         o = o[:n_modes]
@@ -125,7 +153,8 @@ def _is_default(value, default):
 def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
                    kernel="cubic_spline", n=4, eps=0.2, eos="tait", rho0=1.0, c0=1.0,
                    gamma=7.0, positive_term=True, local_R=True, density="summation", xsph=0.0,
-                   mu=0.0, stress=None, stress_rule=None, trace_factor=1 / 3, n_modes=20) -> xr.Dataset:
+                   mu=0.0, stress=None, stress_rule=None, trace_factor=1 / 3, switch_slope=0.0,
+                   n_modes=20) -> xr.Dataset:
     """The fastest-growing modes of the linearised SPH equations about a configuration.
 
     The configuration is frozen: D = −∂a/∂ξ about the given positions, masses, h and
@@ -186,12 +215,28 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
         ("rho0", rho0, 1.0), ("c0", c0, 1.0), ("gamma", gamma, 7.0),
         ("positive_term", positive_term, True), ("local_R", local_R, True),
         ("density", density, "summation"), ("xsph", xsph, 0.0), ("mu", mu, 0.0),
-        ("stress", stress, None), ("stress_rule", stress_rule, None),
-        ("trace_factor", trace_factor, 1 / 3)) if not _is_default(v, default)}
+        ("stress_rule", stress_rule, None), ("trace_factor", trace_factor, 1 / 3),
+        ("switch_slope", switch_slope, 0.0)) if not _is_default(v, default)}
+    per_particle = stress is not None and np.ndim(stress) == 3
+    if stress is not None and not per_particle:
+        given["stress"] = stress                   # one (d, d) S̄ for every particle
     ph = particle_physics(physics, **given)
+    if per_particle:
+        if ph.stress is not None and np.any(np.array(ph.stress)):
+            raise ValueError("stress is given twice: per particle and in physics.stress; "
+                             "give one")
+        try:
+            nonzero = bool(np.any(np.asarray(stress, dtype=float)))
+        except (TypeError, ValueError):
+            raise ValueError(f"stress must be real numbers, got {type(stress).__name__}") \
+                from None
+        if nonzero and not ph.solid:               # a prestress makes the physics a solid
+            ph = dataclasses.replace(ph, stress_rule="component")
     ker = get_kernel(ph.kernel)
     cf = configuration(x, mass=mass, h=h, dp=dp, box=box, rho=rho, kernel=ker,
-                       density=ph.density_rule)
+                       density=ph.density_rule, solid=ph.solid,
+                       stress=stress if per_particle else
+                       (None if ph.stress is None else np.array(ph.stress)))
     if n_modes is not None:
         if isinstance(n_modes, (bool, np.bool_)) or not isinstance(n_modes, (int, np.integer)) \
                 or n_modes < 1:
@@ -203,7 +248,7 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
     check_memory(N * d * 12.0 * d * 4 * (2 * ker.radius * cf.h.max() / cf.dp + 1) ** d,
                  what="the sparse dynamical matrix")
     D, state = particle_dynamical_matrix(cf, ph)
-    lam, vec = _eigen(D, n_modes)
+    lam, vec = _eigen(D, n_modes, flutter=ph.solid)
     u = _real_displacement(vec, N, d)
     spacing = float(np.mean(cf.m / state["rho"]) ** (1 / d))
     part, centre, wl = mode_measures(u, cf.x, cf.box, spacing)

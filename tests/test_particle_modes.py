@@ -244,7 +244,7 @@ def test_mode_measures_of_a_plane_wave():
     (dict(overlap=True), "overlap"),
     (dict(density="continuity"), "needs rho"),
     (dict(positive_term="no"), "positive_term must be True or False"),
-    (dict(mu=0.2), "elastic solid"),
+    (dict(mu=0.2), "needs rho"),             # a solid: continuity density, ρ the state
 ])
 def test_bad_input_is_one_line(bad, match):
     x, box = get_lattice("square").supercell(6)
