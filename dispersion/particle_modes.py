@@ -34,6 +34,11 @@ from .particles import configuration, particle_dynamical_matrix, particle_physic
 
 __all__ = ["particle_modes", "DENSE_MAX", "growth_of", "mode_measures"]
 
+#: Restarts of the first-order (flutter) Arnoldi solve of a solid: fewer unstable modes
+#: than asked for leave the rest of the wanted set tied at Re s = 0, which ARPACK does not
+#: converge; the converged (unstable, isolated) ones are kept after this many.
+FLUTTER_MAXITER = 300
+
 #: Largest d·N of the dense solve (n_modes=None): the d·N × d·N matrix and its complex
 #: eigenvectors take 24 (dN)² bytes, 0.6 GB at 5000.
 DENSE_MAX = 5000
@@ -62,8 +67,13 @@ def _flutter(D, k):
     real or complex, is one s with Re s > 0; stable ones (Re s = 0) are dropped."""
     dN = D.shape[0]
     A = sps.bmat([[None, sps.identity(dN)], [-D, None]], format="csr")
-    s, v = spla.eigs(A, k=min(k, 2 * dN - 2), ncv=min(4 * k, 2 * dN - 1), which="LR",
-                     tol=1e-10, maxiter=max(20 * dN, 5000))
+    try:
+        s, v = spla.eigs(A, k=min(k, 2 * dN - 2), ncv=min(4 * k, 2 * dN - 1), which="LR",
+                         tol=1e-10, maxiter=FLUTTER_MAXITER)
+    except spla.ArpackNoConvergence as exc:    # the converged ones: the isolated Re s > 0
+        s, v = exc.eigenvalues, exc.eigenvectors
+    if s.size == 0:
+        return np.zeros(0, complex), np.zeros((dN, 0), complex)
     keep = s.real > 1e-9 * max(1.0, float(np.max(np.abs(s))))
     return -(s[keep] ** 2), v[:dN, keep]
 
@@ -157,8 +167,8 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
                    n_modes=20) -> xr.Dataset:
     """The fastest-growing modes of the linearised SPH equations about a configuration.
 
-    The configuration is frozen: D = −∂a/∂ξ about the given positions, masses, h and
-    densities, background forces included (a disordered state is not an equilibrium; the
+    The configuration is frozen: D = −∂a/∂ξ about the given positions, masses, h,
+    densities (and a solid's stresses), background forces included (a disordered state is not an equilibrium; the
     answer holds while the state changes slowly on the modes' e-folding time).
 
     Parameters
@@ -172,14 +182,15 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
     box : (d,) lengths, optional
         Periodic box [0, L); None: no periodic images.  Must exceed twice the support.
     rho : (N,) array, optional
-        The state density, for ``density="continuity"`` only.
+        The state density, for ``density="continuity"`` only (the default of a solid).
     physics : dispersion.Physics, optional
         The physics as one object (as :func:`dispersion.omega2` takes it); the keywords
         below build one when it is not given, and a keyword that differs from both its
         default and ``physics`` is an error.
     kernel, n, eps, eos, rho0, c0, gamma, positive_term
-        As for :func:`dispersion.omega2`: kernel, f's exponent (2.4), ε (2.8), EOS (2.2) or
-        (4.1) with its parameters, the 0.01 positive-pressure term (2.9).
+        As for :func:`dispersion.omega2`: kernel, f's exponent (2.4), ε (2.8) (a solid's
+        (4.13)), EOS (2.2) or (4.1) with its parameters, the 0.01 positive-pressure term
+        (2.9) (a fluid's only: a solid's rules have none).
     local_R : bool
         R from the local pressure (2.8) as the solver computes it (D non-symmetric), or
         frozen at the configuration's.
@@ -188,8 +199,14 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
         δρ_a = Σ_b m_b ∇_aW_ab·(δx_a − δx_b) for both.
     xsph : float
         XSPH ε_X (4.14).
-    mu, stress, stress_rule, trace_factor
-        The elastic solid: not covered (refused unless mu = 0 and no stress).
+    mu, stress, stress_rule, trace_factor, switch_slope
+        The elastic solid (4.6)–(4.13), selected by ``mu > 0``, a non-zero ``stress`` or a
+        ``stress_rule``: shear modulus μ (ρ₀c₀²); the frozen deviatoric stress S of each
+        particle, (N, d, d), or one (d, d) for all (symmetric, ρ₀c₀²); the artificial-
+        stress rule of :data:`dispersion.artificial_stress.STRESS_RULES` (None:
+        ``component``), R from the local stress (``local_R``) or frozen; t_f of (4.8); the
+        rule's slope at a switch point.  D then acts on ξ̃ = ∫δv dt, the linear system
+        started from rest (:func:`dispersion.particles.solid_dynamical_matrix`).
     n_modes : int or None
         Number of modes (sparse Arnoldi solve); None: every mode (dense, refused above
         d·N = :data:`DENSE_MAX`).
@@ -209,6 +226,14 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
     >>> ds = particle_modes(xs, mass=0.95 / 1.0031, h=1.3, dp=1.0, box=box, n_modes=None)
     >>> bool(ds.growth[0] > 0), ds.sizes["mode"]          # tension: unstable
     (True, 72)
+
+    A solid (μ = 0.22, P = c₀²(ρ − ρ₀), continuity density) under a shear prestress:
+
+    >>> ds = particle_modes(xs, mass=1.0, h=1.3, dp=1.0, box=box, rho=np.ones(36),
+    ...                     eos="linear", mu=0.22, stress=[[0.05, 0.0], [0.0, -0.05]],
+    ...                     n_modes=None)
+    >>> round(float(ds.growth[0]), 4), ds.attrs["param_stress_rule"]
+    (0.1561, 'component')
     """
     given = {k: v for k, v, default in (
         ("kernel", kernel, "cubic_spline"), ("n", n, 4), ("eps", eps, 0.2), ("eos", eos, "tait"),

@@ -11,12 +11,20 @@ steps of the file's dt, centre, polarisation, wavelength and participation.  Wri
 amplitude, arrows for its displacement).
 
 Formats (by extension): ``.nc`` (this project's scene outputs: ``x`` (time, particle,
-dim), ``m``, ``h``, ``rho``; physics defaults from the ``param_*`` attributes), ``.npz``
+dim), ``m``, ``h``, ``rho``, ``S``; physics defaults from the ``param_*`` attributes, then
+from the solver's term attributes such as ``eos_eos`` or ``stress_rate_mu``), ``.npz``
 and ``.csv`` of plain arrays (``x``, ``y``[, ``z``], ``m``, ``h``, ``rho``; npz: ``x``
-(N, d), optional ``box``, ``dp``, ``time``), ``.vtu``/``.pvd`` (meshio: points and point
-data ``m``, ``h``, ``rho``), ``.h5``/``.hdf5`` (PySPH output through h5py:
-``particles/<array>/arrays/<prop>``, time in ``solver_data``).  Object arrays are never
-unpickled.  A field that is missing is asked for by name (``no 'm' in FILE: give --mass``).
+(N, d), optional ``S`` (N, d, d), ``box``, ``dp``, ``time``; csv: the stress as columns
+``s00``, ``s01``, ``s11`` …), ``.vtu``/``.pvd`` (meshio: points and point data ``m``,
+``h``, ``rho``, ``S`` with d² components), ``.h5``/``.hdf5`` (PySPH output through h5py:
+``particles/<array>/arrays/<prop>``, the deviatoric stress as PySPH's ``s00``, ``s01``,
+… ``s22``, time in ``solver_data``).  Object arrays are never unpickled.  A field that is
+missing is asked for by name (``no 'm' in FILE: give --mass``).
+
+**Solids.** A snapshot with a deviatoric stress field ``S`` is diagnosed as the elastic
+solid (4.6)–(4.14) with that frozen stress per particle (continuity density: ``rho`` is
+needed); its shear modulus and EOS are asked for by name when the file does not give them
+(``--mu``, ``--eos``: the solid's default would otherwise be a fluid's Tait EOS).
 """
 from __future__ import annotations
 
@@ -26,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dispersion.artificial_stress import STRESS_RULES
 from dispersion.eos import EOSES
 from dispersion.physics import DENSITIES
 from studies._common import atomic_savefig, fail, output_dir, print_table, save
@@ -33,7 +42,14 @@ from studies._common import atomic_savefig, fail, output_dir, print_table, save
 FORMATS = (".nc", ".npz", ".csv", ".vtu", ".pvd", ".h5", ".hdf5")
 #: physics options read from a scene file's param_* attributes (and the command line)
 PHYS = ("kernel", "eps", "n", "eos", "rho0", "c0", "gamma", "density", "xsph",
-        "positive_term")
+        "positive_term", "mu", "trace_factor", "stress_rule", "switch_slope")
+#: where the solver's own outputs record an option when the scene's parameters do not
+#: (the model's term attributes, simulate.solver)
+SOLVER_ATTRS = {"eos": "eos_eos", "gamma": "eos_gamma", "rho0": "eos_rho0", "c0": "eos_c0",
+                "mu": "stress_rate_mu", "trace_factor": "stress_rate_trace_factor",
+                "stress_rule": "elastic_momentum_stress_rule", "xsph": "xsph_eps_x"}
+#: PySPH's (and the CSV's) names of the deviatoric stress components
+STRESS_COMPONENTS = ("s00", "s01", "s02", "s11", "s12", "s22")
 
 
 class Snapshot(dict):
@@ -66,7 +82,7 @@ def _read_nc(path, T):
             k = None
         arr = x.values
         s["x"] = arr[:, None] if arr.ndim == 1 else arr
-        for name in ("m", "h", "rho"):
+        for name in ("m", "h", "rho", "S"):
             if name in ds:
                 v = ds[name]
                 s[name] = (v.isel(time=k) if "time" in v.dims else v).values
@@ -80,7 +96,25 @@ def _read_nc(path, T):
         for p in PHYS + ("h_over_dp",):
             if f"param_{p}" in ds.attrs:
                 s[p] = ds.attrs[f"param_{p}"]
+            elif SOLVER_ATTRS.get(p) in ds.attrs:
+                s[p] = ds.attrs[SOLVER_ATTRS[p]]
     return s
+
+
+def _stress_columns(get, names, d):
+    """S (N, d, d) from the component columns s00, s01, … (PySPH's names), or None."""
+    if "s00" not in names:
+        return None
+    comp = {(a, b): f"s{a}{b}" for a in range(d) for b in range(a, d)}
+    missing = [c for c in comp.values() if c not in names]
+    if missing:
+        raise ValueError(f"stress components {missing} missing (have s00; a {d}D stress "
+                         f"needs {sorted(comp.values())})")
+    N = len(np.asarray(get("s00")))
+    S = np.empty((N, d, d))
+    for (a, b), c in comp.items():
+        S[:, a, b] = S[:, b, a] = np.asarray(get(c), float)
+    return S
 
 
 def _read_npz(path, T):
@@ -96,9 +130,9 @@ def _read_npz(path, T):
         s["x"] = np.stack([data[c] for c in ("x", "y", "z") if c in data], axis=1)
     else:
         raise ValueError(f"no 'x' (positions) in {path}")
-    for k in ("m", "h", "rho", "box", "dp", "dt", "time"):
+    for k in ("m", "h", "rho", "box", "dp", "dt", "time", "S"):
         if k in data:
-            s[k] = data[k] if k in ("m", "h", "rho", "box") else float(data[k])
+            s[k] = data[k] if k in ("m", "h", "rho", "box", "S") else float(data[k])
     if T is not None and "time" in s and abs(s["time"] - T) > 1e-9 * max(1, abs(T)):
         raise ValueError(f"time {T!r} is not in {path} (its time is {s['time']:.4g})")
     return s
@@ -112,6 +146,9 @@ def _read_csv(path, T):
     for k in ("m", "h", "rho"):
         if k in a.dtype.names:
             s[k] = a[k]
+    S = _stress_columns(lambda c: a[c], a.dtype.names, s["x"].shape[1])
+    if S is not None:
+        s["S"] = S
     return s
 
 
@@ -141,6 +178,14 @@ def _read_meshio(path, T):
     for k in ("m", "h", "rho"):
         if k in pd:
             s[k] = np.asarray(pd[k], float).ravel()
+    if "S" in pd:
+        S = np.asarray(pd["S"], float).reshape(len(x), -1)
+        if S.shape[1] == 9 and d < 3:              # VTK writes tensors as 3×3
+            S = S.reshape(-1, 3, 3)[:, :d, :d].reshape(len(x), -1)
+        if S.shape[1] != d * d:
+            raise ValueError(f"{path}: point data 'S' has {S.shape[1]} components; a {d}D "
+                             f"stress needs {d * d} (or 9)")
+        s["S"] = S.reshape(-1, d, d)
     return s
 
 
@@ -163,6 +208,9 @@ def _read_pysph(path, T):
         for k in ("m", "h", "rho"):
             if k in arrays:
                 s[k] = np.asarray(arrays[k], float)
+        S = _stress_columns(lambda c: arrays[c], list(arrays), x.shape[1])
+        if S is not None:
+            s["S"] = S
         sd = f.get("solver_data")
         if sd is not None:
             if "t" in sd.attrs:
@@ -234,6 +282,16 @@ def _parser():
                    default=None, help="drop the 0.01 positive-pressure term (2.9)")
     p.add_argument("--frozen-R", dest="local_R", action="store_false", default=True,
                    help="R frozen at the state's (default: from the local pressure)")
+    p.add_argument("--mu", type=float, help="shear modulus μ (ρ₀c₀²) of a solid (default: "
+                                            "file's; needed when the snapshot has 'S')")
+    p.add_argument("--stress-rule", dest="stress_rule", choices=tuple(STRESS_RULES),
+                   help="artificial-stress rule of a solid (default: file's, else component)")
+    p.add_argument("--trace-factor", dest="trace_factor", type=float,
+                   help="t_f of (4.8) of a solid (default: file's, else 1/3)")
+    p.add_argument("--switch-slope", dest="switch_slope", type=float,
+                   help="slope of the stress rule at a switch point (default 0)")
+    p.add_argument("--fluid", action="store_true",
+                   help="diagnose a snapshot with a stress field 'S' as a fluid (drop S)")
     p.add_argument("--n-modes", type=int, default=10, help="modes to find (default 10)")
     p.add_argument("--later", type=float, help="a later snapshot time of the same file: say "
                    "whether the modes sit where particles clump by then (nearest neighbour "
@@ -255,19 +313,35 @@ def _options(s, args, path):
             kw[name] = s[name]
         else:
             raise ValueError(f"no {name!r} in {path}: give {flag}")
+    solid = "S" in s and not args.fluid
     for p in PHYS:
         v = getattr(args, p, None)
         if v is None and p in s:
             v = s[p]
             if p == "positive_term":
                 v = bool(v)
-            elif p in ("kernel", "eos", "density"):
+            elif p in ("kernel", "eos", "density", "stress_rule"):
                 v = str(v)
             else:
                 v = float(v)
         if v is not None:
             kw[p] = v
-    if kw.get("density", "summation") == "continuity":
+    if args.fluid:
+        for p in ("mu", "trace_factor", "stress_rule", "switch_slope"):
+            kw.pop(p, None)
+    if solid:
+        for name, flag in (("mu", "--mu"), ("eos", "--eos")):
+            if name not in kw:
+                raise ValueError(f"no {name!r} in {path}: give {flag} (the snapshot has a "
+                                 "stress field 'S': an elastic solid)")
+        S = np.asarray(s["S"], float)
+        if S.shape != (len(x), x.shape[1], x.shape[1]):
+            raise ValueError(f"'S' in {path} has shape {S.shape}; a {x.shape[1]}D stress "
+                             f"per particle is ({len(x)}, {x.shape[1]}, {x.shape[1]})")
+        kw["stress"] = S
+        kw.pop("positive_term", None)              # a solid's rules have no (2.9)
+    solid = solid or kw.get("mu", 0) > 0 or "stress_rule" in kw
+    if kw.get("density", "continuity" if solid else "summation") == "continuity":
         if args.rho is not None:
             kw["rho"] = args.rho * np.ones(len(x))
         elif "rho" in s:
@@ -384,8 +458,10 @@ def main(argv=None):
     unstable = g > 1e-9 * np.sqrt(np.max(np.abs(ds.omega2.values)))
     if not args.quiet:
         t = snap.get("time")
+        kind = (f"elastic solid (mu = {ds.attrs['param_mu']:.4g}, "
+                f"{ds.attrs['param_stress_rule']} rule), " if ds.attrs["param_solid"] else "")
         print(f"{args.file}{'' if t is None else f' at t = {t:.4g}'}: {len(x)} particles, "
-              + ("UNSTABLE" if unstable.any() else "stable")
+              + kind + ("UNSTABLE" if unstable.any() else "stable")
               + f" ({int(unstable.sum())} of the {len(g)} modes found grow)")
         rows = []
         for k in range(len(g)):

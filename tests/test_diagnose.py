@@ -78,3 +78,43 @@ def test_vtu_gives_the_api_answer(tmp_path):
                         "--out", str(tmp_path / "o"), "--quiet", "--n-modes", "3"])
     ref = particle_modes(x, mass=0.95, h=1.3, dp=1.0, box=box, n_modes=3)
     np.testing.assert_allclose(ds.growth, ref.growth, rtol=1e-9)
+
+
+def test_a_snapshot_with_stress_is_diagnosed_as_a_solid(tmp_path):
+    """A snapshot with a stress field 'S' is the elastic solid with that frozen S per
+    particle (the API's answer); without its shear modulus or EOS the command asks for
+    them by name (exit 2, one line); ``--fluid`` drops S."""
+    x, box = _state(seed=2, cells=8)
+    N = len(x)
+    rng = np.random.default_rng(3)
+    a = 0.04 * (2 * rng.random((N, 2, 2)) - 1)
+    S = 0.5 * (a + np.swapaxes(a, 1, 2))
+    rho = 0.98 + 0.02 * rng.random(N)
+    base = dict(x=x, m=np.full(N, 0.98), h=np.full(N, 1.3), rho=rho, box=box, dp=1.0, S=S)
+    np.savez(tmp_path / "s.npz", **base)
+    ds = diagnose.main([str(tmp_path / "s.npz"), "--mu", "0.22", "--eos", "linear",
+                        "--stress-rule", "principal", "--out", str(tmp_path / "o"),
+                        "--quiet", "--n-modes", "5"])
+    ref = particle_modes(x, mass=0.98, h=1.3, dp=1.0, box=box, rho=rho, stress=S, mu=0.22,
+                         eos="linear", stress_rule="principal", n_modes=5)
+    np.testing.assert_allclose(ds.growth, ref.growth, rtol=1e-9)
+    assert ds.attrs["param_solid"] == 1
+    fluid = particle_modes(x, mass=0.98, h=1.3, dp=1.0, box=box, eos="linear", n_modes=5)
+    assert np.max(np.abs(fluid.growth.values - ref.growth.values)) > 1e-3   # S matters
+    # the same stress as PySPH-named CSV columns
+    np.savetxt(tmp_path / "s.csv", np.c_[x, np.full(N, 0.98), np.full(N, 1.3), rho,
+                                         S[:, 0, 0], S[:, 0, 1], S[:, 1, 1]],
+               delimiter=",", header="x,y,m,h,rho,s00,s01,s11", comments="")
+    ds2 = diagnose.main([str(tmp_path / "s.csv"), "--mu", "0.22", "--eos", "linear",
+                         "--stress-rule", "principal", "--dp", "1", "--box", *map(str, box),
+                         "--out", str(tmp_path / "o2"), "--quiet", "--n-modes", "5"])
+    np.testing.assert_allclose(ds2.growth, ref.growth, rtol=1e-9)
+    ds3 = diagnose.main([str(tmp_path / "s.npz"), "--fluid", "--eos", "linear",
+                         "--out", str(tmp_path / "o3"), "--quiet", "--n-modes", "5"])
+    np.testing.assert_allclose(ds3.growth, fluid.growth, rtol=1e-9)
+    for missing, flag in (("--mu", "--eos"), ("--eos", "--mu")):
+        r = _run([str(tmp_path / "s.npz"), flag, "linear" if flag == "--eos" else "0.22",
+                  "--out", str(tmp_path / "o4")])
+        name = missing.lstrip("-")
+        assert r.returncode == 2 and f"no '{name}' in" in r.stderr \
+            and f"give {missing}" in r.stderr and r.stderr.count("\n") == 1, r.stderr
