@@ -249,9 +249,10 @@ def _particle_modes(name, d):
     rows = [[str(r["N"]), _f(r["build_s"]), _f(r["eigs_s"]), _f(r["cpu_s"]),
              _g(r["nnz_per_row"]), _g(r["peak_rss_bytes"] / r["N"]), _g(r["growth_max"]),
              _f(r["load"], 1)] for r in d["rows"]]
-    what = (f"`dispersion.particle_modes`' two parts on a disordered 2D tension state "
-            f"(square lattice jittered by 0.1Δp, ρ̄ = 0.95ρ₀, cubic spline h = 1.3Δp, "
-            f"ε = 0.2): building the sparse dynamical matrix and the sparse solve for the "
+    state = d.get("state", "a disordered 2D tension state (square lattice jittered by "
+                              "0.1Δp, ρ̄ = 0.95ρ₀, cubic spline h = 1.3Δp, ε = 0.2)")
+    what = (f"`dispersion.particle_modes`' two parts on {state}: "
+            f"building the sparse dynamical matrix and the sparse solve for the "
             f"fastest {d['modes']} modes; each size in its own process, so that its peak "
             f"resident memory is its own.  Wall times of the two parts, CPU time of both.")
     table = _table(["particles", "build wall s", "eigensolve wall s", "CPU s", "nonzeros per row",

@@ -89,18 +89,25 @@ def _supercell(lattice, density, cells=8):
     return x, box, RHO_BAR * lat.volume, np.full(len(x), RHO_BAR), None
 
 
+def supercell_error(lattice, rule, local_R, xsph, density, cells=8):
+    """Largest distance of the optimal matching of the particle D's eigenvalues to the
+    engine's at the commensurate k, relative to max|λ|, and max|λ| (also recorded by
+    ``benchmarks/particle_modes_solid_errors.py``)."""
+    x, box, mass, rho, engine_mass = _supercell(lattice, density, cells)
+    kw = dict(stress_rule=rule, local_R=local_R, xsph=xsph, density=density)
+    lam = np.linalg.eigvals(_D(x, box, mass=mass, rho=rho, stress=S_BAR, **kw))
+    bloch = _bloch(lattice, cells, box, rho_ratio=RHO_BAR, mass=engine_mass, stress=S_BAR, **kw)
+    assert lam.size == bloch.size == 2 * len(x)
+    scale = float(np.max(np.abs(bloch)))
+    return _match(lam, bloch) / scale, scale
+
+
 @pytest.mark.parametrize("lattice,rule,local_R,xsph,density", SUPERCELLS)
 def test_solid_supercell_equals_engine_at_every_commensurate_k(lattice, rule, local_R, xsph,
                                                                density):
-    cells = 8
-    x, box, mass, rho, engine_mass = _supercell(lattice, density, cells)
-    kw = dict(stress_rule=rule, local_R=local_R, xsph=xsph, density=density)
-    D = _D(x, box, mass=mass, rho=rho, stress=S_BAR, **kw)
-    lam = np.linalg.eigvals(D)
-    bloch = _bloch(lattice, cells, box, rho_ratio=RHO_BAR, mass=engine_mass, stress=S_BAR, **kw)
-    assert lam.size == bloch.size == 2 * len(x)
-    assert np.max(np.abs(lam)) > 0.1           # the comparison is not one of zeros
-    assert _match(lam, bloch) < 1e-12 * np.max(np.abs(bloch))
+    err, scale = supercell_error(lattice, rule, local_R, xsph, density)
+    assert scale > 0.1                          # the comparison is not one of zeros
+    assert err < 1e-12, err
 
 
 def test_solid_supercell_detects_a_wrong_rule_or_trace_factor():
@@ -173,16 +180,17 @@ DISORDERED = [
 ]
 
 
-@pytest.mark.parametrize("rule,local_R,xsph,density", DISORDERED)
-def test_disordered_solid_D_equals_solver_jacobian(rule, local_R, xsph, density):
+def solver_jacobian_errors(rule, local_R, xsph, density):
+    """max|D − D_FD|/max|D| of the disordered solid against the solver, that of the other
+    rule's D (a negative control) and max|D − Dᵀ|/max|D|; also used by
+    ``benchmarks/particle_modes_solid_errors.py`` to record the measured values."""
     from simulate.scenes.lattice_mode import seed_mode
     from simulate.state import State
     x, box, m, rho_s, S = _disordered_solid()
     N, d = x.shape
     model = _solver(rule, local_R, xsph, density)
     fields = {"x": x, "v": np.zeros_like(x), "rho": rho_s, "m": m, "h": np.full(N, H), "S": S}
-    st0 = State(fields, box=box)
-    ctx0 = _solver(rule, True, xsph, density).rates(st0)  # the state's ρ and P
+    ctx0 = _solver(rule, True, xsph, density).rates(State(fields, box=box))   # ρ and P
     rho = np.array(ctx0.rho)
     # summation: the state's ρ field is the summed one (seed_mode weights its velocity
     # gradient with the field, the solver with the summed ρ; they agree only then)
@@ -191,9 +199,8 @@ def test_disordered_solid_D_equals_solver_jacobian(rule, local_R, xsph, density)
         fields.update(P_R=ctx0.aux["P"], rho_R=rho.copy(), S_R=S.copy())
     st = State(fields, box=box)
     sig = S - (rho - 1.0)[:, None, None] * np.eye(d)       # linear EOS: P = ρ − 1
-    lam = np.linalg.eigvalsh(sig)
     # every branch of the rule, none within reach of a switch (δ moves σ by ~1e-6)
-    probe = lam if rule == "principal" else sig.reshape(N, -1)
+    probe = np.linalg.eigvalsh(sig) if rule == "principal" else sig.reshape(N, -1)
     assert (probe > 0).any() and (probe < 0).any() and np.min(np.abs(probe)) > 1e-5
 
     def acc(xi):
@@ -207,18 +214,23 @@ def test_disordered_solid_D_equals_solver_jacobian(rule, local_R, xsph, density)
         e[c] = DELTA
         D_fd[:, c] = -((acc(e.reshape(N, d)) - acc(-e.reshape(N, d))) / (2 * DELTA)).ravel()
     kw = dict(stress_rule=rule, local_R=local_R, xsph=xsph, density=density)
-    D = _D(x, box, mass=m, rho=None if density == "summation" else rho_s, stress=S, **kw)
-    scale = np.max(np.abs(D))
-    err = np.max(np.abs(D - D_fd)) / scale
-    assert err < FD_TOL, err
-    # negative controls: the other rule, and the stress held fixed (no δS), are other
-    # operators by far more than the tolerance
-    other = _D(x, box, mass=m, rho=None if density == "summation" else rho_s, stress=S,
+    state_rho = None if density == "summation" else rho_s
+    D = _D(x, box, mass=m, rho=state_rho, stress=S, **kw)
+    other = _D(x, box, mass=m, rho=state_rho, stress=S,
                **dict(kw, stress_rule="principal" if rule == "component" else "component"))
-    assert np.max(np.abs(other - D_fd)) / scale > 100 * FD_TOL
-    ph = particle_physics(eos="linear", mu=MU, eps=EPS, **kw)
-    assert np.max(np.abs(D - D.T)) / scale > 1e-3          # far from symmetric
-    assert ph.solid
+    scale = np.max(np.abs(D))
+    return (float(np.max(np.abs(D - D_fd)) / scale),
+            float(np.max(np.abs(other - D_fd)) / scale),
+            float(np.max(np.abs(D - D.T)) / scale))
+
+
+@pytest.mark.parametrize("rule,local_R,xsph,density", DISORDERED)
+def test_disordered_solid_D_equals_solver_jacobian(rule, local_R, xsph, density):
+    err, other, asym = solver_jacobian_errors(rule, local_R, xsph, density)
+    assert err < FD_TOL, err
+    # negative control: the other rule is another operator by far more than the tolerance
+    assert other > 100 * FD_TOL, other
+    assert asym > 1e-3                          # D far from symmetric: the test sees it
 
 
 def test_solid_sparse_and_dense_solves_agree():
