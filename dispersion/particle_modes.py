@@ -163,6 +163,7 @@ def _is_default(value, default):
 def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
                    kernel="cubic_spline", n=4, eps=0.2, eos="tait", rho0=1.0, c0=1.0,
                    gamma=7.0, positive_term=True, local_R=True, density="summation", xsph=0.0,
+                   h_mode="fixed", dp_follows_h=True,
                    mu=0.0, stress=None, stress_rule=None, trace_factor=1 / 3, switch_slope=0.0,
                    n_modes=20) -> xr.Dataset:
     """The fastest-growing modes of the linearised SPH equations about a configuration.
@@ -176,7 +177,8 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
     x : (N, d) array
         Positions (lengths in the units of ``h``, ``dp`` and ``box``).
     mass, h : float or (N,) array
-        Particle masses; smoothing lengths (held fixed; pair mean (h_a + h_b)/2).
+        Particle masses; smoothing lengths (pair mean (h_a + h_b)/2), held fixed or
+        following the density (``h_mode``).
     dp : float
         Δp of f = W(r, h_ab)/W(Δp, h_ab) (2.3).
     box : (d,) lengths, optional
@@ -199,6 +201,14 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
         δρ_a = Σ_b m_b ∇_aW_ab·(δx_a − δx_b) for both.
     xsph : float
         XSPH ε_X (4.14).
+    h_mode : {"fixed", "variable"}
+        h held fixed per particle, or (a fluid with continuity density) following the
+        density, h_a = η(m_a/ρ_a)^{1/d} as :class:`simulate.smoothing.VariableH`:
+        δh_a = −h_a δρ_a/(d ρ_a) through ∂_h of the pair force (``docs/variable_h.md``).
+    dp_follows_h : bool
+        With ``h_mode="variable"``: the Δp of f follows h (Δp_ab = ``dp`` at the
+        configuration, ∝ h_ab in the perturbation; the solver's Δp_ab = h_ab/h_over_dp,
+        the same when every h is equal) or stays ``dp``.
     mu, stress, stress_rule, trace_factor, switch_slope
         The elastic solid (4.6)–(4.13), selected by ``mu > 0``, a non-zero ``stress`` or a
         ``stress_rule``: shear modulus μ (ρ₀c₀²); the frozen deviatoric stress S of each
@@ -240,6 +250,7 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
         ("rho0", rho0, 1.0), ("c0", c0, 1.0), ("gamma", gamma, 7.0),
         ("positive_term", positive_term, True), ("local_R", local_R, True),
         ("density", density, "summation"), ("xsph", xsph, 0.0), ("mu", mu, 0.0),
+        ("h_mode", h_mode, "fixed"), ("dp_follows_h", dp_follows_h, True),
         ("stress_rule", stress_rule, None), ("trace_factor", trace_factor, 1 / 3),
         ("switch_slope", switch_slope, 0.0)) if not _is_default(v, default)}
     per_particle = stress is not None and np.ndim(stress) == 3

@@ -30,9 +30,14 @@ of δx), Γ_a = Σ_b (m_b/ρ_b)(ξ̃_b − ξ̃_a) ⊗ ∇_aW_ab (the solver's v
 stress (4.12)–(4.13) of :mod:`dispersion.artificial_stress` (R local: its linearisation
 𝓛, ∂R/∂ρ per particle; or frozen) then gives D = −∂a/∂ξ̃.
 
+For a fluid with continuity density h may follow the density (``h_mode="variable"``,
+h_a = η(m_a/ρ_a)^{1/d}): δh_a = −h_a δρ_a/(d ρ_a) enters through ∂_h of the pair force at
+h_ab (:func:`_variable_h_block`; docs/variable_h.md section 2 on the lattice).
+
 On a perfect lattice supercell this is the engine's D(k) at every commensurate k, fluid
-and solid (``tests/test_particle_modes.py``).  The viscosity does not enter (it is ∝ v,
-zero in a state at rest); h following the density is not covered
+(h fixed or variable) and solid (``tests/test_particle_modes.py``,
+``tests/test_particle_modes_solid.py``).  The viscosity does not enter (it is ∝ v, zero in
+a state at rest); grad-h and variable h with summation density are not covered
 (``docs/particle_modes.md``).
 
 Units: those of the inputs (positions, c₀, ρ₀); with Δp = ρ₀ = c₀ = 1, D is in (c₀/Δp)².
@@ -60,7 +65,9 @@ def particle_physics(physics=None, **given) -> Physics:
     itself, or one made from the keyword values ``given`` (checked when it is made, as for
     every entry point: :func:`dispersion.physics.merge`), and then what this operator
     covers: a fluid or an elastic solid, each particle's h held fixed
-    (``h_mode="fixed"``), one value of ``eps``, ``n`` and ``gamma``.
+    (``h_mode="fixed"``) or, for a fluid with continuity density, following the density
+    (``h_mode="variable"``: h_a = η(m_a/ρ_a)^{1/d}), one value of ``eps``, ``n`` and
+    ``gamma``.
 
     Examples
     --------
@@ -72,9 +79,14 @@ def particle_physics(physics=None, **given) -> Physics:
     ValueError: unknown density 'sph'; choose one of ['continuity', 'summation']
     """
     ph = merge(physics, given)
-    if ph.h_mode != "fixed":
-        raise ValueError(f"h_mode={ph.h_mode!r}: the particle operator holds each particle's "
-                         "h fixed (give h per particle and h_mode='fixed')")
+    if ph.h_mode == "grad_h":
+        raise ValueError("h_mode='grad_h' is not covered by the particle operator; it holds "
+                         "each particle's h fixed (h_mode='fixed') or follows the density "
+                         "with continuity density (h_mode='variable')")
+    if ph.h_mode == "variable" and ph.density_rule != "continuity":
+        raise ValueError("h_mode='variable' with density='summation' (h and ρ solved "
+                         "together) is not covered by the particle operator: use "
+                         "density='continuity'")
     for name in ("eps", "n", "gamma"):
         if isinstance(getattr(ph, name), tuple):
             raise ValueError(f"{name} must be one number for particle_modes, got "
@@ -283,6 +295,31 @@ def _xsph_map(m, i, j, W, rho, eps_x, d):
     return sps.kron(Ms, sps.identity(d), format="csr")
 
 
+def _variable_h_block(cf, ph, ker, pairs, cA, R, fn, fn1, Wdp):
+    """−∂a/∂h (dN × N) of the fluid's pair force at h_ab = (h_a + h_b)/2 (δh_ab =
+    ½(δh_a + δh_b)), through ∂_h W' and ∂_h f of the kernel's scaling form
+    W = σ h^{−d} w(r/h): ∂_hW = −(dW + rW′)/h, ∂_hW′ = −((d+1)W′ + rW″)/h; Δp of f
+    following h (``dp_follows_h``: ∂_h f = −rW′/(hW(Δp)), Δp = ``dp`` at the
+    configuration) or fixed (∂_h f = [∂_hW(r) − f ∂_hW(Δp)]/W(Δp))."""
+    i, j, dx, r, hp, W, W1, W2 = pairs
+    d, N = cf.dim, cf.n
+    dhW1 = -((d + 1) * W1 + r * W2) / hp
+    if ph.dp_follows_h:
+        dhf = -r * W1 / (hp * Wdp)
+    else:
+        Wd, Wd1, _ = ker.all_derivatives(np.full_like(hp, cf.dp), hp, dim=d)
+        dhf = (-(d * W + r * W1) / hp + (W / Wdp) * (d * Wd + cf.dp * Wd1) / hp) / Wdp
+    dF = cA * dhW1 + R * (ph.n * fn1 * dhf * W1 + fn * dhW1)   # ∂_h of the pair's F = Φ'
+    e = dx / r[:, None]
+    mi, mj = cf.m[i], cf.m[j]
+    comp = np.arange(d)
+    rows = (np.concatenate([i, i, j, j])[:, None] * d + comp[None, :]).ravel()
+    cols = np.repeat(np.concatenate([i, j, i, j]), d)
+    vi, vj = 0.5 * (mj * dF)[:, None] * e, -0.5 * (mi * dF)[:, None] * e
+    return sps.coo_matrix((np.concatenate([vi, vi, vj, vj]).ravel(), (rows, cols)),
+                          shape=(N * d, N)).tocsr()
+
+
 def particle_dynamical_matrix(cf: Configuration, ph: Physics):
     """D (dN × dN, CSR) with ξ̈ = −D ξ for configuration ``cf`` and physics ``ph``, and
     a dict of the state it was built about (``rho``, ``P``, ``npair``).
@@ -350,6 +387,9 @@ def particle_dynamical_matrix(cf: Configuration, ph: Physics):
                            -(mi * si)[:, None] * g, -(mi * sj)[:, None] * g]).ravel()
     Krho = sps.coo_matrix((kval, (krow, kcol)), shape=(N * d, N)).tocsr()
     KC = Krho @ C
+    if ph.h_mode == "variable":                      # δh_a = −h_a δρ_a/(d ρ_a), δρ = C ξ
+        KC = KC + _variable_h_block(cf, ph, ker, (i, j, dx, r, hp, W, W1, W2), cA, R, fn,
+                                    fn1, Wdp) @ (sps.diags(-h / (d * rho)) @ C)
     if ph.xsph > 0:
         M = _xsph_map(cf.m, i, j, W, rho, ph.xsph, d)
         D = (Kx + KC) @ M if density == "summation" else Kx @ M + KC

@@ -319,3 +319,89 @@ def test_physics_object_and_keywords_give_the_same_modes():
         dispersion.particle_modes(xs, physics=p, eps=0.1, **kw)
     with pytest.raises(ValueError, match="h_mode='grad_h'"):
         dispersion.particle_modes(xs, physics=dispersion.Physics(h_mode="grad_h"), **kw)
+
+
+# ------------------------------------------------------------------ h following the density
+VARIABLE = [
+    # lattice, ρ̄, local_R, xsph, dp_follows_h, eos
+    ("square", 0.9, True, 0.0, True, "tait"), ("square", 0.9, False, 0.0, True, "tait"),
+    ("square", 0.95, True, 0.3, True, "tait"), ("square", 0.9, True, 0.0, False, "tait"),
+    ("hexagonal", 0.9, True, 0.0, True, "tait"), ("hexagonal", 1.02, True, 0.0, True, "linear"),
+]
+
+
+def variable_supercell_error(lattice, rho_ratio, local_R, xsph, follows, eos, cells=8):
+    """(matching error, the fixed-h operator's, max|λ|), errors relative to max|λ|; also
+    recorded by ``benchmarks/particle_modes_errors.py``."""
+    lat = get_lattice(lattice)
+    x, box = lat.supercell(cells)
+    kw = dict(h_mode="variable", density="continuity", local_R=local_R, xsph=xsph,
+              dp_follows_h=follows, eos=eos)
+    rho = np.full(len(x), rho_ratio)
+    lam = np.linalg.eigvals(_D(x, box, mass=rho_ratio * lat.volume, h=H, rho=rho, eps=EPS,
+                               **kw))
+    bloch = _bloch(lattice, cells, box, rho_ratio=rho_ratio, **kw)
+    scale = float(np.max(np.abs(bloch)))
+    fixed = np.linalg.eigvals(_D(x, box, mass=rho_ratio * lat.volume, h=H, rho=rho, eps=EPS,
+                                 **dict(kw, h_mode="fixed")))
+    return _match(lam, bloch) / scale, _match(fixed, bloch) / scale, scale
+
+
+@pytest.mark.parametrize("lattice,rho_ratio,local_R,xsph,follows,eos", VARIABLE)
+def test_variable_h_supercell_equals_engine(lattice, rho_ratio, local_R, xsph, follows, eos):
+    """h_a = η(m/ρ_a)^{1/d} with continuity density: the supercell's eigenvalues are the
+    engine's ``h_mode="variable"`` D(k) at every commensurate k (m = ρ̄V, ρ the state), to
+    1e-12 relative; the fixed-h operator misses them by > 1e-3 (the δh term matters)."""
+    err, fixed, scale = variable_supercell_error(lattice, rho_ratio, local_R, xsph, follows,
+                                                 eos)
+    assert scale > 0.1 and err < 1e-12 and fixed > 1e-3, (err, fixed)
+
+
+def variable_solver_errors(follows):
+    """max|D − D_FD|/max|D| of a disordered variable-h state against the solver, and that
+    of the fixed-h operator (negative control); also recorded by
+    ``benchmarks/particle_modes_errors.py``."""
+    from simulate.model import Model
+    from simulate.smoothing import VariableH
+    from simulate.state import State
+    from simulate.terms import ContinuityDensity, EquationOfState, Momentum
+    x, box, m, _, rho_s = _disordered(1.0, seed=7)
+    N, d = x.shape
+    if follows:
+        m = rho_s.copy()                         # m/ρ = 1: h_a = η for every particle
+    eta = H
+    h = eta * (m / rho_s) ** (1 / d)
+    mom = Momentum(eps=EPS, n=4.0, dp_follows_h=True, h_over_dp=H) if follows else \
+        Momentum(eps=EPS, n=4.0, dp_follows_h=False, dp=1.0)
+    model = Model(kernel="cubic_spline", dim=2, smoothing=VariableH(eta),
+                  terms=(ContinuityDensity(), EquationOfState(eos="tait", gamma=GAMMA), mom))
+    st = State({"x": x, "v": np.zeros_like(x), "rho": rho_s, "m": m, "h": h}, box=box)
+    P = model.rates(st).aux["P"]
+    assert (P > 0).any() and (P < 0).any() and np.min(np.abs(P)) > 1e-5
+    Jx = _fd_columns(lambda xx: model.rates(st.replace(x=np.mod(xx, box))).rates["v"], x)
+    C = _linear_columns(lambda v: model.rates(st.replace(v=v)).rates["rho"], N, d)
+    Jr = np.empty((N * d, N))
+    for b in range(N):
+        e = np.zeros(N)
+        e[b] = DELTA
+        Jr[:, b] = ((model.rates(st.replace(rho=rho_s + e)).rates["v"]
+                     - model.rates(st.replace(rho=rho_s - e)).rates["v"]) / (2 * DELTA)).ravel()
+    D_fd = -(Jx + Jr @ C)
+    kw = dict(mass=m, h=h, rho=rho_s, eps=EPS, density="continuity", dp_follows_h=follows)
+    D = _D(x, box, h_mode="variable", **kw)
+    D_fixed = _D(x, box, h_mode="fixed", **kw)
+    scale = np.max(np.abs(D))
+    return (float(np.max(np.abs(D - D_fd)) / scale),
+            float(np.max(np.abs(D_fixed - D_fd)) / scale))
+
+
+@pytest.mark.parametrize("follows", [False, True])
+def test_variable_h_disordered_D_equals_solver_jacobian(follows):
+    """A jittered state with ρ_a on both sides of ρ₀ and h_a = η(m_a/ρ_a)^{1/d}: D equals
+    the FD Jacobian of the solver with :class:`simulate.smoothing.VariableH` (continuity,
+    h from the state's ρ in every evaluation) to 1e-6 relative.  Δp of f fixed: masses
+    ±10 %, so h varies per particle; Δp following h: m_a ∝ ρ_a so that every h_a is equal
+    (the solver's Δp_ab = h_ab/h_over_dp is then the operator's ``dp``)."""
+    err, fixed = variable_solver_errors(follows)
+    assert err < FD_TOL, err
+    assert fixed > 100 * FD_TOL, fixed                   # negative control: h held fixed

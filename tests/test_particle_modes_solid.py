@@ -92,7 +92,7 @@ def _supercell(lattice, density, cells=8):
 def supercell_error(lattice, rule, local_R, xsph, density, cells=8):
     """Largest distance of the optimal matching of the particle D's eigenvalues to the
     engine's at the commensurate k, relative to max|λ|, and max|λ| (also recorded by
-    ``benchmarks/particle_modes_solid_errors.py``)."""
+    ``benchmarks/particle_modes_errors.py``)."""
     x, box, mass, rho, engine_mass = _supercell(lattice, density, cells)
     kw = dict(stress_rule=rule, local_R=local_R, xsph=xsph, density=density)
     lam = np.linalg.eigvals(_D(x, box, mass=mass, rho=rho, stress=S_BAR, **kw))
@@ -183,7 +183,7 @@ DISORDERED = [
 def solver_jacobian_errors(rule, local_R, xsph, density):
     """max|D − D_FD|/max|D| of the disordered solid against the solver, that of the other
     rule's D (a negative control) and max|D − Dᵀ|/max|D|; also used by
-    ``benchmarks/particle_modes_solid_errors.py`` to record the measured values."""
+    ``benchmarks/particle_modes_errors.py`` to record the measured values."""
     from simulate.scenes.lattice_mode import seed_mode
     from simulate.state import State
     x, box, m, rho_s, S = _disordered_solid()

@@ -1,15 +1,17 @@
-"""The measured errors of the solid particle operator's checks, recorded.
+"""The measured errors of the particle operator's checks (the solid, variable h), recorded.
 
-    python -m benchmarks.particle_modes_solid_errors [--out FILE]
+    python -m benchmarks.particle_modes_errors [--out FILE]
 
 For every case of ``tests/test_particle_modes_solid.py``: the supercell's eigenvalue
 mismatch against the engine's elastic D(k) (relative to max|λ|; the test asserts 1e-12),
 and for the disordered solid max|D − D_FD|/max|D| against the solver's own acceleration
 under the linear-from-rest seeding (the test asserts 1e-6), the other rule's miss (the
-negative control) and the asymmetry max|D − Dᵀ|/max|D|.  The numbers come from the test
-module's own helpers, so they are those the tests assert on.  Written to
-``docs/particle_modes_solid_errors.json`` (quoted by ``docs/particle_modes.md``; not a
-timing, so not under ``benchmarks/results``, whose files make the performance page).
+negative control) and the asymmetry max|D − Dᵀ|/max|D|; for the variable-h cases of
+``tests/test_particle_modes.py`` the supercell and solver errors and those of the fixed-h
+operator (negative controls).  The numbers come from the test modules' own helpers, so
+they are those the tests assert on.  Written to ``docs/particle_modes_errors.json``
+(quoted by ``docs/particle_modes.md``; not a timing, so not under ``benchmarks/results``,
+whose files make the performance page).
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ import time
 
 from benchmarks.saved import HERE, command, write_atomic
 
-RESULTS = os.path.join(HERE, "docs", "particle_modes_solid_errors.json")
+RESULTS = os.path.join(HERE, "docs", "particle_modes_errors.json")
 
 
 def _sparse_vs_dense(t):
@@ -70,11 +72,26 @@ def main(argv=None):
                        "rel_error": err, "other_rule_rel_error": other, "asymmetry": asym})
         print("solver FD", case, f"{err:.2e} (other rule {other:.2e}, asym {asym:.2e})",
               flush=True)
-    write_atomic(a.out, {"command": command("benchmarks.particle_modes_solid_errors", argv),
+    import test_particle_modes as f
+    variable = []
+    for case in f.VARIABLE:
+        err, fixed, scale = f.variable_supercell_error(*case)
+        variable.append({"case": dict(zip(("lattice", "rho_ratio", "local_R", "xsph",
+                                           "dp_follows_h", "eos"), case)),
+                         "rel_error": err, "fixed_h_rel_error": fixed, "max_abs_lambda": scale})
+        print("variable-h supercell", case, f"{err:.2e} (fixed h {fixed:.2e})", flush=True)
+    variable_fd = []
+    for follows in (False, True):
+        err, fixed = f.variable_solver_errors(follows)
+        variable_fd.append({"dp_follows_h": follows, "rel_error": err,
+                            "fixed_h_rel_error": fixed})
+        print("variable-h solver FD", follows, f"{err:.2e} (fixed h {fixed:.2e})", flush=True)
+    write_atomic(a.out, {"command": command("benchmarks.particle_modes_errors", argv),
                          "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                          "cpu_s": time.process_time() - c0, "fd_delta": t.DELTA,
                          "supercells": supercells, "solver_fd": solver,
-                         "sparse_vs_dense": _sparse_vs_dense(t)})
+                         "sparse_vs_dense": _sparse_vs_dense(t),
+                         "variable_h_supercells": variable, "variable_h_solver_fd": variable_fd})
     print(f"results written to {a.out}")
 
 
