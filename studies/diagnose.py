@@ -21,6 +21,9 @@ and ``.csv`` of plain arrays (``x``, ``y``[, ``z``], ``m``, ``h``, ``rho``; npz:
 … ``s22``, time in ``solver_data``).  Object arrays are never unpickled.  A field that is
 missing is asked for by name (``no 'm' in FILE: give --mass``).
 
+**Smoothing.** h fixed per particle, or following the density (``--h-mode variable``, or a
+solver output whose smoothing rule is ``variable``; continuity density, fluids only).
+
 **Solids.** A snapshot with a deviatoric stress field ``S`` is diagnosed as the elastic
 solid (4.6)–(4.14) with that frozen stress per particle (continuity density: ``rho`` is
 needed); its shear modulus and EOS are asked for by name when the file does not give them
@@ -42,12 +45,13 @@ from studies._common import atomic_savefig, fail, output_dir, print_table, save
 FORMATS = (".nc", ".npz", ".csv", ".vtu", ".pvd", ".h5", ".hdf5")
 #: physics options read from a scene file's param_* attributes (and the command line)
 PHYS = ("kernel", "eps", "n", "eos", "rho0", "c0", "gamma", "density", "xsph",
-        "positive_term", "mu", "trace_factor", "stress_rule", "switch_slope")
+        "positive_term", "mu", "trace_factor", "stress_rule", "switch_slope", "h_mode")
 #: where the solver's own outputs record an option when the scene's parameters do not
 #: (the model's term attributes, simulate.solver)
 SOLVER_ATTRS = {"eos": "eos_eos", "gamma": "eos_gamma", "rho0": "eos_rho0", "c0": "eos_c0",
                 "mu": "stress_rate_mu", "trace_factor": "stress_rate_trace_factor",
-                "stress_rule": "elastic_momentum_stress_rule", "xsph": "xsph_eps_x"}
+                "stress_rule": "elastic_momentum_stress_rule", "xsph": "xsph_eps_x",
+                "h_mode": "model_smoothing"}
 #: PySPH's (and the CSV's) names of the deviatoric stress components
 STRESS_COMPONENTS = ("s00", "s01", "s02", "s11", "s12", "s22")
 
@@ -290,6 +294,9 @@ def _parser():
                    help="t_f of (4.8) of a solid (default: file's, else 1/3)")
     p.add_argument("--switch-slope", dest="switch_slope", type=float,
                    help="slope of the stress rule at a switch point (default 0)")
+    p.add_argument("--h-mode", dest="h_mode", choices=("fixed", "variable"),
+                   help="h fixed per particle or following the density (continuity "
+                        "density; default: the file's smoothing rule, else fixed)")
     p.add_argument("--fluid", action="store_true",
                    help="diagnose a snapshot with a stress field 'S' as a fluid (drop S)")
     p.add_argument("--n-modes", type=int, default=10, help="modes to find (default 10)")
@@ -320,7 +327,7 @@ def _options(s, args, path):
             v = s[p]
             if p == "positive_term":
                 v = bool(v)
-            elif p in ("kernel", "eos", "density", "stress_rule"):
+            elif p in ("kernel", "eos", "density", "stress_rule", "h_mode"):
                 v = str(v)
             else:
                 v = float(v)
@@ -341,7 +348,13 @@ def _options(s, args, path):
         kw["stress"] = S
         kw.pop("positive_term", None)              # a solid's rules have no (2.9)
     solid = solid or kw.get("mu", 0) > 0 or "stress_rule" in kw
-    if kw.get("density", "continuity" if solid else "summation") == "continuity":
+    if kw.get("h_mode") in ("", "global"):       # a global h(t): δh = 0, as h fixed
+        kw["h_mode"] = "fixed"
+    if kw.get("h_mode") not in (None, "fixed", "variable"):
+        raise ValueError(f"{path}: smoothing {kw['h_mode']!r} is not covered by the "
+                         "particle operator; give --h-mode fixed or variable")
+    default = "continuity" if solid or kw.get("h_mode") == "variable" else "summation"
+    if kw.get("density", default) == "continuity":
         if args.rho is not None:
             kw["rho"] = args.rho * np.ones(len(x))
         elif "rho" in s:

@@ -118,3 +118,20 @@ def test_a_snapshot_with_stress_is_diagnosed_as_a_solid(tmp_path):
         name = missing.lstrip("-")
         assert r.returncode == 2 and f"no '{name}' in" in r.stderr \
             and f"give {missing}" in r.stderr and r.stderr.count("\n") == 1, r.stderr
+
+
+def test_variable_h_snapshot(tmp_path):
+    """``--h-mode variable`` (or a file whose smoothing rule is ``variable``) diagnoses h
+    following the density with continuity density: the API's answer, not the fixed-h one."""
+    x, box = _state(seed=5, cells=8)
+    N = len(x)
+    rho = 0.95 + 0.02 * np.random.default_rng(6).random(N)
+    h = 1.3 * (0.95 / rho) ** 0.5
+    np.savez(tmp_path / "s.npz", x=x, m=np.full(N, 0.95), h=h, rho=rho, box=box, dp=1.0)
+    ds = diagnose.main([str(tmp_path / "s.npz"), "--h-mode", "variable", "--out",
+                        str(tmp_path / "o"), "--quiet", "--n-modes", "5"])
+    kw = dict(mass=0.95, h=h, dp=1.0, box=box, rho=rho, density="continuity", n_modes=5)
+    ref = particle_modes(x, h_mode="variable", **kw)
+    fixed = particle_modes(x, **kw)
+    np.testing.assert_allclose(ds.growth, ref.growth, rtol=1e-9)
+    assert np.max(np.abs(fixed.growth.values - ref.growth.values)) > 1e-4
