@@ -6,7 +6,8 @@ For every case of ``tests/test_particle_modes_solid.py``: the supercell's eigenv
 mismatch against the engine's elastic D(k) (relative to max|λ|; the test asserts 1e-12),
 and for the disordered solid max|D − D_FD|/max|D| against the solver's own acceleration
 under the linear-from-rest seeding (the test asserts 1e-6), the other rule's miss (the
-negative control) and the asymmetry max|D − Dᵀ|/max|D|; for the variable-h cases of
+negative control) and the asymmetry max|D − Dᵀ|/max|D|, and against the independent
+reference SPH; for the variable-h cases of
 ``tests/test_particle_modes.py`` the supercell and solver errors and those of the fixed-h
 operator (negative controls).  The numbers come from the test modules' own helpers, so
 they are those the tests assert on.  Written to ``docs/particle_modes_errors.json``
@@ -72,6 +73,12 @@ def main(argv=None):
                        "rel_error": err, "other_rule_rel_error": other, "asymmetry": asym})
         print("solver FD", case, f"{err:.2e} (other rule {other:.2e}, asym {asym:.2e})",
               flush=True)
+    reference = []
+    for case in t.REFERENCE:
+        err = t.reference_jacobian_error(*case)
+        reference.append({"case": dict(zip(("stress_rule", "local_R", "xsph"), case)),
+                          "rel_error": err})
+        print("reference SPH FD", case, f"{err:.2e}", flush=True)
     import test_particle_modes as f
     variable = []
     for case in f.VARIABLE:
@@ -90,7 +97,7 @@ def main(argv=None):
                          "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                          "cpu_s": time.process_time() - c0, "fd_delta": t.DELTA,
                          "supercells": supercells, "solver_fd": solver,
-                         "sparse_vs_dense": _sparse_vs_dense(t),
+                         "reference_fd": reference, "sparse_vs_dense": _sparse_vs_dense(t),
                          "variable_h_supercells": variable, "variable_h_solver_fd": variable_fd})
     print(f"results written to {a.out}")
 

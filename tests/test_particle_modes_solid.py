@@ -14,8 +14,9 @@ the XSPH velocity, ρ and S the velocity itself; docs/elastic_dispersion.md sect
   S and ρ on both sides of ρ₀): D ξ̃ equals the central finite-difference Jacobian of the
   solver's own acceleration (``simulate.model.Model`` with the elastic scene terms) under
   the linear-from-rest seeding of the lattice-mode scene (``seed_mode``: x, ρ and S of the
-  linear system from the solver's own XSPH, continuity and velocity-gradient sums), to
-  1e-6 relative to max|D|;
+  linear system from the solver's own XSPH, continuity and velocity-gradient sums), and
+  that of the independent naive elastic SPH of ``tests/sph_reference_elastic.py`` seeded
+  from its own rates, to 1e-6 relative to max|D|;
 * the sparse (Arnoldi) solve finds the same fastest modes as the dense solve.
 """
 import numpy as np
@@ -231,6 +232,45 @@ def test_disordered_solid_D_equals_solver_jacobian(rule, local_R, xsph, density)
     # negative control: the other rule is another operator by far more than the tolerance
     assert other > 100 * FD_TOL, other
     assert asym > 1e-3                          # D far from symmetric: the test sees it
+
+
+REFERENCE = [("component", True, 0.3), ("principal", True, 0.0), ("principal", False, 0.3)]
+
+
+def reference_jacobian_error(rule, local_R, xsph):
+    """max|D − D_FD|/max|D| against the independent reference SPH (the test below; also
+    recorded by ``benchmarks/particle_modes_errors.py``)."""
+    import sph_reference_elastic as refel
+    x, box, m, rho, S = _disordered_solid(seed=9)
+    N, d = x.shape
+    sigma = S - (rho - 1.0)[:, None, None] * np.eye(d)
+    p = refel.ElasticParams(h=H, dp=1.0, mu=MU, trace_factor=1 / 3, eps=EPS, n=4.0,
+                            stress_rule=rule, R_frozen=not local_R, sigma_R=sigma, rho_R=rho,
+                            xsph=xsph, eos="linear")
+
+    def acc(xi):
+        lin = refel.rates(x, xi, rho, S, m, p, box=box)        # rates at v = ξ̃, linear in ξ̃
+        return refel.rates(np.mod(x + lin["x"], box), np.zeros_like(x), rho + lin["rho"],
+                           S + lin["S"], m, p, box=box)["v"]
+
+    D_fd = np.empty((N * d, N * d))
+    for c in range(N * d):                    # test code: dN columns of a small system
+        e = np.zeros(N * d)
+        e[c] = DELTA
+        D_fd[:, c] = -((acc(e.reshape(N, d)) - acc(-e.reshape(N, d))) / (2 * DELTA)).ravel()
+    D = _D(x, box, mass=m, rho=rho, stress=S, stress_rule=rule, local_R=local_R, xsph=xsph)
+    return float(np.max(np.abs(D - D_fd)) / np.max(np.abs(D)))
+
+
+@pytest.mark.parametrize("rule,local_R,xsph", REFERENCE)
+def test_disordered_solid_D_equals_reference_sph_jacobian(rule, local_R, xsph):
+    """The independent naive elastic SPH of ``tests/sph_reference_elastic.py`` (dense pair
+    arrays, its own kernel, EOS, rules, stress rate and XSPH; uniform h): the linear
+    system from rest seeded from its own rates at v = ξ̃ (x-rate, ρ-rate and S-rate are
+    linear in v), its acceleration differentiated by central differences in ξ̃, equals D
+    to 1e-6 relative."""
+    err = reference_jacobian_error(rule, local_R, xsph)
+    assert err < FD_TOL, err
 
 
 def test_solid_sparse_and_dense_solves_agree():
