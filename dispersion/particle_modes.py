@@ -169,8 +169,9 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
     """The fastest-growing modes of the linearised SPH equations about a configuration.
 
     The configuration is frozen: D = −∂a/∂ξ about the given positions, masses, h,
-    densities (and a solid's stresses), background forces included (a disordered state is not an equilibrium; the
-    answer holds while the state changes slowly on the modes' e-folding time).
+    densities (and a solid's stresses), background forces included (a disordered state is
+    not an equilibrium; the answer holds while the state changes slowly on the modes'
+    e-folding time).
 
     Parameters
     ----------
@@ -315,7 +316,7 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
                      "param_h_min": float(cf.h.min()), "param_h_max": float(cf.h.max()),
                      "param_n_modes": "all" if n_modes is None else int(n_modes),
                      "n_pairs": state["npair"], "solver": "dense" if n_modes is None
-                     else "arpack SR", "units": "lengths as x; time = length/c0 units",
+                     else ("arpack SR + first-order LR" if ph.solid else "arpack SR"), "units": "lengths as x; time = length/c0 units",
                      "frozen_state": "D = -da/dxi about the given state, background forces "
                                      "included; valid while the state changes slowly"})
     return ds
