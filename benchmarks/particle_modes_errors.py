@@ -7,7 +7,8 @@ mismatch against the engine's elastic D(k) (relative to max|λ|; the test assert
 and for the disordered solid max|D − D_FD|/max|D| against the solver's own acceleration
 under the linear-from-rest seeding (the test asserts 1e-6), the other rule's miss (the
 negative control) and the asymmetry max|D − Dᵀ|/max|D|, and against the independent
-reference SPH; for the variable-h cases of
+reference SPH; the seeded growth of the disordered solid's fastest mode; for the
+variable-h cases of
 ``tests/test_particle_modes.py`` the supercell and solver errors and those of the fixed-h
 operator (negative controls).  The numbers come from the test modules' own helpers, so
 they are those the tests assert on.  Written to ``docs/particle_modes_errors.json``
@@ -79,6 +80,8 @@ def main(argv=None):
         reference.append({"case": dict(zip(("stress_rule", "local_R", "xsph"), case)),
                           "rel_error": err})
         print("reference SPH FD", case, f"{err:.2e}", flush=True)
+    rate, sigma = t.seeded_growth()
+    print("seeded solid growth", f"{rate:.6g} against {sigma:.6g}", flush=True)
     import test_particle_modes as f
     variable = []
     for case in f.VARIABLE:
@@ -98,6 +101,8 @@ def main(argv=None):
                          "cpu_s": time.process_time() - c0, "fd_delta": t.DELTA,
                          "supercells": supercells, "solver_fd": solver,
                          "reference_fd": reference, "sparse_vs_dense": _sparse_vs_dense(t),
+                         "seeded_growth": {"measured": rate, "predicted": sigma,
+                                           "rel_error": rate / sigma - 1},
                          "variable_h_supercells": variable, "variable_h_solver_fd": variable_fd})
     print(f"results written to {a.out}")
 

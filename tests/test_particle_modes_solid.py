@@ -17,7 +17,9 @@ the XSPH velocity, ρ and S the velocity itself; docs/elastic_dispersion.md sect
   linear system from the solver's own XSPH, continuity and velocity-gradient sums), and
   that of the independent naive elastic SPH of ``tests/sph_reference_elastic.py`` seeded
   from its own rates, to 1e-6 relative to max|D|;
-* the sparse (Arnoldi) solve finds the same fastest modes as the dense solve.
+* the sparse (Arnoldi) solve finds the same fastest modes as the dense solve;
+* the fastest mode of a disordered solid, seeded into the solver with the background held,
+  grows at the predicted rate within 2 %.
 """
 import numpy as np
 import pytest
@@ -297,6 +299,55 @@ def test_solid_sparse_and_dense_solves_agree():
     for k in single:
         ov = abs(float((sparse.displacement[k] * dense.displacement[k]).sum()))
         assert ov > 1 - 1e-6, (k, ov)
+
+
+def seeded_growth():
+    """(measured, predicted) growth of the fastest mode of the sparse-dense test's
+    disordered solid (12×12, ρ_a ≈ 0.97ρ₀, random S, principal rule, R local), seeded at
+    1e-8 Δp as the linear system from rest (``seed_mode``: x, ρ and S from the solver's own
+    sums) into the solver with the state's background acceleration held
+    (``HeldForce``: the frozen state made an exact equilibrium, D unchanged); leapfrog at
+    dt = 0.05, the rate fitted to ln‖x − x₀‖ from e⁴ to e¹⁰.  Also recorded by
+    ``benchmarks/particle_modes_errors.py``."""
+    from simulate.model import Model
+    from simulate.scenes.lattice_mode import seed_mode
+    from simulate.solver import integrate
+    from simulate.state import State
+    from simulate.terms import ContinuityDensity, EquationOfState, HeldForce, VelocityGradient
+    from simulate.terms.elastic import ElasticMomentum, StressRate
+    x, box, m, rho, S = _disordered_solid(seed=4, cells=12)
+    rho = rho - 0.03
+    N = len(x)
+    ds = particle_modes(x, mass=m, h=H, dp=1.0, box=box, rho=rho, stress=S, eos="linear",
+                        mu=MU, eps=0.2, stress_rule="principal", n_modes=4)
+    sigma = float(ds.growth[0])
+    assert abs(float(ds.omega2[0].imag)) == 0 and sigma > 0.2
+    model = Model(kernel="cubic_spline", dim=2, terms=(
+        ContinuityDensity(), EquationOfState(eos="linear"), VelocityGradient(),
+        StressRate(mu=MU, trace_factor=1 / 3),
+        ElasticMomentum(eps=0.2, n=4.0, h_over_dp=H, stress_rule="principal"), HeldForce()))
+    st = State({"x": x, "v": np.zeros_like(x), "rho": rho, "m": m, "h": np.full(N, H),
+                "S": S, "a_held": np.zeros_like(x)}, box=box)
+    st = st.replace(a_held=-model.rates(st).rates["v"])
+    assert np.max(np.abs(model.rates(st).rates["v"])) < 1e-14         # an equilibrium
+    xx, rr, SS = seed_mode(model, st, 1e-8 * ds.displacement[0].values, mu=MU,
+                           trace_factor=1 / 3, S_bar=S)
+    T = 10 / sigma
+    run = integrate(model, st.replace(x=np.mod(xx, box), rho=rr, S=SS), dt=0.05, t_end=T,
+                    snapshot_times=np.linspace(0, T, 41), progress=False)
+    dx = run.x.values - x[None]
+    dx -= box * np.round(dx / box)
+    amp = np.sqrt(np.sum(dx**2, axis=(1, 2)))
+    t = run.time.values
+    sel = t * sigma >= 4
+    return float(np.polyfit(t[sel], np.log(amp[sel]), 1)[0]), sigma
+
+
+def test_seeded_fastest_solid_mode_grows_at_the_predicted_rate():
+    """The disordered solid's fastest mode grows in the solver at the predicted Im √ω²
+    within 2 % (frozen state held; ``seeded_growth``)."""
+    rate, sigma = seeded_growth()
+    assert abs(rate / sigma - 1) < 0.02, (rate, sigma)
 
 
 @pytest.mark.parametrize("bad,match", [
