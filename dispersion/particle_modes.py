@@ -11,12 +11,20 @@ assume symmetry) asked for the eigenvalues of smallest real part (``which="SR"``
 more are asked for than returned (n_modes + max(10, n_modes/2), with 4× as many Arnoldi
 vectors), so that a complex pair of slightly larger real part but faster growth is among
 them, and all are then sorted by growth.  A complex pair whose real part lies beyond
-those would be missed: the dense solve (``n_modes=None``) has no such limit.
-The dense solve (``n_modes=None``) is :func:`numpy.linalg.eig` of the full matrix.
+those would be missed.  The elastic solid has such pairs (flutter: the Jaumann terms and
+the local artificial stress make D far from symmetric, and an unstable pair can have
+Re λ > 0), so for a solid a second Arnoldi solve finds the rightmost eigenvalues s of
+the first-order system [[0, I], [−D, 0]] (s² = −λ, Re s = Im √λ exactly the growth
+rate, ``which="LR"``), and its unstable eigenpairs are merged with the first set.
+The dense solve (``n_modes=None``) is :func:`numpy.linalg.eig` of the full matrix and has
+no such limit.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 import xarray as xr
 
@@ -25,6 +33,11 @@ from .kernels import get_kernel
 from .particles import configuration, particle_dynamical_matrix, particle_physics, physics_attrs
 
 __all__ = ["particle_modes", "DENSE_MAX", "growth_of", "mode_measures"]
+
+#: Restarts of the first-order (flutter) Arnoldi solve of a solid: fewer unstable modes
+#: than asked for leave the rest of the wanted set tied at Re s = 0, which ARPACK does not
+#: converge; the converged (unstable, isolated) ones are kept after this many.
+FLUTTER_MAXITER = 300
 
 #: Largest d·N of the dense solve (n_modes=None): the d·N × d·N matrix and its complex
 #: eigenvectors take 24 (dN)² bytes, 0.6 GB at 5000.
@@ -43,12 +56,32 @@ def growth_of(lam):
 
 
 def _order(lam):
-    """Fastest growing first; the stable ones by increasing Re λ."""
-    return np.lexsort((lam.real, -np.round(growth_of(lam), 12)))
+    """Fastest growing first; the stable ones by increasing Re λ; a conjugate pair with
+    −Im λ first."""
+    return np.lexsort((lam.imag, np.round(lam.real, 12), -np.round(growth_of(lam), 12)))
 
 
-def _eigen(D, n_modes):
-    """Eigenvalues and eigenvectors (columns) of D, the n_modes fastest (all if None)."""
+def _flutter(D, k):
+    """The unstable eigenpairs of D found as the rightmost eigenvalues s of the first-order
+    system [[0, I], [−D, 0]] (s² = −λ, Re s = Im √λ the growth rate): each unstable λ,
+    real or complex, is one s with Re s > 0; stable ones (Re s = 0) are dropped."""
+    dN = D.shape[0]
+    A = sps.bmat([[None, sps.identity(dN)], [-D, None]], format="csr")
+    try:
+        s, v = spla.eigs(A, k=min(k, 2 * dN - 2), ncv=min(4 * k, 2 * dN - 1), which="LR",
+                         tol=1e-10, maxiter=FLUTTER_MAXITER)
+    except spla.ArpackNoConvergence as exc:    # the converged ones: the isolated Re s > 0
+        s, v = exc.eigenvalues, exc.eigenvectors
+    if s.size == 0:
+        return np.zeros(0, complex), np.zeros((dN, 0), complex)
+    keep = s.real > 1e-9 * max(1.0, float(np.max(np.abs(s))))
+    return -(s[keep] ** 2), v[:dN, keep]
+
+
+def _eigen(D, n_modes, flutter=False):
+    """Eigenvalues and eigenvectors (columns) of D, the n_modes fastest (all if None);
+    ``flutter``: also the rightmost of the first-order system (:func:`_flutter`), merged
+    (a complex pair of positive real part is beyond the smallest-real-part set)."""
     dN = D.shape[0]
     if n_modes is None or n_modes >= dN - 1:
         if dN > DENSE_MAX:
@@ -60,6 +93,11 @@ def _eigen(D, n_modes):
         k = min(n_modes + max(10, n_modes // 2), dN - 2)
         lam, vec = spla.eigs(D, k=k, ncv=min(4 * k, dN - 1), which="SR", tol=1e-10,
                              maxiter=max(20 * dN, 5000))
+        if flutter:
+            lf, vf = _flutter(D, k)
+            scale = max(1.0, float(np.max(np.abs(lam))))
+            new = np.min(np.abs(lf[:, None] - lam[None, :]), axis=1) > 1e-8 * scale
+            lam, vec = np.concatenate([lam, lf[new]]), np.concatenate([vec, vf[:, new]], 1)
     o = _order(lam)
     if n_modes is not None:
         o = o[:n_modes]
@@ -125,32 +163,37 @@ def _is_default(value, default):
 def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
                    kernel="cubic_spline", n=4, eps=0.2, eos="tait", rho0=1.0, c0=1.0,
                    gamma=7.0, positive_term=True, local_R=True, density="summation", xsph=0.0,
-                   mu=0.0, stress=None, stress_rule=None, trace_factor=1 / 3, n_modes=20) -> xr.Dataset:
+                   h_mode="fixed", dp_follows_h=True,
+                   mu=0.0, stress=None, stress_rule=None, trace_factor=1 / 3, switch_slope=0.0,
+                   n_modes=20) -> xr.Dataset:
     """The fastest-growing modes of the linearised SPH equations about a configuration.
 
-    The configuration is frozen: D = −∂a/∂ξ about the given positions, masses, h and
-    densities, background forces included (a disordered state is not an equilibrium; the
-    answer holds while the state changes slowly on the modes' e-folding time).
+    The configuration is frozen: D = −∂a/∂ξ about the given positions, masses, h,
+    densities (and a solid's stresses), background forces included (a disordered state is
+    not an equilibrium; the answer holds while the state changes slowly on the modes'
+    e-folding time).
 
     Parameters
     ----------
     x : (N, d) array
         Positions (lengths in the units of ``h``, ``dp`` and ``box``).
     mass, h : float or (N,) array
-        Particle masses; smoothing lengths (held fixed; pair mean (h_a + h_b)/2).
+        Particle masses; smoothing lengths (pair mean (h_a + h_b)/2), held fixed or
+        following the density (``h_mode``).
     dp : float
         Δp of f = W(r, h_ab)/W(Δp, h_ab) (2.3).
     box : (d,) lengths, optional
         Periodic box [0, L); None: no periodic images.  Must exceed twice the support.
     rho : (N,) array, optional
-        The state density, for ``density="continuity"`` only.
+        The state density, for ``density="continuity"`` only (the default of a solid).
     physics : dispersion.Physics, optional
         The physics as one object (as :func:`dispersion.omega2` takes it); the keywords
         below build one when it is not given, and a keyword that differs from both its
         default and ``physics`` is an error.
     kernel, n, eps, eos, rho0, c0, gamma, positive_term
-        As for :func:`dispersion.omega2`: kernel, f's exponent (2.4), ε (2.8), EOS (2.2) or
-        (4.1) with its parameters, the 0.01 positive-pressure term (2.9).
+        As for :func:`dispersion.omega2`: kernel, f's exponent (2.4), ε (2.8) (a solid's
+        (4.13)), EOS (2.2) or (4.1) with its parameters, the 0.01 positive-pressure term
+        (2.9) (a fluid's only: a solid's rules have none).
     local_R : bool
         R from the local pressure (2.8) as the solver computes it (D non-symmetric), or
         frozen at the configuration's.
@@ -159,8 +202,22 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
         δρ_a = Σ_b m_b ∇_aW_ab·(δx_a − δx_b) for both.
     xsph : float
         XSPH ε_X (4.14).
-    mu, stress, stress_rule, trace_factor
-        The elastic solid: not covered (refused unless mu = 0 and no stress).
+    h_mode : {"fixed", "variable"}
+        h held fixed per particle, or (a fluid with continuity density) following the
+        density, h_a = η(m_a/ρ_a)^{1/d} as :class:`simulate.smoothing.VariableH`:
+        δh_a = −h_a δρ_a/(d ρ_a) through ∂_h of the pair force (``docs/variable_h.md``).
+    dp_follows_h : bool
+        With ``h_mode="variable"``: the Δp of f follows h (Δp_ab = ``dp`` at the
+        configuration, ∝ h_ab in the perturbation; the solver's Δp_ab = h_ab/h_over_dp,
+        the same when every h is equal) or stays ``dp``.
+    mu, stress, stress_rule, trace_factor, switch_slope
+        The elastic solid (4.6)–(4.13), selected by ``mu > 0``, a non-zero ``stress`` or a
+        ``stress_rule``: shear modulus μ (ρ₀c₀²); the frozen deviatoric stress S of each
+        particle, (N, d, d), or one (d, d) for all (symmetric, ρ₀c₀²); the artificial-
+        stress rule of :data:`dispersion.artificial_stress.STRESS_RULES` (None:
+        ``component``), R from the local stress (``local_R``) or frozen; t_f of (4.8); the
+        rule's slope at a switch point.  D then acts on ξ̃ = ∫δv dt, the linear system
+        started from rest (:func:`dispersion.particles.solid_dynamical_matrix`).
     n_modes : int or None
         Number of modes (sparse Arnoldi solve); None: every mode (dense, refused above
         d·N = :data:`DENSE_MAX`).
@@ -180,18 +237,43 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
     >>> ds = particle_modes(xs, mass=0.95 / 1.0031, h=1.3, dp=1.0, box=box, n_modes=None)
     >>> bool(ds.growth[0] > 0), ds.sizes["mode"]          # tension: unstable
     (True, 72)
+
+    A solid (μ = 0.22, P = c₀²(ρ − ρ₀), continuity density) under a shear prestress:
+
+    >>> ds = particle_modes(xs, mass=1.0, h=1.3, dp=1.0, box=box, rho=np.ones(36),
+    ...                     eos="linear", mu=0.22, stress=[[0.05, 0.0], [0.0, -0.05]],
+    ...                     n_modes=None)
+    >>> round(float(ds.growth[0]), 4), ds.attrs["param_stress_rule"]
+    (0.1561, 'component')
     """
     given = {k: v for k, v, default in (
         ("kernel", kernel, "cubic_spline"), ("n", n, 4), ("eps", eps, 0.2), ("eos", eos, "tait"),
         ("rho0", rho0, 1.0), ("c0", c0, 1.0), ("gamma", gamma, 7.0),
         ("positive_term", positive_term, True), ("local_R", local_R, True),
         ("density", density, "summation"), ("xsph", xsph, 0.0), ("mu", mu, 0.0),
-        ("stress", stress, None), ("stress_rule", stress_rule, None),
-        ("trace_factor", trace_factor, 1 / 3)) if not _is_default(v, default)}
+        ("h_mode", h_mode, "fixed"), ("dp_follows_h", dp_follows_h, True),
+        ("stress_rule", stress_rule, None), ("trace_factor", trace_factor, 1 / 3),
+        ("switch_slope", switch_slope, 0.0)) if not _is_default(v, default)}
+    per_particle = stress is not None and np.ndim(stress) == 3
+    if stress is not None and not per_particle:
+        given["stress"] = stress                   # one (d, d) S̄ for every particle
     ph = particle_physics(physics, **given)
+    if per_particle:
+        if ph.stress is not None and np.any(np.array(ph.stress)):
+            raise ValueError("stress is given twice: per particle and in physics.stress; "
+                             "give one")
+        try:
+            nonzero = bool(np.any(np.asarray(stress, dtype=float)))
+        except (TypeError, ValueError):
+            raise ValueError(f"stress must be real numbers, got {type(stress).__name__}") \
+                from None
+        if nonzero and not ph.solid:               # a prestress makes the physics a solid
+            ph = dataclasses.replace(ph, stress_rule="component")
     ker = get_kernel(ph.kernel)
     cf = configuration(x, mass=mass, h=h, dp=dp, box=box, rho=rho, kernel=ker,
-                       density=ph.density_rule)
+                       density=ph.density_rule, solid=ph.solid,
+                       stress=stress if per_particle else
+                       (None if ph.stress is None else np.array(ph.stress)))
     if n_modes is not None:
         if isinstance(n_modes, (bool, np.bool_)) or not isinstance(n_modes, (int, np.integer)) \
                 or n_modes < 1:
@@ -203,7 +285,7 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
     check_memory(N * d * 12.0 * d * 4 * (2 * ker.radius * cf.h.max() / cf.dp + 1) ** d,
                  what="the sparse dynamical matrix")
     D, state = particle_dynamical_matrix(cf, ph)
-    lam, vec = _eigen(D, n_modes)
+    lam, vec = _eigen(D, n_modes, flutter=ph.solid)
     u = _real_displacement(vec, N, d)
     spacing = float(np.mean(cf.m / state["rho"]) ** (1 / d))
     part, centre, wl = mode_measures(u, cf.x, cf.box, spacing)
@@ -234,7 +316,7 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
                      "param_h_min": float(cf.h.min()), "param_h_max": float(cf.h.max()),
                      "param_n_modes": "all" if n_modes is None else int(n_modes),
                      "n_pairs": state["npair"], "solver": "dense" if n_modes is None
-                     else "arpack SR", "units": "lengths as x; time = length/c0 units",
+                     else ("arpack SR + first-order LR" if ph.solid else "arpack SR"), "units": "lengths as x; time = length/c0 units",
                      "frozen_state": "D = -da/dxi about the given state, background forces "
                                      "included; valid while the state changes slowly"})
     return ds
