@@ -110,16 +110,21 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
     return run_jobs(jobs, h, scheduler=scheduler, progress=progress)
 
 
+def _names(values):
+    """A list of names as plain ``str`` (messages then quote 'x', not np.str_('x'))."""
+    return [str(x) if isinstance(x, np.str_) else x for x in np.atleast_1d(values)]
+
+
 def map_jobs(*, kernel, lattice, n, h_over_dp, rho_ratio, model, eps, direction, local_R,
              k_points, n_directions, refine_iters, chunk, h_mode, dp_follows_h, density,
              eos):
     """Every option of :func:`compute` checked (once, before any work: ValueError naming
     the value) and the map cut into its tasks: (the keyword sets of
     :func:`dispersion.critical_eps`, one per chunk of h/Δp; the h/Δp values)."""
-    kw = dict(kernel=kernel, lattice=list(np.atleast_1d(lattice)) if not isinstance(
-        lattice, str) else lattice, n=np.atleast_1d(np.asarray(n, float)),
+    kw = dict(kernel=kernel, lattice=lattice if isinstance(lattice, str) else _names(lattice), n=np.atleast_1d(np.asarray(n, float)),
               rho_ratio=np.atleast_1d(np.asarray(rho_ratio, float)),
-              model=list(np.atleast_1d(model)), eps=eps, direction=direction,
+              model=[model] if isinstance(model, str) else _names(model), eps=eps,
+              direction=direction,
               local_R=local_R, k_points=k_points, n_directions=n_directions,
               refine_iters=refine_iters, eos=eos)
     hopts = {} if h_mode == "fixed" and dp_follows_h is True and density is None else dict(
