@@ -5,8 +5,9 @@
 
 Each case runs in a fresh process with ``PYTHONPATH`` set to one tree, alternating
 before, after, before, after … ``--repeat`` times; inside the process the case is called
-once to compile and warm up (numba's cache lives beside each tree's sources) and then timed
-(wall and this process's CPU time).  The best of the repeats is reported, and the ratio
+twice to compile and warm up (numba's cache lives beside each tree's sources; a second call
+was measured still ~30 % slower than a third) and then timed three times, the fastest
+kept (wall and this process's CPU time).  The best of the repeats is reported, and the ratio
 after/before of the wall and of the CPU time; ``--busy`` starts one busy process per core
 (pure Python loops) for the whole run, so the numbers are those of a loaded machine.  The
 solver runs with ``SIMULATE_THREADS`` unset (its default policy) unless ``--threads`` is
@@ -50,10 +51,15 @@ import json, os, sys, time
 {setup}
 def case():
     {stmt}
-case()                                   # compile / warm caches
-t0, c0 = time.perf_counter(), time.process_time()
-case()
-print(json.dumps({{"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}}))
+for _ in range(2):                       # compile, load and warm every cache (the second
+    case()                               # call is still ~30 % slower than the third)
+best = None
+for _ in range(3):                       # the best of three calls in this process
+    t0, c0 = time.perf_counter(), time.process_time()
+    case()
+    r = {{"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}}
+    best = r if best is None or r["wall"] < best["wall"] else best
+print(json.dumps(best))
 """
 
 

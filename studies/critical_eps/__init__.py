@@ -1,4 +1,4 @@
-"""Study: which ε cures the tensile instability — every branch, the whole zone, square and hexagonal (default run < 1 min).
+"""Study: which ε cures the tensile instability — every branch, the whole zone, square and hexagonal (default run ≈ 33 s on 2 idle cores).
 
 ``python -m studies.critical_eps`` answers, for the cubic spline on the square and the
 hexagonal lattice and each h/Δp, n and ρ̄/ρ₀: the smallest ε that stabilises the
@@ -63,7 +63,7 @@ DEFAULTS = {
     "k_points": 64,                           # radial levels of the zone grid
     "n_directions": None,                     # zone grid directions (None: automatic)
     "refine_iters": 20,                       # golden-section iterations of the refinements
-    "chunk": 1,                               # h/Δp values per dask task
+    "chunk": 7,                               # h/Δp values per dask task (13: two tasks)
     "table_n": 4.0,                           # n of the printed table (nearest computed)
     "h_mode": "fixed",                        # smoothing-length rule (fixed, variable, grad_h)
     "eos": "tait",                            # equation of state
@@ -91,8 +91,11 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
     Same result for any ``scheduler``, and for any ``chunk`` to rounding (each chunk is an
     independent call of :func:`dispersion.critical_eps`, whose zero-padded offset sets
     differ per chunk: the default map's ε ends move by ≤ 1.4e-9, far below the search's
-    1e-4 tolerance).  One h/Δp per task (the default) balances the two local processes
-    best: 48.8 s wall against 58.4 s with two per task (2 cores, load 1).
+    1e-4 tolerance; chunk 1 against 7: every end within 1.4e-5 of the tolerance).  Seven
+    h/Δp per task (the default: two tasks for the 13 values) costs least: 32.5-33.1 s wall
+    and 37 CPU-s against 36.2-37.2 s and 63 CPU-s with one per task (2 idle cores,
+    alternating runs, 2026-12-22): each call of :func:`dispersion.critical_eps` has a
+    fixed cost (set-up, the Dataset) that one h/Δp per task pays 13 times.
 
     Examples
     --------
@@ -267,7 +270,8 @@ def _parser():
                    help="golden-section iterations refining each candidate "
                         f"(default {DEFAULTS['refine_iters']})")
     p.add_argument("--chunk", type=int, default=DEFAULTS["chunk"],
-                   help="h/Δp values per dask task (default 1: the best balance)")
+                   help="h/Δp values per dask task (default 7: two tasks for the default 13 "
+                        "h/Δp, the least CPU; 1 balances better on a cluster)")
     p.add_argument("--table-n", type=float, default=DEFAULTS["table_n"],
                    help="n shown in the table and shaded in the map (nearest computed; "
                         f"default {DEFAULTS['table_n']})")
