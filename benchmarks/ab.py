@@ -26,6 +26,8 @@ import sys
 import time
 from pathlib import Path
 
+from benchmarks.saved import command, write_atomic
+
 HERE = str(Path(__file__).resolve().parents[1])
 
 #: name -> (setup, the timed statement); both run in the tree under test.
@@ -135,18 +137,15 @@ def main(argv=None):
         stop.set()
         for s in spinners:
             s.join(timeout=5)
-    result = {"command": "python -m benchmarks.ab " + " ".join(argv or sys.argv[1:]),
+    result = {"command": command("benchmarks.ab", argv),
               "before": {"tree": trees["before"], "commit": _commit(trees["before"])},
               "after": {"tree": trees["after"], "commit": _commit(trees["after"])},
               "busy": a.busy, "threads": a.threads, "cores": os.cpu_count(),
               "load_average_start": load0, "load_average_end": os.getloadavg()[0],
               "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cases": rows}
     if a.out:
-        out = Path(a.out)
-        tmp = out.with_suffix(out.suffix + ".tmp")
-        tmp.write_text(json.dumps(result, indent=1) + "\n")
-        os.replace(tmp, out)
-        print(f"wrote {out}")
+        write_atomic(a.out, result)
+        print(f"wrote {a.out}")
     return 0
 
 

@@ -32,10 +32,12 @@ import sys
 import tempfile
 import time
 
+from benchmarks.saved import write_atomic
+
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(HERE, "benchmarks", "results", "atlas.json")
 CASES = {"quick": ["--quick"], "default": [], "onset": ["--onset", "--h-mode", "fixed"]}
-#: Targets of the issue (wall seconds on 2 idle cores).
+#: Wall-time targets on 2 idle cores (seconds).
 TARGETS = {"quick": 60.0, "default": 600.0}
 THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
                "MKL_NUM_THREADS", "DASK_NUM_WORKERS")
@@ -124,22 +126,6 @@ def parts(kernel):
             "threads": {v: os.environ.get(v) for v in THREAD_VARS},
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds")}
-
-
-def write_atomic(path, obj):
-    """Write JSON to ``path`` through a temporary file in the same folder."""
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(obj, f, indent=1)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def main(argv=None):

@@ -20,7 +20,6 @@ import math
 import os
 import shlex
 import sys
-import tempfile
 import textwrap
 
 from benchmarks.saved import HERE, RESULTS_DIR
@@ -365,19 +364,9 @@ def render(results_dir=RESULTS_DIR):
 
 
 def write_page(text, path):
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """The page, atomically (:func:`dispersion.io.atomic_write_text`)."""
+    from dispersion.io import atomic_write_text
+    atomic_write_text(text, path)
 
 
 def main(argv=None):
