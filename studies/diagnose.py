@@ -193,7 +193,21 @@ def _read_meshio(path, T):
     return s
 
 
-def _read_pysph(path, T):
+def _pysph_array(path, names, array):
+    """The particle array to diagnose: ``array``, the only one, or ``fluid``."""
+    if array is not None:
+        if array not in names:
+            raise ValueError(f"{path} has no particle array {array!r}; it has "
+                             f"{', '.join(names)}")
+        return array
+    if len(names) == 1:
+        return names[0]
+    if "fluid" in names:
+        return "fluid"
+    raise ValueError(f"{path} holds the particle arrays {', '.join(names)}: give --array NAME")
+
+
+def _read_pysph(path, T, array=None):
     try:
         import h5py
     except ImportError:
@@ -201,10 +215,16 @@ def _read_pysph(path, T):
     with h5py.File(path, "r") as f:
         if "particles" not in f:
             raise ValueError(f"{path} is not a PySPH output (no 'particles' group)")
-        names = list(f["particles"])
-        arrays = f["particles"][names[0]]["arrays"]
+        names = [str(n) for n in f["particles"]]
+        arrays = f["particles"][_pysph_array(path, names, array)]["arrays"]
+        # a property PySPH did not store is an empty dataset with attrs stored = False
+        stored = {c: arrays[c] for c in arrays
+                  if bool(arrays[c].attrs.get("stored", True)) and arrays[c].shape != (0,)}
+        arrays = stored
         s = Snapshot()
         cols = [np.asarray(arrays[c]) for c in ("x", "y", "z") if c in arrays]
+        if not cols:
+            raise ValueError(f"{path}: the particle array stores no positions x, y, z")
         x = np.stack(cols, axis=1)
         while x.shape[1] > 1 and np.all(x[:, -1] == 0):
             x = x[:, :-1]
@@ -230,14 +250,20 @@ READERS = {".nc": _read_nc, ".npz": _read_npz, ".csv": _read_csv, ".vtu": _read_
            ".pvd": _read_meshio, ".h5": _read_pysph, ".hdf5": _read_pysph}
 
 
-def read_snapshot(path, time=None) -> Snapshot:
-    """One snapshot of a file (:data:`FORMATS`); ValueError with one line on a problem."""
+def read_snapshot(path, time=None, *, array=None) -> Snapshot:
+    """One snapshot of a file (:data:`FORMATS`); ValueError with one line on a problem.
+    ``array``: the particle array of a PySPH file (default: the only one, or ``fluid``)."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"no such file: {path}")
-    if path.suffix.lower() not in READERS:
+    suffix = path.suffix.lower()
+    if suffix not in READERS:
         raise ValueError(f"{path}: unknown format {path.suffix!r}; known: {', '.join(FORMATS)}")
-    s = READERS[path.suffix.lower()](path, time)
+    if array is not None and READERS[suffix] is not _read_pysph:
+        raise ValueError(f"--array {array!r} names a particle array of a PySPH file; "
+                         f"{path} is {suffix}")
+    s = (_read_pysph(path, time, array) if READERS[suffix] is _read_pysph
+         else READERS[suffix](path, time))
     x = np.asarray(s["x"])
     if x.dtype == object:
         raise ValueError(f"{path}: positions are an object array (never unpickled)")
@@ -264,6 +290,9 @@ def _parser():
                    help="no file: a 10x10 square lattice jittered by 0.1 dp at rho = 0.95 "
                         "rho0 in a periodic box (to try the command)")
     p.add_argument("--time", type=float, help="snapshot time (default: the last)")
+    p.add_argument("--array", default=None,
+                   help="PySPH files: the particle array to diagnose (default: the only "
+                        "one, or 'fluid')")
     p.add_argument("--mass", type=float, help="particle mass, if the file has no 'm'")
     p.add_argument("--h", type=float, help="smoothing length, if the file has no 'h'")
     p.add_argument("--rho", type=float, help="density, if continuity and no 'rho'")
@@ -411,7 +440,7 @@ def _compare_later(ds, args, dp, box):
     :func:`simulate.analysis.clumping_fraction`), against their share of the particles
     (1 = no information), and the same per ring of radius about the centre of mass."""
     from simulate.analysis import nearest_neighbour_distance
-    later = read_snapshot(args.file, args.later)
+    later = read_snapshot(args.file, args.later, array=args.array)
     xl = np.asarray(later["x"], float)
     if xl.shape != ds.x0.shape:
         raise ValueError(f"{args.file}: the snapshot at {args.later} has {len(xl)} particles")
@@ -454,7 +483,7 @@ def main(argv=None):
             args.file = "example"
             snap = _example()
         else:
-            snap = read_snapshot(args.file, args.time)
+            snap = read_snapshot(args.file, args.time, array=args.array)
         x, m, h, dp, box, kw = _options(snap, args, args.file)
         if x.shape[1] != 2:
             raise ValueError(f"{args.file}: {x.shape[1]}D positions; the figure and the "

@@ -135,3 +135,50 @@ def test_variable_h_snapshot(tmp_path):
     fixed = particle_modes(x, **kw)
     np.testing.assert_allclose(ds.growth, ref.growth, rtol=1e-9)
     assert np.max(np.abs(fixed.growth.values - ref.growth.values)) > 1e-4
+
+
+def _pysph_file(path, arrays, t=2.5, dt=1e-3):
+    """A file in the layout PySPH's HDFOutput writes (pysph/solver/output.py): attrs of
+    ``solver_data``; ``particles/<name>/{constants, arrays/<prop>}`` with the attrs
+    ``stored``, ``name``, ``type``, ``default``; a property not stored is an empty dataset
+    with ``stored`` False."""
+    h5py = pytest.importorskip("h5py")
+    with h5py.File(path, "w") as f:
+        sd = f.create_group("solver_data")
+        sd.attrs.update(t=t, dt=dt, count=2500)
+        parts = f.create_group("particles")
+        for name, props in arrays.items():
+            g = parts.create_group(name)
+            g.create_group("constants")
+            ag = g.create_group("arrays")
+            for prop, data in props.items():
+                d = ag.create_dataset(prop, data=data) if data is not None else \
+                    ag.create_dataset(prop, (0,))
+                d.attrs.update(stored=data is not None, name=prop, type="double", default=0.0)
+
+
+def test_pysph_hdf5_gives_the_api_answer(tmp_path):
+    """Two particle arrays (boundary listed first), z not stored: the fluid is read, its
+    time and dt from solver_data; another array by --array; a missing one names the
+    arrays."""
+    x, box = _state(cells=8)
+    N = len(x)
+    fluid = {"x": x[:, 0], "y": x[:, 1], "z": None, "m": np.full(N, 0.95),
+             "h": np.full(N, 1.3), "rho": np.full(N, 1.0), "u": np.zeros(N)}
+    wall = {"x": np.arange(5.0), "y": np.full(5, -1.0), "z": None, "m": np.ones(5),
+            "h": np.full(5, 1.3)}
+    _pysph_file(tmp_path / "run_2500.hdf5", {"boundary": wall, "fluid": fluid})
+    snap = diagnose.read_snapshot(tmp_path / "run_2500.hdf5")
+    assert snap["x"].shape == (N, 2) and snap["time"] == 2.5 and snap["dt"] == 1e-3
+    ds = diagnose.main([str(tmp_path / "run_2500.hdf5"), "--dp", "1", "--box",
+                        *map(str, box), "--out", str(tmp_path / "o"), "--quiet",
+                        "--n-modes", "3"])
+    ref = particle_modes(x, mass=0.95, h=1.3, dp=1.0, box=box, n_modes=3)
+    np.testing.assert_allclose(ds.growth, ref.growth, rtol=1e-9)
+    assert diagnose.read_snapshot(tmp_path / "run_2500.hdf5", array="boundary")["x"].shape \
+        == (5, 2)
+    with pytest.raises(ValueError, match="no particle array 'solid'; it has boundary, fluid"):
+        diagnose.read_snapshot(tmp_path / "run_2500.hdf5", array="solid")
+    _pysph_file(tmp_path / "two.hdf5", {"boundary": wall, "tank": fluid})
+    with pytest.raises(ValueError, match="give --array NAME"):
+        diagnose.read_snapshot(tmp_path / "two.hdf5")
