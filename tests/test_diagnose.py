@@ -182,3 +182,22 @@ def test_pysph_hdf5_gives_the_api_answer(tmp_path):
     _pysph_file(tmp_path / "two.hdf5", {"boundary": wall, "tank": fluid})
     with pytest.raises(ValueError, match="give --array NAME"):
         diagnose.read_snapshot(tmp_path / "two.hdf5")
+
+
+def test_pvd_series_reads_the_snapshot_of_the_time_asked(tmp_path):
+    """This project's --vtk output (NAME.pvd + NAME_vtk/*.vtu) read at a time gives the
+    same particles as the netCDF of the same run at that time; a time not in the series
+    is refused."""
+    pytest.importorskip("meshio")
+    import simulate
+    ds = simulate.run("disk", grid=10, steps=20, snapshots=2, out=tmp_path / "d.nc", vtk=True,
+                      progress=False)
+    t1 = float(ds.time.values[1])
+    a = diagnose.read_snapshot(tmp_path / "d.pvd", t1)
+    b = diagnose.read_snapshot(tmp_path / "d.nc", t1)
+    assert a["time"] == pytest.approx(t1) and a["x"].shape == b["x"].shape
+    np.testing.assert_allclose(a["x"], b["x"], rtol=0, atol=1e-12)
+    for k in ("m", "h", "rho"):
+        np.testing.assert_allclose(a[k], b[k], rtol=1e-12)
+    with pytest.raises(ValueError, match="is not in"):
+        diagnose.read_snapshot(tmp_path / "d.pvd", t1 + 0.123)
