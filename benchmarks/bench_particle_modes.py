@@ -42,7 +42,7 @@ SOLID_STATE = ("a disordered 2D elastic solid (square lattice jittered by 0.1Δp
 
 def one(n_particles, n_modes, solid=False):
     from dispersion.lattices import get_lattice
-    from dispersion.particle_modes import _eigen
+    from dispersion.particle_modes import _eigen, flutter_search
     from dispersion.particles import configuration, particle_dynamical_matrix, particle_physics
     cells = int(round(np.sqrt(n_particles)))
     rng = np.random.default_rng(0)
@@ -65,7 +65,7 @@ def one(n_particles, n_modes, solid=False):
     D, _ = particle_dynamical_matrix(cf, ph)
     t1 = time.perf_counter()
     c1 = time.process_time()
-    lam, _ = _eigen(D, n_modes, flutter=solid)
+    lam, _ = _eigen(D, n_modes, flutter=flutter_search(D, ph))
     t2 = time.perf_counter()
     cpu = time.process_time() - c0
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024

@@ -78,6 +78,17 @@ def _flutter(D, k):
     return -(s[keep] ** 2), v[:dN, keep]
 
 
+def flutter_search(D, physics):
+    """Whether the sparse solve also looks for flutter pairs (:func:`_eigen`): for a solid
+    and for any D that is not symmetric (R from the local pressure, XSPH), whose complex
+    pairs of positive real part can grow fastest yet lie beyond the smallest-real-part
+    set.  A symmetric D has real eigenvalues only."""
+    if physics.solid:
+        return True
+    scale = abs(D).max() if D.nnz else 0.0
+    return bool(D.nnz) and abs(D - D.T).max() > 1e-12 * scale
+
+
 def _eigen(D, n_modes, flutter=False):
     """Eigenvalues and eigenvectors (columns) of D, the n_modes fastest (all if None);
     ``flutter``: also the rightmost of the first-order system (:func:`_flutter`), merged
@@ -285,7 +296,8 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
     check_memory(N * d * 12.0 * d * 4 * (2 * ker.radius * cf.h.max() / cf.dp + 1) ** d,
                  what="the sparse dynamical matrix")
     D, state = particle_dynamical_matrix(cf, ph)
-    lam, vec = _eigen(D, n_modes, flutter=ph.solid)
+    flutter = flutter_search(D, ph)
+    lam, vec = _eigen(D, n_modes, flutter=flutter)
     u = _real_displacement(vec, N, d)
     spacing = float(np.mean(cf.m / state["rho"]) ** (1 / d))
     part, centre, wl = mode_measures(u, cf.x, cf.box, spacing)
@@ -316,7 +328,7 @@ def particle_modes(x, *, mass, h, dp, box=None, rho=None, physics=None,
                      "param_h_min": float(cf.h.min()), "param_h_max": float(cf.h.max()),
                      "param_n_modes": "all" if n_modes is None else int(n_modes),
                      "n_pairs": state["npair"], "solver": "dense" if n_modes is None
-                     else ("arpack SR + first-order LR" if ph.solid else "arpack SR"), "units": "lengths as x; time = length/c0 units",
+                     else ("arpack SR + first-order LR" if flutter else "arpack SR"), "units": "lengths as x; time = length/c0 units",
                      "frozen_state": "D = -da/dxi about the given state, background forces "
                                      "included; valid while the state changes slowly"})
     return ds
