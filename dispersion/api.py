@@ -360,7 +360,8 @@ def omega2(k, *, physics=None, lattice="square", h_over_dp=1.3, rho_ratio=0.95,
         pressure/stress, XSPH, material).  Without it the keywords below build one; with
         it a keyword that differs from both its default and the Physics is an error.
     kernel : str, Kernel or sympy expression
-        ``cubic_spline``, ``quintic``, ``wendland_c2``/``c4``/``c6``, ``gaussian``.
+        A name of :data:`dispersion.KERNELS` (``cubic_spline``, ``quartic``, ``quintic``,
+        ``wendland_c2``/``c4``/``c6``, ``gaussian``), a :class:`Kernel` or a sympy expression.
     lattice : str
         ``chain``, ``square``, ``hexagonal``, ``cubic``, ``bcc``, ``fcc``.
     h_over_dp, n, eps, rho_ratio, gamma : float or 1-D array
