@@ -153,7 +153,7 @@ def _pysph_file(path, arrays, t=2.5, dt=1e-3):
             ag = g.create_group("arrays")
             for prop, data in props.items():
                 d = ag.create_dataset(prop, data=data) if data is not None else \
-                    ag.create_dataset(prop, (0,))
+                    ag.create_dataset(prop, (0,), dtype="f4")   # as h5py defaults
                 d.attrs.update(stored=data is not None, name=prop, type="double", default=0.0)
 
 
