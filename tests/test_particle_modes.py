@@ -15,6 +15,7 @@
 import numpy as np
 import pytest
 import sph_reference_hmodes as ref
+from mode_checks import assert_sparse_matches_dense
 from scipy.optimize import linear_sum_assignment
 
 import dispersion
@@ -131,6 +132,18 @@ def _fd_columns(fun, x0, delta=DELTA):
     return J
 
 
+def _fd_rho_columns(model, st, rho_s):
+    """∂a/∂ρ_b of the solver by central differences (step DELTA), (N·d, N)."""
+    N = rho_s.size
+    cols = []
+    for b in range(N):
+        e = np.zeros(N)
+        e[b] = DELTA
+        cols.append(((model.rates(st.replace(rho=rho_s + e)).rates["v"]
+                      - model.rates(st.replace(rho=rho_s - e)).rates["v"]) / (2 * DELTA)).ravel())
+    return np.stack(cols, axis=1)
+
+
 def _linear_columns(fun, N, d):
     """Columns of a map linear in v (N, d), e.g. the solver's ρ and x rates."""
     out = []
@@ -161,13 +174,7 @@ def test_disordered_D_equals_solver_jacobian(density, xsph):
         D = _D(x, box, mass=m, h=h, eps=EPS, density="summation", xsph=xsph)
     else:
         C = _linear_columns(lambda v: model.rates(st.replace(v=v)).rates["rho"], N, d)
-        Jr = np.empty((N * d, N))
-        for b in range(N):
-            e = np.zeros(N)
-            e[b] = DELTA
-            Jr[:, b] = ((model.rates(st.replace(rho=rho_s + e)).rates["v"]
-                         - model.rates(st.replace(rho=rho_s - e)).rates["v"])
-                        / (2 * DELTA)).ravel()
+        Jr = _fd_rho_columns(model, st, rho_s)
         D_fd = -(Jx @ Mx + Jr @ C)
         D = _D(x, box, mass=m, h=h, rho=rho_s, eps=EPS, density="continuity", xsph=xsph)
     scale = np.max(np.abs(D))
@@ -212,16 +219,7 @@ def test_sparse_and_dense_solves_agree_on_the_fastest_20():
     dense = particle_modes(x, n_modes=None, **kw)
     sparse = particle_modes(x, n_modes=20, **kw)
     assert float(dense.growth[0]) > 0.05                  # an unstable state
-    np.testing.assert_allclose(sparse.growth, dense.growth[:20], rtol=1e-8, atol=1e-10)
-    np.testing.assert_allclose(sparse.omega2, dense.omega2[:20], atol=1e-8)
-    # the same modes: |<u_sparse, u_dense>| = 1 where the growth is not degenerate
-    g = dense.growth.values[:21]
-    single = [k for k in range(20) if min(abs(g[k] - g[k - 1]) if k else 1,
-                                          abs(g[k + 1] - g[k])) > 1e-6]
-    assert len(single) >= 5
-    for k in single:
-        ov = abs(float((sparse.displacement[k] * dense.displacement[k]).sum()))
-        assert ov > 1 - 1e-6, (k, ov)
+    assert_sparse_matches_dense(sparse, dense)   # growth, ω², the same displacements
 
 
 def test_mode_measures_of_a_plane_wave():
@@ -380,12 +378,7 @@ def variable_solver_errors(follows):
     assert (P > 0).any() and (P < 0).any() and np.min(np.abs(P)) > 1e-5
     Jx = _fd_columns(lambda xx: model.rates(st.replace(x=np.mod(xx, box))).rates["v"], x)
     C = _linear_columns(lambda v: model.rates(st.replace(v=v)).rates["rho"], N, d)
-    Jr = np.empty((N * d, N))
-    for b in range(N):
-        e = np.zeros(N)
-        e[b] = DELTA
-        Jr[:, b] = ((model.rates(st.replace(rho=rho_s + e)).rates["v"]
-                     - model.rates(st.replace(rho=rho_s - e)).rates["v"]) / (2 * DELTA)).ravel()
+    Jr = _fd_rho_columns(model, st, rho_s)
     D_fd = -(Jx + Jr @ C)
     kw = dict(mass=m, h=h, rho=rho_s, eps=EPS, density="continuity", dp_follows_h=follows)
     D = _D(x, box, h_mode="variable", **kw)

@@ -23,6 +23,7 @@ the XSPH velocity, ρ and S the velocity itself; docs/elastic_dispersion.md sect
 """
 import numpy as np
 import pytest
+from mode_checks import assert_sparse_matches_dense
 from scipy.optimize import linear_sum_assignment
 
 import dispersion
@@ -290,15 +291,7 @@ def test_solid_sparse_and_dense_solves_agree():
     # part Arnoldi set, found by the first-order system's rightmost eigenvalues
     w = dense.omega2.values[:20]
     assert np.any((w.real > 0) & (np.abs(w.imag) > 1e-3))
-    np.testing.assert_allclose(sparse.growth, dense.growth[:20], rtol=1e-8, atol=1e-10)
-    np.testing.assert_allclose(sparse.omega2, dense.omega2[:20], atol=1e-8)
-    g = dense.growth.values[:21]
-    single = [k for k in range(20) if min(abs(g[k] - g[k - 1]) if k else 1,
-                                          abs(g[k + 1] - g[k])) > 1e-6]
-    assert len(single) >= 5
-    for k in single:
-        ov = abs(float((sparse.displacement[k] * dense.displacement[k]).sum()))
-        assert ov > 1 - 1e-6, (k, ov)
+    assert_sparse_matches_dense(sparse, dense)   # growth, ω², the same displacements
 
 
 def seeded_growth():
