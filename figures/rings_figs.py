@@ -197,26 +197,31 @@ def fragments_figure(paths):
     eps_all = sorted({float(d.attrs["param_eps"]) for d in runs})
     cmap = plt.get_cmap("viridis")
     colour = {e: cmap(i / max(len(eps_all) - 1, 1)) for i, e in enumerate(eps_all)}
+    dps = sorted({float(d.attrs["param_dp"]) for d in runs}, reverse=True)
+    # several resolutions (the study's resolution set): each named, finer ones thinner
+    res = (lambda dp: f", Δp {dp:g} cm") if len(dps) > 1 else (lambda dp: "")
+    width = {dp: 1.5 / (1 + i) for i, dp in enumerate(dps)}
     summary = {}
     for ds in runs:
         a = ds.attrs
         e, rule, xs = float(a["param_eps"]), a["param_stress_rule"], float(a["param_xsph"])
+        dp = float(a["param_dp"])
         fr = ds.fragments.values.max(axis=1)
-        summary.setdefault((rule, xs), []).append((e, int(fr.max())))
+        summary.setdefault((rule, xs, dp), []).append((e, int(fr.max())))
         if xs > 0:
             ax.plot(_us(ds, ds.time.values), fr + (0.04 if rule == "principal" else 0.0),
-                    "-" if rule == "component" else "--", color=colour[e],
-                    label=f"ε = {e:g}, {rule}")
+                    "-" if rule == "component" else "--", color=colour[e], lw=width[dp],
+                    label=f"ε = {e:g}, {rule}{res(dp)}")
     ax.set_xlabel("time after impact [μs]")
     ax.set_ylabel("fragments of the more broken ring (dimensionless)")
     ax.legend(fontsize=6, ncol=2)
     ax.set_title("XSPH 0.5; solid: component rule, dashed: principal (offset 0.04)",
                  fontsize=9)
-    for (rule, xs), pts in sorted(summary.items()):
+    for (rule, xs, dp), pts in sorted(summary.items()):
         pts.sort()
         ax2.plot([p[0] for p in pts], [p[1] for p in pts],
                  ("o-" if rule == "component" else "s--"), alpha=1.0 if xs > 0 else 0.5,
-                 label=f"{rule}, XSPH {xs:g}")
+                 lw=width[dp], label=f"{rule}, XSPH {xs:g}{res(dp)}")
     ax2.set_xlabel("ε (dimensionless)")
     ax2.set_ylabel("most fragments of a ring (dimensionless)")
     ax2.legend(fontsize=7)

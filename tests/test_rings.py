@@ -373,3 +373,19 @@ def test_resolution_case_set_and_its_table():
     with pytest.raises(SystemExit) as exc:
         main(["--cases", "resolution", "--dp", "0.1,-1", "--quiet"])
     assert exc.value.code == 2
+
+
+def test_fragments_figure_names_each_resolution():
+    """Runs at two Δp (the resolution set) are told apart in both panels; one Δp keeps the
+    labels as they were."""
+    from figures._examples import rings_example
+    from figures.rings_figs import fragments_figure
+    a = rings_example()
+    b = a.copy()
+    b.attrs = dict(a.attrs, param_dp=float(a.attrs["param_dp"]) / 2)
+    labels = [t.get_text() for ax in fragments_figure([a, b]).axes
+              for t in ax.get_legend().get_texts()]
+    assert sum("Δp" in t for t in labels) == len(labels) == 4
+    one = [t.get_text() for ax in fragments_figure([a]).axes
+           for t in ax.get_legend().get_texts()]
+    assert not any("Δp" in t for t in one)
