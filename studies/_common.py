@@ -317,6 +317,35 @@ class SharedCores:
             return self.func(**job)
 
 
+def _start_method():
+    """How the local process pool starts its workers: ``fork`` (no re-import: about 2 s
+    less per map on this machine kind) when this process runs no other thread and has not
+    started numba's thread pool — the two things a fork without exec can leave locked —,
+    else ``spawn`` (dask's default)."""
+    import threading
+
+    if sys.platform == "win32" or threading.active_count() > 1:
+        return "spawn"
+    try:
+        from numba.np.ufunc import parallel
+        started = bool(getattr(parallel, "_is_initialized", True))
+    except ImportError:
+        started = False
+    return "spawn" if started else "fork"
+
+
+def _compute(tasks, sched, kw, progress):
+    import dask
+
+    if progress and sys.stderr.isatty():    # a bar in a log file is noise
+        from dask.diagnostics import ProgressBar
+
+        # on stderr (stdout carries the table)
+        with ProgressBar(minimum=1.0, out=sys.stderr, dt=0.1):
+            return list(dask.compute(*tasks, scheduler=sched, **kw))
+    return list(dask.compute(*tasks, scheduler=sched, **kw))
+
+
 def compute_chunks(func, jobs, *, scheduler=None, progress=True):
     """Run ``func(**job)`` for every job through dask and return the results in order.
 
@@ -337,14 +366,13 @@ def compute_chunks(func, jobs, *, scheduler=None, progress=True):
         sched = scheduler or "threads"
         slots = 1 if sched == "sync" else _local_workers()
         tasks = [dask.delayed(SharedCores(func, slots))(**job) for job in jobs]
-
-        if progress and sys.stderr.isatty():    # a bar in a log file is noise
-            from dask.diagnostics import ProgressBar
-
-            # on stderr (stdout carries the table)
-            with ProgressBar(minimum=1.0, out=sys.stderr, dt=0.1):
-                return list(dask.compute(*tasks, scheduler=sched))
-        return list(dask.compute(*tasks, scheduler=sched))
+        # one task per hand-out: dask's process pool otherwise batches 6 ready tasks into
+        # one submission, and a map of two to six tasks ran on one worker (one core)
+        kw = {"chunksize": 1} if sched == "processes" else {}
+        if sched == "processes":
+            with dask.config.set({"multiprocessing.context": _start_method()}):
+                return _compute(tasks, sched, kw, progress)
+        return _compute(tasks, sched, kw, progress)
     from distributed import Client
 
     def _tasks(client):
