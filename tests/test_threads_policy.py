@@ -142,3 +142,41 @@ def test_real_samples_give_a_core_count_within_the_machine():
     others = others_busy(a, b)
     assert np.isfinite(others) and 0 <= others <= parallel.os.cpu_count()
     assert 1 <= free_threads(others, parallel.cores()) <= parallel.cores()
+
+
+def _pid_after_a_nap():
+    import os
+    import time
+
+    time.sleep(1.0)
+    return os.getpid()
+
+
+def test_process_pool_runs_two_tasks_on_two_workers():
+    """dask's process pool hands out 6 ready tasks at once by default: two tasks then ran
+    in one worker, one after the other (the main job on one core)."""
+    import os
+
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("needs two cores")
+    pids = compute_chunks(_pid_after_a_nap, [{}, {}], scheduler="processes", progress=False)
+    assert len(set(pids)) == 2 and os.getpid() not in pids
+
+
+def test_workers_are_forked_only_when_nothing_else_runs():
+    import threading
+
+    from studies._common import _start_method
+
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait)
+    t.start()
+    try:
+        assert _start_method() == "spawn"       # a second thread may hold a lock
+    finally:
+        stop.set()
+        t.join()
+    from numba.np.ufunc import parallel as numba_pool
+
+    expect = "spawn" if numba_pool._is_initialized else "fork"
+    assert _start_method() == expect
