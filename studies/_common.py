@@ -334,6 +334,23 @@ def _start_method():
     return "spawn" if started else "fork"
 
 
+def side_by_side(calls):
+    """Run independent calls ``(func, args)`` (figures drawn from saved files) at once:
+    every call but the first in a forked process of its own when forking is safe
+    (:func:`_start_method`), else one after another; their results in order.  An error
+    in any call is raised here, after every call has ended."""
+    if len(calls) < 2 or _start_method() != "fork":
+        return [func(*args) for func, args in calls]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(len(calls) - 1, mp_context=ctx) as pool:
+        futures = [pool.submit(func, *args) for func, args in calls[1:]]
+        first = calls[0][0](*calls[0][1])
+        return [first] + [f.result() for f in futures]
+
+
 def _compute(tasks, sched, kw, progress):
     import dask
 

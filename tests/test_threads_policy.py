@@ -180,3 +180,27 @@ def test_workers_are_forked_only_when_nothing_else_runs():
 
     expect = "spawn" if numba_pool._is_initialized else "fork"
     assert _start_method() == expect
+
+
+def _pid_and(x):
+    import os
+
+    return os.getpid(), x
+
+
+def _fails(x):
+    raise ValueError(f"bad {x}")
+
+
+def test_side_by_side_runs_the_others_in_their_own_processes_and_keeps_order():
+    import os
+
+    from studies._common import _start_method, side_by_side
+
+    out = side_by_side([(_pid_and, (1,)), (_pid_and, (2,)), (_pid_and, (3,))])
+    assert [x for _, x in out] == [1, 2, 3]
+    assert out[0][0] == os.getpid()
+    if _start_method() == "fork":
+        assert len({p for p, _ in out}) == 3
+    with pytest.raises(ValueError, match="bad 2"):
+        side_by_side([(_pid_and, (1,)), (_fails, (2,))])

@@ -23,6 +23,7 @@ code is :mod:`studies.critical_eps.solid` (``python -m studies.elastic_eps`` is 
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 
 import numpy as np
@@ -46,6 +47,7 @@ from .._common import (
     parameter_names,
     print_table,
     save,
+    side_by_side,
     split,
 )
 
@@ -331,8 +333,10 @@ def main(argv=None):
               source="python -m studies.critical_eps",
               param_names=parameter_names(dispersion.critical_eps))
     from figures.maps import answer_markdown, answer_table, stability_map
-    png = stability_map(nc, out / "critical_eps.png", n=a.table_n)
-    tab = answer_table(nc, out / "critical_eps_table.png", n=a.table_n)
+    # the two figures at once (the table, 2.7 s, beside the map and the text tables)
+    tab, png = side_by_side([
+        (functools.partial(answer_table, n=a.table_n), (nc, out / "critical_eps_table.png")),
+        (functools.partial(stability_map, n=a.table_n), (nc, out / "critical_eps.png"))])
     text = _table(ds, n=a.table_n)
     txt = atomic_write_text(text + "\n", out / "critical_eps_table.txt")
     md = atomic_write_text(answer_markdown(ds, n=a.table_n) + "\n",
