@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import sympy as sp
 
@@ -175,18 +176,18 @@ class Lattice:
         >>> round(float(get_lattice("square").brillouin_kmax([[1.0, 0.0]])[0]), 6)
         3.141593
         """
-        khat = np.atleast_2d(np.asarray(khat, dtype=float))
+        khat = np.ascontiguousarray(np.atleast_2d(np.asarray(khat, dtype=float)))
         G, G2 = self._zone_planes
-        proj = khat @ G.T
-        dist = np.where(proj > 1e-12, G2 / (2 * np.where(proj > 1e-12, proj, 1)), np.inf)
-        return dist.min(axis=1)
+        out = np.empty(khat.shape[0])
+        _nearest_plane(khat, G, G2, out)
+        return out
 
     @functools.cached_property
     def _zone_planes(self):
         """Reciprocal vectors G (shortest shells) and |G|²: the zone's bounding planes."""
         ints = np.stack(np.meshgrid(*([np.arange(-2, 3)] * self.dim), indexing="ij"),
                         axis=-1).reshape(-1, self.dim)
-        G = ints[np.any(ints != 0, axis=1)] @ self.reciprocal
+        G = np.ascontiguousarray(ints[np.any(ints != 0, axis=1)] @ self.reciprocal, float)
         return G, (G**2).sum(axis=1)
 
     def wedge_directions(self, n_directions) -> np.ndarray:
@@ -453,3 +454,18 @@ def direction_vector(direction, dim: int) -> np.ndarray:
     if np.any(norm == 0):
         raise ValueError(f"a 3D direction vector must be non-zero, got {direction!r}")
     return v / norm[:, None], d.ndim == 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest_plane(khat, G, G2, out):
+    """Distance along each row of khat to the nearest plane G·k = |G|²/2 in front of it
+    (inf if none); the refinements ask for a few hundred directions thousands of times."""
+    for m in range(khat.shape[0]):
+        best = np.inf
+        for g in range(G.shape[0]):
+            proj = 0.0
+            for a in range(G.shape[1]):
+                proj += khat[m, a] * G[g, a]
+            if proj > 1e-12:
+                best = min(best, G2[g] / (2.0 * proj))
+        out[m] = best

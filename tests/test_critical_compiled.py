@@ -117,3 +117,41 @@ def test_local_extrema_and_running_max_match_numpy():
     new = np.r_[True, key[1:] != key[:-1]]
     want = np.concatenate([np.maximum.accumulate(x[key == k]) for k in np.unique(key)])
     assert np.array_equal(compiled.running_max(x, new), want)
+
+
+def test_phase_sums_match_numpy_and_keep_precision_as_k_goes_to_zero():
+    rng = np.random.default_rng(3)
+    M, Mo, d = 40, 30, 3
+    kv = rng.normal(size=(M, d))
+    kv[:5] *= 1e-7                                   # the long-wavelength level
+    off = rng.normal(size=(Mo, d)) * 3
+    even, odd = rng.normal(size=(6, Mo, 4)), rng.normal(size=(6, Mo, 2))
+    row = rng.integers(0, 6, M)
+    se, so = compiled.phase_sums(kv, off, even, odd, row)
+    ph = kv @ off.T
+    ref_e = np.einsum("pm,pmf->pf", 1.0 - np.cos(ph), even[row])
+    ref_o = np.einsum("pm,pmf->pf", np.sin(ph), odd[row])
+    np.testing.assert_allclose(so, ref_o, rtol=1e-12, atol=1e-14 * np.abs(ref_o).max())
+    big = np.abs(kv).max(axis=1) > 1e-3
+    np.testing.assert_allclose(se[big], ref_e[big], rtol=1e-12, atol=1e-12)
+    # at |k| ~ 1e-7, 1 − cos has lost every digit; the sums must still be φ²/2-accurate
+    series = np.einsum("pm,pmf->pf", ph**2 / 2 - ph**4 / 24, even[row])
+    np.testing.assert_allclose(se[~big], series[~big], rtol=1e-10)
+
+
+@pytest.mark.parametrize("lattice", ["square", "hexagonal", "fcc"])
+@pytest.mark.parametrize("model", ["full", "paper"])
+def test_points_agree_with_the_grid_lattice_sums(lattice, model):
+    """Sampler.points (one wavevector per point, compiled sums) against Sampler.grid
+    (lattice_sums over a shared grid), also at the k → 0 level."""
+    s = Sampler(Physics(), lattice, model, h_over_dp=np.array([1.0, 1.35, 1.6]),
+                rho_ratio=np.array([0.9, 0.98]))
+    kv = ZoneGrid.build(s.lattice, k_points=6, n_directions=3).kvec
+    D0g, D1g = s.grid(kv)                             # (P, K, d, d)
+    rng = np.random.default_rng(0)
+    p = rng.integers(0, s.P, kv.shape[0])
+    D0, D1 = s.points(kv, p)
+    K = np.arange(kv.shape[0])
+    for A, B in ((D0, D0g[p, K]), (D1, D1g[p, K])):
+        scale = np.abs(B).max(axis=(-2, -1), keepdims=True)
+        assert np.all(np.abs(A - B) <= 1e-12 * scale)

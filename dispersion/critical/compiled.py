@@ -22,7 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["classify_small", "local_extrema", "running_max"]
+__all__ = ["classify_small", "local_extrema", "phase_sums", "running_max"]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
@@ -459,3 +459,41 @@ def running_max(x, new):
     out = np.empty_like(x)
     _running_max(x, np.ascontiguousarray(new, dtype=np.bool_), out)
     return out
+
+
+@_jit
+def _phase_sums(kvec, offsets, even, odd, row, se, so):
+    M, d = kvec.shape
+    Mo = offsets.shape[0]
+    Fe, Fo = even.shape[2], odd.shape[2]
+    for m in range(M):
+        r = row[m]
+        for f in range(Fe):
+            se[m, f] = 0.0
+        for f in range(Fo):
+            so[m, f] = 0.0
+        for j in range(Mo):                   # in the offsets' order, as einsum sums
+            ph = 0.0
+            for a in range(d):
+                ph += kvec[m, a] * offsets[j, a]
+            sh, ch = np.sin(0.5 * ph), np.cos(0.5 * ph)
+            we = 2.0 * sh * sh                # 1 − cos(k·r), exact at small k
+            wo = 2.0 * sh * ch                # sin(k·r)
+            for f in range(Fe):
+                se[m, f] += we * even[r, j, f]
+            for f in range(Fo):
+                so[m, f] += wo * odd[r, j, f]
+
+
+def phase_sums(kvec, offsets, even, odd, row):
+    """The lattice sums of one wavevector per point: ``Σ_j (1 − cos k_m·r_j) even[row_m,
+    j, :]`` and ``Σ_j sin(k_m·r_j) odd[row_m, j, :]`` (kvec (M, d), offsets (Mo, d),
+    tables (rows, Mo, F)), summed in the offsets' order so that a point's sums do not
+    depend on the other points of the call; 1 − cos is 2 sin²(k·r/2) (exact as k → 0)."""
+    M = kvec.shape[0]
+    se = np.empty((M, even.shape[2]))
+    so = np.empty((M, odd.shape[2]))
+    _phase_sums(np.ascontiguousarray(kvec, dtype=float),
+                np.ascontiguousarray(offsets, dtype=float), even, odd,
+                np.ascontiguousarray(row, dtype=np.int64), se, so)
+    return se, so

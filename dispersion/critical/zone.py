@@ -22,6 +22,7 @@ from .. import api
 from .. import operator as op
 from ..lattice_sums import LatticeSums, lattice_sums
 from ..lattices import get_lattice
+from .compiled import phase_sums
 
 __all__ = ["Sampler", "ZoneGrid", "golden", "refine", "S0"]
 
@@ -110,8 +111,9 @@ class Sampler:
         return self._shifted(D[:, 0]), D[:, 1] - D[:, 0]
 
     def _tables_at(self, p):
-        """The radial tables and coefficients of the parameter points p, stacked by parity
-        ((M, Mo, F) arrays), cached for the last few p arrays (refinements reuse them)."""
+        """The row of each parameter point of p in the radial tables stacked by parity
+        (``_even``, ``_odd``: (rows, Mo, F)) and the points' coefficients, cached for the
+        last few p arrays (refinements reuse them)."""
         key = (id(p), p.size)
         hit = self._cache.get(key)
         if hit is not None and hit[0] is p:
@@ -127,8 +129,7 @@ class Sampler:
                 self._layout[kind].append((name, parts[kind][-1].shape[-1], tab.shape[2:]))
             self._even = np.concatenate(parts["even"], axis=-1)
             self._odd = np.concatenate(parts["odd"], axis=-1)
-        hn = self.ihn[p]
-        val = (np.take(self._even, hn, axis=0), np.take(self._odd, hn, axis=0),
+        val = (self.ihn[p],
                self.op.take(self.coef, self.ih[p], self.irg[0][p], self.irg[1][p]))
         if len(self._cache) > 8:
             self._cache.pop(next(iter(self._cache)))
@@ -139,12 +140,10 @@ class Sampler:
         """D₀, D₁ at one wavevector ``kvec[m]`` (M, d) for parameter point ``p[m]``: (M, d, d)."""
         kvec = np.atleast_2d(np.asarray(kvec, dtype=float))
         p = np.asarray(p, dtype=int)
-        phase = kvec @ self.offsets.T                             # (M, Mo)
-        even, odd, coef = self._tables_at(p)
-        # einsum's in-order sum (not BLAS): offsets beyond a point's support are zeros at
-        # the end, so the sums do not depend on which other points share the call
-        se = np.einsum("pm,pmf->pf", 2.0 * np.sin(0.5 * phase) ** 2, even)
-        so = np.einsum("pm,pmf->pf", np.sin(phase), odd)
+        row, coef = self._tables_at(p)
+        # summed in the offsets' order (offsets beyond a point's support are zeros at the
+        # end), so a point's sums do not depend on which other points share the call
+        se, so = phase_sums(kvec, self.offsets, self._even, self._odd, row)
         M = kvec.shape[0]
         out = {}
         for kind, arr in (("even", se), ("odd", so)):
