@@ -155,3 +155,25 @@ def test_points_agree_with_the_grid_lattice_sums(lattice, model):
     for A, B in ((D0, D0g[p, K]), (D1, D1g[p, K])):
         scale = np.abs(B).max(axis=(-2, -1), keepdims=True)
         assert np.all(np.abs(A - B) <= 1e-12 * scale)
+
+
+@pytest.mark.parametrize("start", [True, False])
+def test_edge_reach_equals_the_array_expression(start):
+    rng = np.random.default_rng(5)
+    P, K, nc, ncol = 4, 50, 6, 3
+    lo = np.sort(rng.uniform(0, 1, (P, K, nc)), axis=-1)
+    lo[rng.uniform(size=lo.shape) < 0.2] = np.inf                   # unused slots
+    hi = np.concatenate([lo[..., 1:], np.full((P, K, 1), np.inf)], axis=-1)
+    stable = rng.uniform(size=(P, K, nc, ncol)) < 0.5
+    pe = rng.integers(0, P, 30)
+    E = rng.uniform(0, 1, 30)
+    for b in range(ncol):
+        u = ~stable[..., b] & np.isfinite(lo)
+        if start:
+            ref = np.where(u[pe] & (hi[pe] <= E[:, None, None] * (1 + 1e-9) + 1e-15),
+                           hi[pe], -np.inf).max(-1)
+        else:
+            ref = np.where(u[pe] & (lo[pe] >= E[:, None, None] * (1 - 1e-9) - 1e-15),
+                           lo[pe], np.inf).min(-1)
+        got = compiled.edge_reach(stable, lo, hi, b, pe, E, start=start)
+        assert np.array_equal(got, ref)

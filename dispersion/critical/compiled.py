@@ -22,7 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["classify_small", "local_extrema", "phase_sums", "running_max"]
+__all__ = ["classify_small", "edge_reach", "local_extrema", "phase_sums", "running_max"]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
@@ -497,3 +497,42 @@ def phase_sums(kvec, offsets, even, odd, row):
                 np.ascontiguousarray(offsets, dtype=float), even, odd,
                 np.ascontiguousarray(row, dtype=np.int64), se, so)
     return se, so
+
+
+@_jit
+def _edge_reach(stable, lo, hi, b, pe, E, start, out):
+    K, nc = lo.shape[1], lo.shape[2]
+    for i in range(pe.size):
+        p = pe[i]
+        if start:
+            thr = E[i] * (1 + 1e-9) + 1e-15
+        else:
+            thr = E[i] * (1 - 1e-9) - 1e-15
+        for k in range(K):
+            best = -np.inf if start else np.inf
+            for c in range(nc):
+                if stable[p, k, c, b] or not np.isfinite(lo[p, k, c]):
+                    continue
+                if start:
+                    v = hi[p, k, c]
+                    if v <= thr and v > best:
+                        best = v
+                else:
+                    v = lo[p, k, c]
+                    if v >= thr and v < best:
+                        best = v
+            out[i, k] = best
+
+
+def edge_reach(stable, lo, hi, b, pe, E, *, start):
+    """For each edge ``E[i]`` of a stable interval of parameter point ``pe[i]``, at every
+    sample k of the Intervals (``stable`` (P, K, nc, ncol), ``lo``/``hi`` (P, K, nc)):
+    the largest upper end of an interval unstable for column b that ends at or below the
+    edge (``start``), or the smallest lower end at or above it; −inf/inf where none
+    (exactly ``np.where(unstable & below, hi, -inf).max(-1)``, without the (len(pe), K, nc)
+    temporaries)."""
+    out = np.empty((pe.size, lo.shape[1]))
+    _edge_reach(stable, np.ascontiguousarray(lo), np.ascontiguousarray(hi), int(b),
+                np.ascontiguousarray(pe, dtype=np.int64),
+                np.ascontiguousarray(E, dtype=float), bool(start), out)
+    return out

@@ -42,7 +42,7 @@ from .bands import (
     _sheets,
     _top,
 )
-from .compiled import running_max
+from .compiled import edge_reach, running_max
 from .eps_window import EPS_TOL, classify, stable_set
 from .lines import Lines, refine_lines
 from .zone import refine
@@ -125,8 +125,8 @@ class _Pool:
         nrun = run[-1] + 1 if run.size else 0
         r_lo = lo[start]
         r_idl = idl[start]
-        r_hi = np.full(nrun, -np.inf)
-        np.maximum.at(r_hi, run, hi)
+        # the runs are contiguous in this order: each run's largest upper end
+        r_hi = np.maximum.reduceat(hi, np.flatnonzero(start)) if nrun else np.zeros(0)
         at = hi == r_hi[run]
         r_idh = np.full(nrun, -1)
         r_idh[run[at]] = idh[at]
@@ -232,7 +232,6 @@ def _edge_candidates(r, iv, neighbours, ncol):
     lo_g, hi_g = iv.start, iv.end                                     # (P, K, nc)
     cands = []
     for b in range(ncol):
-        u = ~iv.stable[..., b] & np.isfinite(lo_g)                   # (P, K, nc)
         st, en = r["start"][:, b], r["end"][:, b]                     # (P, I)
         mid = np.where(np.isfinite(en), 0.5 * (st + en), 2 * st + 1)
         for which in ("start", "end"):
@@ -243,14 +242,13 @@ def _edge_candidates(r, iv, neighbours, ncol):
                 continue
             E = edge[pe, ie]
             ref = mid[pe, ie]
-            if which == "start":        # the largest unstable upper end below the edge
-                g = np.where(u[pe] & (hi_g[pe] <= E[:, None, None] * (1 + 1e-9) + 1e-15),
-                             hi_g[pe], -np.inf).max(-1)
+            # start: the largest unstable upper end below the edge; end: the smallest
+            # unstable lower end above it
+            g = edge_reach(iv.stable, lo_g, hi_g, b, pe, E, start=which == "start")
+            if which == "start":
                 near = g >= E[:, None] - (0.3 * E[:, None] + 1e-3)
                 score = g
-            else:                       # the smallest unstable lower end above it
-                g = np.where(u[pe] & (lo_g[pe] >= E[:, None, None] * (1 - 1e-9) - 1e-15),
-                             lo_g[pe], np.inf).min(-1)
+            else:
                 near = g <= E[:, None] + (0.3 * E[:, None] + 1e-3)
                 score = -g
             ext = _local_extrema(g, neighbours, maximum=which == "start")

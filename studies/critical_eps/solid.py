@@ -178,7 +178,7 @@ def compute(*, states_list=None, quick=False, mu=DEFAULTS["mu"], kernel=DEFAULTS
     nested = nest(0)
     ds = xr.combine_nested(nested, concat_dim=["lattice", "rule", "R", "xsph", "mu", "state"],
                            combine_attrs="override", data_vars="all", coords="minimal",
-                           compat="override")
+                           compat="override", join="outer")    # interval axes differ
     ds = ds.assign_coords(lattice=lists["lattice"], rule=lists["rule"], R=lists["R"],
                           xsph=lists["xsph"], mu=lists["mu"], state=[s[0] for s in st])
     if "kernel" not in ds.dims:
