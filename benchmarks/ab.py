@@ -13,6 +13,10 @@ after/before of the wall and of the CPU time; ``--busy`` starts one busy process
 solver runs with ``SIMULATE_THREADS`` unset (its default policy) unless ``--threads`` is
 given.  Only public calls that both trees have are used (``simulate.run``,
 ``dispersion.omega2``, ``dispersion.critical_eps``), so any two commits can be compared.
+A command case (``--cases "main job (python -m studies.critical_eps)"``) is timed as a
+user meets it instead: the whole command in a fresh process, start to exit, its CPU time
+that of the process and every process it started (``RUSAGE_CHILDREN``), after one
+untimed run per tree (numba's disk cache filled, as on a user's second run).
 The JSON holds every repeat, the trees' commits, the load average and the command.
 """
 from __future__ import annotations
@@ -48,6 +52,14 @@ CASES = {
         "n=4.0, rho_ratio=0.95, model='full')"),
 }
 
+#: name -> a command's arguments after ``python``: timed as a user runs it, a fresh process
+#: (and the processes it starts) from start to exit; ``{out}`` is a scratch directory.
+#: One untimed run per tree first fills numba's disk cache.
+COMMANDS = {
+    "main job (python -m studies.critical_eps)": ["-m", "studies.critical_eps", "--quiet",
+                                                  "--out", "{out}"],
+}
+
 _WORKER = """
 import json, os, sys, time
 {setup}
@@ -73,12 +85,32 @@ def _commit(tree):
         return "unknown"
 
 
+def _run_command(tree, name, env):
+    import resource
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as out:
+        args = [a.format(out=out) for a in COMMANDS[name]]
+        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, *args], env=env, cwd=tree, capture_output=True,
+                           text=True)
+        wall = time.perf_counter() - t0
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if r.returncode != 0:
+        raise RuntimeError(f"{name} failed in {tree}:\n{r.stderr[-2000:]}")
+    cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+    return {"wall": wall, "cpu": cpu}
+
+
 def _run(tree, name, threads):
-    setup, stmt = CASES[name]
     env = {**os.environ, "PYTHONPATH": tree}
     env.pop("SIMULATE_THREADS", None)
     if threads is not None:
         env["SIMULATE_THREADS"] = str(threads)
+    if name in COMMANDS:
+        return _run_command(tree, name, env)
+    setup, stmt = CASES[name]
     r = subprocess.run([sys.executable, "-c", _WORKER.format(setup=setup, stmt=stmt)],
                        env=env, cwd=tree, capture_output=True, text=True)
     if r.returncode != 0:
@@ -100,11 +132,12 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=None,
                     help="SIMULATE_THREADS for both trees (default: unset, the policy)")
     ap.add_argument("--cases", default=",".join(CASES),
-                    help="comma-separated case names (default: all)")
+                    help="comma-separated case names (default: every call case; the "
+                         "commands: " + ", ".join(COMMANDS) + ")")
     ap.add_argument("--out", default=None, help="JSON file to write (atomically)")
     a = ap.parse_args(argv)
     names = [c for c in a.cases.split(",") if c]
-    unknown = [c for c in names if c not in CASES]
+    unknown = [c for c in names if c not in CASES and c not in COMMANDS]
     if unknown or a.repeat < 1 or not Path(a.before).is_dir():
         ap.error(f"bad --cases {unknown}, --repeat {a.repeat} or --before {a.before!r}")
     stop, spinners = mp.Event(), []
@@ -119,12 +152,16 @@ def main(argv=None):
         load0 = os.getloadavg()[0]
         for name in names:
             reps = {"before": [], "after": []}
+            if name in COMMANDS:                 # a user's second run: the cache is warm
+                for side in ("before", "after"):
+                    _run(trees[side], name, a.threads)
             for _ in range(a.repeat):
                 for side in ("before", "after"):
                     reps[side].append(_run(trees[side], name, a.threads))
             best = {s: {k: min(r[k] for r in reps[s]) for k in ("wall", "cpu")}
                     for s in reps}
-            row = {"case": name, "before": best["before"], "after": best["after"],
+            row = {"case": name, "kind": "command" if name in COMMANDS else "call",
+                   "before": best["before"], "after": best["after"],
                    "wall_ratio": best["after"]["wall"] / best["before"]["wall"],
                    "cpu_ratio": best["after"]["cpu"] / best["before"]["cpu"],
                    "repeats": reps}

@@ -276,6 +276,11 @@ def _atlas(name, d):
             f"{_source(name, d, 'python -m benchmarks.bench_atlas --case quick|default|onset|parts')}\n")
 
 
+_COMMAND_NOTE = ("A command case is the whole command as a user runs it (a fresh process "
+                 "to its exit, after one untimed run that fills numba's disk cache), its "
+                 "CPU time that of every process it started.  ")
+
+
 def _ab(name, d):
     rows = [[c["case"], _f(c["before"]["wall"], 3), _f(c["before"]["cpu"], 3),
              _f(c["after"]["wall"], 3), _f(c["after"]["cpu"], 3), _f(c["wall_ratio"], 3),
@@ -284,6 +289,7 @@ def _ab(name, d):
             f"{d['before']['commit']}, after = {d['after']['commit']}; each case in a fresh "
             f"process per repeat, alternating, timed after a warm-up call, best of "
             f"{len(d['cases'][0]['repeats']['before']) if d['cases'] else 0}.  "
+            f"{_COMMAND_NOTE if any(c.get('kind') == 'command' for c in d['cases']) else ''}"
             f"{'One busy process per core ran throughout. ' if d['busy'] else ''}"
             f"Solver threads: {d['threads'] if d['threads'] else 'the default policy'}.  "
             f"Load average {_f(d['load_average_start'], 1)} at the start, "
@@ -310,8 +316,6 @@ NOT_SAVED = [
      "python -m benchmarks.bench_rings --repeat 2"),
     ("a 10⁴-point critical-ε map for each of the three dispersion models (dask)",
      "python -m benchmarks.bench_critical"),
-    ("the main job: the default critical-ε map and its figures",
-     "python -m studies.critical_eps"),
     ("the engine's elastic operator: matrices/s, closed-form eigenvalues, whole-zone "
      "searches", "python -m benchmarks.bench_elastic"),
     ("the cross-check study's default table (dask)", "python -m benchmarks.bench_cross_check"),
