@@ -23,6 +23,10 @@ from dispersion.io import check_described
 from figures import _examples
 from studies import _common
 
+#: One worker runs this module (``--dist loadgroup``): its fixture runs every study once,
+#: which each worker otherwise repeated (about 100 s each on 2 cores).
+pytestmark = pytest.mark.xdist_group("study_smoke")
+
 STUDIES = sorted(m.name for m in pkgutil.iter_modules(studies.__path__)
                  if not m.name.startswith("_"))
 #: Functions that start the work of a study (patched to fail in the "before any work" tests).
