@@ -20,27 +20,46 @@ from ._io import load as _open
 from ._io import param as _param
 from ._io import save as _save
 
-__all__ = ["stability_map", "answer_rows", "answer_table", "answer_markdown", "fmt_set"]
+__all__ = ["stability_map", "answer_rows", "answer_table", "answer_markdown", "fmt_set",
+           "UNWITNESSED", "UNWITNESSED_NOTE"]
 
 
-def fmt_set(starts, ends, *, digits=4):
+#: The mark of an end without a witness, and what it means (printed under every table
+#: and answer that shows one).
+UNWITNESSED = "?"
+UNWITNESSED_NOTE = ("?: an end without a witness — no wavevector was found unstable just "
+                    "beyond it, so it is not proven to the search's 1e-4 tolerance")
+
+
+def fmt_set(starts, ends, *, digits=4, witnessed=None):
     """A stable ε set in words: "[0.0185, 0.0199] ∪ [0.0393, 2.336]", "[0.2, ∞)", or
-    "never stable" when it is empty.
+    "never stable" when it is empty.  ``witnessed`` (intervals × (start, end), the
+    Dataset's ``end_witnessed``): an end flagged 0 is marked :data:`UNWITNESSED`.
 
     Examples
     --------
     >>> fmt_set([0.1, 0.5, np.nan], [0.3, np.inf, np.nan])
     '[0.1, 0.3] ∪ [0.5, ∞)'
+    >>> fmt_set([0.1], [0.3], witnessed=[[1, 0]])
+    '[0.1, 0.3?]'
     >>> fmt_set([np.nan], [np.nan])
     'never stable'
     """
+    st, en = np.atleast_1d(starts), np.atleast_1d(ends)
+    w = np.ones((st.size, 2)) if witnessed is None else \
+        np.asarray(witnessed, float).reshape(st.size, 2)
     parts = []
-    for a, b in zip(np.atleast_1d(starts), np.atleast_1d(ends)):
+    for a, b, (wa, wb) in zip(st, en, w):
         if not np.isfinite(a):
             continue
-        hi = "∞)" if not np.isfinite(b) else f"{b:.{digits}g}]"
-        parts.append(f"[{a:.{digits}g}, {hi}")
+        ma, mb = (UNWITNESSED if x == 0 else "" for x in (wa, wb))
+        hi = "∞)" if not np.isfinite(b) else f"{b:.{digits}g}{mb}]"
+        parts.append(f"[{a:.{digits}g}{ma}, {hi}")
     return " ∪ ".join(parts) if parts else "never stable"
+
+
+def _witnessed(r, name):
+    return r[name].values if name in r else None
 
 
 def _sel(ds, **kw):
@@ -123,8 +142,10 @@ def answer_rows(ds, *, n=None):
             for hv in np.atleast_1d(f["h_over_dp"].values):
                 r = _sel(f, h_over_dp=hv)
                 L = r.sel(branch="longitudinal")
-                comp = fmt_set(L.stable_start_branch.values, L.stable_end_branch.values)
-                every = fmt_set(r.stable_start.values, r.stable_end.values)
+                comp = fmt_set(L.stable_start_branch.values, L.stable_end_branch.values,
+                               witnessed=_witnessed(L, "end_witnessed_branch"))
+                every = fmt_set(r.stable_start.values, r.stable_end.values,
+                                witnessed=_witnessed(r, "end_witnessed"))
                 rec = float(r.eps_recommended)
                 g = float(r.growth_recommended)
                 te = float(r.efold_time_recommended)
@@ -141,6 +162,9 @@ def answer_rows(ds, *, n=None):
                              "— (not computed)" if p is None else
                              "never stable" if not np.isfinite(pe) else f"{pe:.4g}"])
             blocks.append((f"{lat} lattice, rho/rho0 = {rho:g}", rows))
+    if any(UNWITNESSED + "]" in c or UNWITNESSED + "," in c
+           for _, rows in blocks for row in rows for c in row[1:3]):
+        title.append(UNWITNESSED_NOTE)
     return title, heads, blocks
 
 

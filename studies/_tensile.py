@@ -29,10 +29,10 @@ __all__ = ["answer", "words", "main", "CFL"]
 CFL = 0.3
 
 
-def _fmt_set(starts, ends):
+def _fmt_set(starts, ends, witnessed):
     from figures.maps import fmt_set
 
-    return fmt_set(np.atleast_1d(starts), np.atleast_1d(ends))
+    return fmt_set(np.atleast_1d(starts), np.atleast_1d(ends), witnessed=witnessed)
 
 
 def answer(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, rho_ratio=0.95, n=4.0,
@@ -87,9 +87,11 @@ def answer(*, kernel="cubic_spline", lattice="square", h_over_dp=1.3, rho_ratio=
         "kernel": kernel, "lattice": lattice, "h_over_dp": h, "rho_ratio": float(rho_ratio),
         "n": float(n), "h_mode": h_mode, "model": "full, R from the local pressure",
         "mu": float(mu), "stress": None if stress is None else [float(s) for s in stress],
-        "stable_eps": _fmt_set(r.stable_start.values, r.stable_end.values),
+        "stable_eps": _fmt_set(r.stable_start.values, r.stable_end.values,
+                               r.end_witnessed.values),
         "stable_eps_compressional": _fmt_set(L.stable_start_branch.values,
-                                             L.stable_end_branch.values),
+                                             L.stable_end_branch.values,
+                                             L.end_witnessed_branch.values),
         "eps_crit": float(r.eps_crit),
         "recommended_eps": rec if np.isfinite(rec) else None,
         "at_eps": at, "cfl": CFL,
@@ -123,6 +125,10 @@ def words(a):
                      f"{at['growth_rate']:.3g} c0/dp, e-folding time {at['efold_time']:.3g} "
                      f"h/c0 = {at['efold_steps']:.3g} time steps at CFL {a['cfl']:g}, at "
                      f"|k| = {at['k']:.3g}/dp, direction {at['direction_deg']:.3g} deg; {dc}")
+    from figures.maps import UNWITNESSED, UNWITNESSED_NOTE
+
+    if any(UNWITNESSED in a[k] for k in ("stable_eps", "stable_eps_compressional")):
+        lines.append(f"  ({UNWITNESSED_NOTE})")
     return "\n".join(lines)
 
 

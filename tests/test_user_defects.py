@@ -184,3 +184,24 @@ def test_sound_speed_change_is_c_eps_over_c0_minus_one():
     _, heads, blocks = answer_rows(ds)
     cell = blocks[0][1][0][heads.index("sound-speed change c(ε)/c(0) − 1")]
     assert cell == f"{100 * float(r.sound_speed_change_recommended):+.2g} %"
+
+
+def test_an_end_without_a_witness_is_marked_and_explained():
+    """Every table and answer marks an end the search could not witness (``end_witnessed``
+    0) and says what the mark means; witnessed ends carry no mark."""
+    from figures.maps import UNWITNESSED_NOTE, answer_markdown, answer_rows
+
+    ds = dispersion.critical_eps(kernel="wendland_c2", lattice="hexagonal", h_over_dp=[1.3],
+                                 n=4, rho_ratio=0.95, model="full", k_points=12,
+                                 n_directions=4, refine_iters=4)
+    title, heads, blocks = answer_rows(ds)
+    col = heads.index("every branch stable for ε")
+    assert "?" not in blocks[0][1][0][col] and UNWITNESSED_NOTE not in title
+    w = ds.end_witnessed.copy()
+    first_end = {d: 0 for d in w.dims if d not in ("interval", "side")}
+    w[{**first_end, "interval": 0, "side": 1}] = 0
+    marked = ds.assign(end_witnessed=w)
+    end = float(ds.stable_end.values.ravel()[0])
+    title, heads, blocks = answer_rows(marked)
+    assert f"{end:.4g}?]" in blocks[0][1][0][col] and UNWITNESSED_NOTE in title
+    assert UNWITNESSED_NOTE in answer_markdown(marked)
