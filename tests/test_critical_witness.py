@@ -249,3 +249,22 @@ def test_grid_sees_every_instability_deeper_than_L_times_covering_radius():
     # the claim, and that it was put to the test: deep instabilities occur and are seen
     assert all(g for deep, g in seen if deep), seen
     assert sum(deep for deep, _ in seen) >= 2
+
+
+#: A band thin in k that closes onto the θ = 0 mirror line near |k| = 2.81 as ε falls to
+#: the end 0.01658 of the first every-branch stable interval: the binding sample (θ ≈ 0.26°)
+#: is stable again at the end + tolerance, the band there sits at θ ≈ 1.2–1.3°, where the
+#: |k| window is ~1e-4 wide (found by a brute-force scan of omega2).
+THIN = dict(kernel="cubic_spline", lattice="hexagonal", h_over_dp=1.3, rho_ratio=0.95, n=5.0,
+            model="full", local_R=True)
+
+
+def test_an_end_bound_by_a_band_thin_in_k_has_a_genuine_witness():
+    ds = dispersion.critical_eps(**THIN, k_points=64)
+    ok = ds.end_witnessed.values
+    assert np.all(ok[np.isfinite(ok)] == 1)
+    ends = ds.stable_end.values
+    assert np.isfinite(ends[0]) and abs(ends[0] - 0.01658) < 1e-4
+    kv, ew = ds.witness_kvec.values[0, 1], float(ds.witness_eps.values[0, 1])
+    assert ew > ends[0]
+    assert _growth_at(kv, ew, **THIN) > 0

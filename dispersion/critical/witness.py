@@ -8,7 +8,9 @@ the instability.  It is found, in this order, at
 
 1. the sample that binds the end (its unstable interval reaches ε_w);
 2. a refinement from the binding sample (|k| and direction) toward where the column's
-   unstable set comes nearest ε_w;
+   unstable set comes nearest ε_w, then (2D, non-symmetric D) toward where the
+   discriminant of D₀ + ε_wD₁ is most negative (a complex pair; the discriminant is smooth
+   in k, so a band thin in k — closing onto a mirror line — is reached from outside it);
 3. the hulls of complex bands (a band thin in ε that sweeps through ε between two
    samples a, b): bisection along the chord a–b for the point whose band contains ε_w;
 4. every other sample of the search at that parameter point (eigenvalues at ε_w).
@@ -94,7 +96,8 @@ def witnesses(sampler, res, hulls, grid=None):
     if have.any():
         g[have] = column_growth(sampler, kb[have], pp[have], eps_w[have], cc[have])
         kw[have] = kb[have]
-    stats = {"ends": int(pp.size), "binding": int((g > 0).sum()), "refined": 0, "hulls": 0}
+    stats = {"ends": int(pp.size), "binding": int((g > 0).sum()), "refined": 0,
+             "discriminant": 0, "hulls": 0}
     # 2. from the binding sample, move to where the column's unstable set comes nearest ε_w
     miss = np.nonzero((g <= 0) & have)[0]
     if miss.size and grid is not None:
@@ -109,6 +112,18 @@ def witnesses(sampler, res, hulls, grid=None):
         gt = column_growth(sampler, kr, pm, em, cm)
         better = gt > 0
         stats["refined"] = int(better.sum())
+        g[miss[better]], kw[miss[better]] = gt[better], kr[better]
+    # 2b. a complex pair next to the binding sample (2D): where the discriminant of
+    #     D₀ + ε_wD₁ is most negative — smooth in k, so the refinement climbs into a band
+    #     thin in k (one closing onto a mirror line) that the distance above cannot see
+    miss = np.nonzero((g <= 0) & have)[0]
+    if miss.size and grid is not None and d == 2 and not sampler.symmetric:
+        pm, cm, em = pp[miss], cc[miss], eps_w[miss]
+        kr, _ = refine(grid, lambda k: -_discriminant(sampler, k, pm, em), kb[miss],
+                       iters=24, sweeps=(1.0, 0.5, 0.25))
+        gt = column_growth(sampler, kr, pm, em, cm)
+        better = gt > 0
+        stats["discriminant"] = int(better.sum())
         g[miss[better]], kw[miss[better]] = gt[better], kr[better]
     # 3. bisection along the hulls' chords
     n0 = int((g > 0).sum())
@@ -163,6 +178,15 @@ def witnesses(sampler, res, hulls, grid=None):
     stats["missing"] = int((g <= 0).sum())
     return {"kvec": kv_out, "growth": g_out, "eps": ew, "witnessed": ~need | (g_out > 0),
             "stats": stats}
+
+
+def _discriminant(sampler, kv, p, eps):
+    """((D₁₁ − D₂₂)/2)² + D₁₂D₂₁ of D₀ + εD₁ (2×2) over max|D|: negative where the two
+    eigenvalues are a complex pair."""
+    D0, D1 = sampler.points(kv, p)
+    D = D0 + np.asarray(eps, float)[:, None, None] * D1
+    disc = (0.5 * (D[:, 0, 0] - D[:, 1, 1])) ** 2 + D[:, 0, 1] * D[:, 1, 0]
+    return disc / np.maximum(np.abs(D).max(axis=(1, 2)), 1e-300)
 
 
 def _growth_all(D0, D1, eps, shift):
