@@ -274,7 +274,7 @@ def float_range(spec, name):
         raise ValueError(f"{name}: not numbers: {spec!r}") from None
 
 
-def _local_workers():
+def local_workers():
     """Tasks dask's local threads/processes schedulers run at once."""
     import dask
     from dask.system import CPU_COUNT
@@ -381,7 +381,7 @@ def compute_chunks(func, jobs, *, scheduler=None, progress=True):
 
     if scheduler is None or scheduler in LOCAL_SCHEDULERS:
         sched = scheduler or "threads"
-        slots = 1 if sched == "sync" else _local_workers()
+        slots = 1 if sched == "sync" else local_workers()
         tasks = [dask.delayed(SharedCores(func, slots))(**job) for job in jobs]
         # one task per hand-out: dask's process pool otherwise batches 6 ready tasks into
         # one submission, and a map of two to six tasks ran on one worker (one core)

@@ -43,6 +43,7 @@ from .._common import (
     fail,
     float_range,
     grid_values,
+    local_workers,
     output_dir,
     parameter_names,
     print_table,
@@ -65,7 +66,8 @@ DEFAULTS = {
     "k_points": 64,                           # radial levels of the zone grid
     "n_directions": None,                     # zone grid directions (None: automatic)
     "refine_iters": 20,                       # golden-section iterations of the refinements
-    "chunk": 7,                               # h/Δp values per dask task (13: two tasks)
+    "chunk": None,                            # h/Δp values per task (None: one task per
+                                              # lattice and worker; 2 lattices: all 13)
     "table_n": 4.0,                           # n of the printed table (nearest computed)
     "h_mode": "fixed",                        # smoothing-length rule (fixed, variable, grad_h)
     "eos": "tait",                            # equation of state
@@ -93,11 +95,13 @@ def compute(*, kernel=DEFAULTS["kernel"], lattice=DEFAULTS["lattice"], n=DEFAULT
     Same result for any ``scheduler``, and for any ``chunk`` to rounding (each chunk is an
     independent call of :func:`dispersion.critical_eps`, whose zero-padded offset sets
     differ per chunk: the default map's ε ends move by ≤ 1.4e-9, far below the search's
-    1e-4 tolerance; chunk 1 against 7: every end within 1.4e-5 of the tolerance).  Seven
-    h/Δp per task (the default: two tasks for the 13 values) costs least: 32.5-33.1 s wall
-    and 37 CPU-s against 36.2-37.2 s and 63 CPU-s with one per task (2 idle cores,
-    alternating runs, 2026-12-22): each call of :func:`dispersion.critical_eps` has a
-    fixed cost (set-up, the Dataset) that one h/Δp per task pays 13 times.
+    1e-4 tolerance; chunk 1 against 7: every end within 1.4e-5 of the tolerance).  Each
+    task is one lattice; by default as many tasks as local workers (the two default
+    lattices with all 13 h/Δp each on 2 cores): every call of
+    :func:`dispersion.critical_eps` has a fixed cost (set-up, the refinements' lock-step
+    overhead, the Dataset) that more, smaller tasks pay more often (one h/Δp per task
+    took 63 CPU-s against 37 with seven, 2026-12-22), and the two lattices cost about the
+    same, so two tasks of one lattice each end together.
 
     Examples
     --------
@@ -141,17 +145,30 @@ def map_jobs(*, kernel, lattice, n, h_over_dp, rho_ratio, model, eps, direction,
                         gamma=7.0, eps=eps, eos=eos, positive_term=None,
                         k_points=k_points, n_directions=n_directions,
                         refine_iters=refine_iters, **hopts)
-    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(
+            chunk, (int, np.integer)) or chunk < 1):
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
-    jobs = [dict(kw, h_over_dp=part) for part in split(h, chunk)]
+    # one lattice per task (a name stays a name: no lattice dim, as the engine gives)
+    lattices = [kw["lattice"]] if isinstance(kw["lattice"], str) else \
+        [[lat] for lat in kw["lattice"]]
+    if chunk is None:                   # as many tasks as workers, lattices first
+        per_lattice = -(-local_workers() // len(lattices))
+        chunk = max(1, -(-h.size // per_lattice))
+    jobs = [dict(kw, lattice=lat, h_over_dp=part) for lat in lattices
+            for part in split(h, chunk)]
     return jobs, h
 
 
 def run_jobs(jobs, h, *, scheduler=None, progress=True) -> xr.Dataset:
     """The tasks of :func:`map_jobs` computed through dask and put together as one map."""
     parts = compute_chunks(_job, jobs, scheduler=scheduler, progress=progress)
-    ds = xr.concat(parts, dim="h_over_dp", data_vars="all", coords="minimal",
-                   compat="override", join="outer", combine_attrs="override")
+    opts = dict(data_vars="all", coords="minimal", compat="override", join="outer",
+                combine_attrs="override")
+    by_lattice = {}
+    for job, part in zip(jobs, parts):       # the h/Δp chunks of each lattice, in order
+        by_lattice.setdefault(str(job["lattice"]), []).append(part)
+    rows = [xr.concat(p, dim="h_over_dp", **opts) for p in by_lattice.values()]
+    ds = rows[0] if len(rows) == 1 else xr.concat(rows, dim="lattice", **opts)
     ds.attrs["h_over_dp"] = repr(h.tolist())
     ds.attrs["study"] = "python -m studies.critical_eps"
     order = [d for d in ("kernel", "lattice", "model", "h_over_dp", "n", "rho_ratio",
@@ -272,8 +289,9 @@ def _parser():
                    help="golden-section iterations refining each candidate "
                         f"(default {DEFAULTS['refine_iters']})")
     p.add_argument("--chunk", type=int, default=DEFAULTS["chunk"],
-                   help="h/Δp values per dask task (default 7: two tasks for the default 13 "
-                        "h/Δp, the least CPU; 1 balances better on a cluster)")
+                   help="h/Δp values per dask task, one lattice each (default: as many "
+                        "tasks as local workers — the two default lattices, all 13 h/Δp "
+                        "each, the least CPU on 2 cores; 1 balances better on a cluster)")
     p.add_argument("--table-n", type=float, default=DEFAULTS["table_n"],
                    help="n shown in the table and shaded in the map (nearest computed; "
                         f"default {DEFAULTS['table_n']})")
