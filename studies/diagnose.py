@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from dispersion.artificial_stress import STRESS_RULES
+from dispersion.critical.eps_window import STABLE_TOL
 from dispersion.eos import EOSES
 from dispersion.physics import DENSITIES
 from studies._common import atomic_savefig, fail, output_dir, print_table, save
@@ -497,7 +498,11 @@ def main(argv=None):
     c0 = float(kw.get("c0", 1.0))
     dt = snap.get("dt")
     ang, share = _polarisation(ds.displacement.values)
-    unstable = g > 1e-9 * np.sqrt(np.max(np.abs(ds.omega2.values)))
+    # unstable as the engine counts it (Re ω² < −τ max|ω²| or |Im ω²| > τ max|ω²|): the
+    # rigid-body modes of an open patch (ω² zero to round-off) are not growth
+    w2 = ds.omega2.values
+    tau = STABLE_TOL * np.max(np.abs(w2))
+    unstable = (w2.real < -tau) | (np.abs(w2.imag) > tau)
     if not args.quiet:
         t = snap.get("time")
         kind = (f"elastic solid (mu = {ds.attrs['param_mu']:.4g}, "

@@ -6,6 +6,7 @@ import sys
 import numpy as np
 import pytest
 
+import dispersion
 from dispersion import particle_modes
 from dispersion.lattices import get_lattice
 from studies import diagnose
@@ -201,3 +202,21 @@ def test_pvd_series_reads_the_snapshot_of_the_time_asked(tmp_path):
         np.testing.assert_allclose(a[k], b[k], rtol=1e-12)
     with pytest.raises(ValueError, match="is not in"):
         diagnose.read_snapshot(tmp_path / "d.pvd", t1 + 0.123)
+
+
+def test_a_stable_periodic_lattice_is_stable_not_its_translations(tmp_path, capsys):
+    """A perfect periodic hexagonal lattice at an ε the engine finds stable over the whole
+    zone: only the two translations (ω² = 0 to round-off) are near zero, and they are not
+    growth (they were reported as 2 unstable modes with growth ~1e-8)."""
+    kw = dict(kernel="wendland_c2", lattice="hexagonal", h_over_dp=1.3, rho_ratio=0.95,
+              n=4.0, model="full", k_points=24)
+    r = dispersion.critical_eps(eps=0.2, **kw)
+    assert int(r.stable) == 1                                   # the engine's verdict
+    x, box = get_lattice("hexagonal").supercell(8)
+    f = tmp_path / "hex.npz"
+    np.savez(f, x=x, m=np.full(len(x), 0.95 * np.sqrt(3) / 2), h=np.full(len(x), 1.3),
+             box=box, dp=1.0)
+    diagnose.main([str(f), "--kernel", "wendland_c2", "--eps", "0.2", "--n-modes", "6",
+                   "--out", str(tmp_path / "out")])
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "stable (0 of the 6 modes found grow)" in first, first
