@@ -80,10 +80,16 @@ class _Pool:
         return ids
 
     def add_intervals(self, iv, ids, p):
-        """Every unstable interval (per column) of classified samples ``iv`` (M, nc)."""
-        bad = ~iv.stable & np.isfinite(iv.start)[..., None]             # (M, nc, ncol)
-        m, i, b = np.nonzero(bad)
-        self._add(p[m], b, iv.start[m, i], iv.end[m, i], ids[m], ids[m])
+        """Every unstable interval (per column) of classified samples ``iv`` (M, nc);
+        consecutive unstable intervals of a sample (each ends where the next starts) as
+        one, their union — fewer entries for :meth:`compact` to sort."""
+        bad = (~iv.stable & np.isfinite(iv.start)[..., None]).transpose(0, 2, 1)
+        edge = np.zeros(bad.shape[:2] + (1,), bool)                     # (M, ncol, nc)
+        first = bad & ~np.concatenate([edge, bad[..., :-1]], axis=-1)
+        last = bad & ~np.concatenate([bad[..., 1:], edge], axis=-1)
+        m, b, i = np.nonzero(first)                 # runs in the same order in both
+        j = np.nonzero(last)[2]
+        self._add(p[m], b, iv.start[m, i], iv.end[m, j], ids[m], ids[m])
 
     def _add(self, p, col, lo, hi, id_lo, id_hi):
         for name, v in (("p", p), ("col", col), ("lo", lo), ("hi", hi), ("id_lo", id_lo),
