@@ -1,4 +1,4 @@
-"""Are ``disk``, ``expansion_1d`` and the lattice-mode runs unchanged by a refactor?
+"""Are ``disk``, ``expansion_1d``, the lattice-mode runs and the rings unchanged by a refactor?
 
 Save reference runs from one checkout, compare a later one against them::
 
@@ -55,6 +55,8 @@ CASES = {
     "elastic_hexagonal_frozen": ("elastic_lattice_mode", dict(
         lattice="hexagonal", cells=8, mode="2,1", eps=0.2, stress="0.01,0.005,-0.01",
         local_R=False, periods=0.5)),
+    "rings_component": ("rings", dict(t_end=4.0)),
+    "rings_principal": ("rings", dict(t_end=4.0, stress_rule="principal", eps=0.15)),
 }
 
 

@@ -7,8 +7,10 @@ The pair term added to P_a/ρ_a² + P_b/ρ_b² in the momentum equation (2.4) is
 * if P_a > 0 and P_b > 0: R_ab = 0.01 (P_a/ρ_a² + P_b/ρ_b²)  (2.9),
   switchable with ``positive_term``.
 
-The solver calls :func:`indexed_pair_R` (particle arrays and pair indices, the
-per-particle parts computed once); both it and :func:`pair_R` go through one pair rule,
+The per-particle R_a is :func:`particle_rule`, one function for arrays (:func:`particle_R`)
+and for the solver's compiled per-particle loop.
+:func:`indexed_pair_R` (particle arrays and pair indices, the
+per-particle parts computed once) and :func:`pair_R` go through one pair rule,
 :func:`_pair_rule`.  Its one-pair form :func:`pair_rule` is what the solver's compiled
 pair loops call (numba compiles this same function; a doctest checks it against
 :func:`_pair_rule` on every branch).  The dispersion engine
@@ -19,23 +21,36 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["POSITIVE_COEFF", "particle_R", "pair_R", "pair_rule", "indexed_pair_R",
+__all__ = ["POSITIVE_COEFF", "particle_rule", "particle_R", "pair_R", "pair_rule", "indexed_pair_R",
            "linearised_R"]
 
 #: Coefficient of the small positive-pressure term, (2.9).
 POSITIVE_COEFF = 0.01
 
 
+def particle_rule(P, rho, eps):
+    """R_a = ε|P_a|/ρ_a² where P_a < 0, else 0 (2.8), written once for numpy arrays and
+    for one particle's floats (what numba compiles into the solver's per-particle loop):
+    the sign test multiplies (1 or 0), so no branch and no ``np.where`` is needed.
+
+    Examples
+    --------
+    >>> particle_rule(-1.0, 1.0, 0.2), particle_rule(1.0, 1.0, 0.2)
+    (0.2, 0.0)
+    """
+    return eps * abs(P) / rho**2 * (P < 0)
+
+
 def particle_R(P, rho, eps):
-    """Per-particle R_a = ε|P_a|/ρ_a² where P_a < 0, else 0 (2.8).
+    """Per-particle R_a = ε|P_a|/ρ_a² where P_a < 0, else 0 (2.8): :func:`particle_rule`
+    on arrays.
 
     Examples
     --------
     >>> particle_R(np.array([-1.0, 1.0]), 1.0, 0.2).tolist()
     [0.2, 0.0]
     """
-    P = np.asarray(P, dtype=float)
-    return np.where(P < 0, eps * np.abs(P) / np.asarray(rho, dtype=float) ** 2, 0.0)
+    return particle_rule(np.asarray(P, dtype=float), np.asarray(rho, dtype=float), eps)
 
 
 def pair_R(P_a, rho_a, P_b, rho_b, eps, *, positive_term=True):

@@ -17,7 +17,85 @@ correction by O(Δt) in those terms.
 """
 from __future__ import annotations
 
-__all__ = ["leapfrog", "leapfrog1", "midpoint", "INTEGRATORS"]
+import numpy as np
+
+from .parallel import jit
+
+__all__ = ["leapfrog", "leapfrog1", "midpoint", "INTEGRATORS", "axpy"]
+
+
+@jit
+def _axpy(y, a, x, out):
+    for i in range(y.shape[0]):
+        for k in range(y.shape[1]):
+            out[i, k] = y[i, k] + a * x[i, k]
+    return out
+
+
+@jit
+def _axpy2(y, a, x, b, z, out):
+    for i in range(y.shape[0]):
+        for k in range(y.shape[1]):
+            out[i, k] = y[i, k] + a * x[i, k] + b * z[i, k]
+    return out
+
+
+@jit
+def _add_diff(y, a, x, z, out):
+    for i in range(y.shape[0]):
+        for k in range(y.shape[1]):
+            out[i, k] = y[i, k] + a * (x[i, k] - z[i, k])
+    return out
+
+
+def _flat(*arrays):
+    """The arrays as 2D (leading axis, the rest) if all are float64 arrays of one shape
+    with a leading axis (views where the layout allows), else None."""
+    shape = arrays[0].shape
+    if len(shape) == 0 or not shape[0] or not np.prod(shape[1:], dtype=int):
+        return None
+    out = []
+    for a in arrays:
+        if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.shape == shape):
+            return None
+        out.append(a if a.ndim == 2 else a.reshape(shape[0], -1))
+    return out
+
+
+def axpy(y, a, x, b=None, z=None, *, diff=False):
+    """One compiled pass for the integrators' updates, with numpy's operations in
+    numpy's order (so the same values): ``y + a x`` (``b`` None), ``y + a x + b z``, or
+    with ``diff`` ``y + a (x − z)``; a numpy expression where the arrays are not plain
+    (broadcast views, other dtypes).
+
+    Examples
+    --------
+    >>> y, x, z = np.ones(3), np.arange(3.0), np.full(3, 2.0)
+    >>> axpy(y, 0.5, x).tolist(), axpy(y, 0.5, x, 2.0, z).tolist(), axpy(y, 0.5, x, z=z, diff=True).tolist()
+    ([1.0, 1.5, 2.0], [5.0, 5.5, 6.0], [0.0, 0.5, 1.0])
+    """
+    a = float(a)
+    if diff:
+        flat = _flat(y, x, z)
+        if flat is None:
+            return y + a * (x - z)
+        out = np.empty(y.shape)
+        _add_diff(flat[0], a, flat[1], flat[2], out.reshape(flat[0].shape))
+        return out
+    if b is None:
+        flat = _flat(y, x)
+        if flat is None:
+            return y + a * x
+        out = np.empty(y.shape)
+        _axpy(flat[0], a, flat[1], out.reshape(flat[0].shape))
+        return out
+    b = float(b)
+    flat = _flat(y, x, z)
+    if flat is None:
+        return y + a * x + b * z
+    out = np.empty(y.shape)
+    _axpy2(flat[0], a, flat[1], b, flat[2], out.reshape(flat[0].shape))
+    return out
 
 
 def _split(model, ctx):
@@ -46,12 +124,13 @@ def _predict_correct(model, state, dt, ctx0):
     rates at the predicted state."""
     s = state
     first, pairs = _split(model, ctx0)
-    pred = {k: s.fields[k] + dt * ctx0.rates[k] for k in first}
+    pred = {k: axpy(s.fields[k], dt, ctx0.rates[k]) for k in first}
     for p, v in pairs:
-        pred[p] = s.fields[p] + dt * ctx0.rates[p] + 0.5 * dt * dt * ctx0.rates[v]
+        pred[p] = axpy(s.fields[p], dt, ctx0.rates[p], 0.5 * dt * dt, ctx0.rates[v])
     sp = model.constrain(s.replace(t=s.t + dt, **pred))
     ctx1 = model.rates(sp)
-    corr = {k: pred[k] + 0.5 * dt * (ctx1.rates[k] - ctx0.rates[k]) for k in first}
+    corr = {k: axpy(pred[k], 0.5 * dt, ctx1.rates[k], z=ctx0.rates[k], diff=True)
+            for k in first}
     corr.update(ctx1.derived)
     return sp, pred, corr, ctx1
 
@@ -64,7 +143,7 @@ def leapfrog1(model, state, dt, ctx0):
     # smoothing of the correction is neglected)
     for p, v in _split(model, ctx1)[1]:
         if v in corr:
-            ctx1.rates[p] = ctx1.rates[p] + (corr[v] - pred[v])
+            ctx1.rates[p] = axpy(ctx1.rates[p], 1.0, corr[v], z=pred[v], diff=True)
     return model.constrain(sp.replace(**corr)), ctx1
 
 
@@ -76,11 +155,11 @@ def midpoint(model, state, dt, ctx0):
     s = state
     first, pairs = _split(model, ctx0)
     keys = first + [p for p, _ in pairs]
-    half = {k: s.fields[k] + 0.5 * dt * ctx0.rates[k] for k in keys}
+    half = {k: axpy(s.fields[k], 0.5 * dt, ctx0.rates[k]) for k in keys}
     sh = model.constrain(s.replace(t=s.t + 0.5 * dt, **half))
     ctx1 = model.rates(sh)
     sh = sh.replace(**ctx1.derived)
-    new = {k: s.fields[k] + dt * ctx1.rates[k] for k in keys}
+    new = {k: axpy(s.fields[k], dt, ctx1.rates[k]) for k in keys}
     return model.constrain(sh.replace(t=s.t + dt, **new)), None
 
 
