@@ -52,7 +52,7 @@ def _flat(*arrays):
     """The arrays as 2D (leading axis, the rest) if all are float64 arrays of one shape
     with a leading axis (views where the layout allows), else None."""
     shape = arrays[0].shape
-    if len(shape) == 0 or not shape[0] or not np.prod(shape[1:], dtype=int):
+    if len(shape) == 0 or arrays[0].size == 0:
         return None
     out = []
     for a in arrays:

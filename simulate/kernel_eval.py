@@ -22,8 +22,8 @@ from dispersion.kernels import get_kernel, q
 
 from .parallel import chunk_bounds, chunks, jit, pair_loop
 
-__all__ = ["PairKernel", "kernel_table_eval", "table_wdw", "pair_kernel_values",
-           "pair_geometry"]
+__all__ = ["PairKernel", "kernel_table_eval", "table_wdw", "pair_wf", "uniform_h_powers",
+           "pair_kernel_values", "pair_geometry"]
 
 
 def _pieces(kernel, dim):
@@ -102,6 +102,39 @@ def table_wdw(qq, breaks, uppers, C, dC):
     return w, dw
 
 
+@jit(inline="always")
+def pair_wf(x, box, a, b, per, h, uniform, hinv0, hd0, hd10, breaks, uppers, C, dC, dx):
+    """One pair's geometry, what every loop that evaluates the kernel inlines: x_a − x_b
+    (minimum image along the axes ``per``) into ``dx``, and (r, W, F = (dW/dr)/r, 0 at
+    r = 0) with h_ab = h[0] (``uniform``: 1/h, 1/h^d, 1/h^(d+1) given) or (h_a + h_b)/2."""
+    d = dx.size
+    r2 = 0.0
+    for k in range(d):
+        dxk = x[a, k] - x[b, k]
+        if per[k]:
+            dxk -= box[k] * np.round(dxk / box[k])
+        dx[k] = dxk
+        r2 += dxk * dxk
+    r = np.sqrt(r2)
+    if uniform:
+        hinv, hd, hd1 = hinv0, hd0, hd10
+    else:
+        hinv = 2.0 / (h[a] + h[b])
+        hd = hinv**d
+        hd1 = hd * hinv
+    w, dw = table_wdw(r * hinv, breaks, uppers, C, dC)
+    return r, w * hd, (dw * hd1 / r if r > 0 else 0.0)
+
+
+@jit(inline="always")
+def uniform_h_powers(h, d):
+    """1/h, 1/h^d, 1/h^(d+1) of h[0] (the uniform-h constants of :func:`pair_wf`)."""
+    h0 = h[0]
+    hinv0 = 1.0 / h0
+    hd0 = hinv0**d
+    return hinv0, hd0, hd0 * hinv0
+
+
 @functools.cache
 def _geometry_kernel(d, per, breaks, uppers, C, dC, has_gv=False):
     """The compiled pair-geometry loop of one kernel table (tuples: compile-time constants),
@@ -115,34 +148,17 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC, has_gv=False):
         n = x.shape[0]
         rmin = np.full(nchunk, np.inf)
         buf = np.zeros((nchunk if has_gv else 0, n, d * d))
-        h0 = h[0]
-        hinv0 = 1.0 / h0
-        hd0 = hinv0**d
-        hd10 = hd0 * hinv0
+        hinv0, hd0, hd10 = uniform_h_powers(h, d)
         for c in numba.prange(nchunk):
             lo, hi = chunk_bounds(c, npair, nchunk)
             rm = np.inf
             dx = np.empty(d)
             for p in range(lo, hi):
                 a, b = i[p], j[p]
-                r2 = 0.0
-                for k in range(d):
-                    dxk = x[a, k] - x[b, k]
-                    if per[k]:
-                        dxk -= box[k] * np.round(dxk / box[k])
-                    dx[k] = dxk
-                    r2 += dxk * dxk
-                r = np.sqrt(r2)
+                r, wp, f = pair_wf(x, box, a, b, per, h, uniform, hinv0, hd0, hd10, breaks,
+                                   uppers, C, dC, dx)
                 rm = min(rm, r)
-                if uniform:
-                    hinv, hd, hd1 = hinv0, hd0, hd10
-                else:
-                    hinv = 2.0 / (h[a] + h[b])
-                    hd = hinv**d
-                    hd1 = hd * hinv
-                w, dw = table_wdw(r * hinv, breaks, uppers, C, dC)
-                W[p] = w * hd
-                f = dw * hd1 / r if r > 0 else 0.0
+                W[p] = wp
                 F[p] = f
                 if has_gv and f != 0.0:
                     Vb, Va = V[b], V[a]

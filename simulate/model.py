@@ -160,6 +160,10 @@ class Model:
             any(t.name == "velocity_gradient" and t.on is None for t in self.terms)
             and not any(t.stage == "density" and t.name == "summation_density"
                         for t in self.terms))
+        # W, F left to the pair pass (one loop over the pairs instead of two) unless a
+        # term or the smoothing rule reads them before it (then computed on first use)
+        self._cache["fuse_geometry"] = (self.ops is None and not self._cache["geometry_grad_v"]
+                                        and self._cache["kernel"].table is not None)
 
     def _check_kinds(self):
         if not self.kinds or not all(isinstance(k, str) and k for k in self.kinds) \
@@ -311,7 +315,8 @@ class Model:
         h = self.smoothing_length(state)
         x = state.x
         kind = state.fields.get("kind")
-        radius = pk.radius * float(h.max())
+        h_max, uniform = self._h_range(h)
+        radius = pk.radius * h_max
         i, j = self.pairs(x, radius, state.box, kind)
         box = self._cache.get("box")
         if box is None or box[0] is not state.box:
@@ -324,17 +329,21 @@ class Model:
                 self, state, h, i, j, box[1],
                 lambda hh: self.pairs(x, pk.radius * float(hh.max()), state.box, kind), ops)
             h, i, j = solved.h, solved.i, solved.j
-        uniform = bool(h.min() == h.max())
+            uniform = bool(h.min() == h.max())
         # pairs of the Verlet skin beyond the support stay: W = F = 0 there
         gv = (state.m, state.rho, state.v) if self._cache["geometry_grad_v"] else None
-        geo = ops.pair_geometry(pk, x, box[1], i, j, h, uniform,
-                                out=self._pair_buffers(i.size), grad_v=gv)
-        W, F, r_min = geo[:3]
-        ctx = Context(state=state, i=i, j=j, W=W, F=F, h=h, kernel=pk, rho=state.rho,
+        buffers = self._pair_buffers(i.size)
+        ctx = Context(state=state, i=i, j=j, h=h, kernel=pk, rho=state.rho,
                       box=box[1], ops=ops, uniform_h=uniform, kind=kind, kinds=self.kinds)
-        ctx.aux["r_min"] = float(r_min)
-        if gv is not None:
-            ctx.aux["grad_v"] = geo[3]                  # (4.10) from the geometry loop
+        if self._cache["fuse_geometry"]:
+            ctx._geometry = lambda: ops.pair_geometry(pk, x, box[1], i, j, h, uniform,
+                                                      out=buffers)[:3]
+            self._cache["pass_buffers"] = buffers
+        else:
+            geo = ops.pair_geometry(pk, x, box[1], i, j, h, uniform, out=buffers, grad_v=gv)
+            ctx.set_geometry(*geo[:3])
+            if gv is not None:
+                ctx.aux["grad_v"] = geo[3]              # (4.10) from the geometry loop
         if solved is not None:
             ctx.aux.update(solved.aux)
             ctx.aux["h_iterations"] = solved.iterations
@@ -353,6 +362,15 @@ class Model:
                 ctx.rates.setdefault(p, state.fields[vel])
         return ctx
 
+    def _h_range(self, h):
+        """(max h, every h equal) of the array ``h``, computed once per distinct array (a
+        fixed h is the same array every evaluation; arrays are never changed in place)."""
+        hr = self._cache.get("h_range")
+        if hr is None or hr[0] is not h:
+            hr = (h, float(h.max()), bool(h.min() == h.max()))
+            self._cache["h_range"] = hr
+        return hr[1], hr[2]
+
     def _apply_pairs(self, ctx):
         """The pair pass (:func:`simulate.terms.pairpass.pair_pass`) of what the terms asked
         for in ``ctx.pair_request`` (:class:`~simulate.terms.PairPassRequest`): scalar
@@ -361,13 +379,21 @@ class Model:
         the pairs; its output is ``ctx.pair_result``."""
         ops, s, req = ctx.ops, ctx.state, ctx.pair_request
         works = req.works
-        out = ops.pair_pass(s.m, s.x, s.v, ctx.box, ctx.i, ctx.j, ctx.W, ctx.F,
+        fused = ctx.geometry_pending
+        if fused:
+            W, F = self._cache.pop("pass_buffers", None) or (None, None)
+            geometry = (ctx.kernel, ctx.h, ctx.uniform_h)
+        else:
+            W, F, geometry = ctx.W, ctx.F, None
+        out = ops.pair_pass(s.m, s.x, s.v, ctx.box, ctx.i, ctx.j, W, F, geometry=geometry,
                             coef=ctx.pair_coef, T=ctx.pair_tensor, div=req.continuity,
                             works=np.stack(list(works.values())) if works else None,
                             kind=self._kind_codes(ctx.kind), pressure=req.pressure,
                             viscosity=req.viscosity, tensor=req.tensor,
                             xsph=req.xsph, rho=ctx.rho,
                             div_mask=req.continuity_mask, xsph_mask=req.xsph_mask)
+        if fused:
+            ctx.set_geometry(out["W"], out["F"], out["r_min"])
         ctx.add_rate("v", out["acc"])
         if req.continuity:
             ctx.add_rate("rho", out["drho"])

@@ -147,7 +147,8 @@ class Context:
     """Everything one rate evaluation shares: state arrays, pair geometry, results.
 
     The pair geometry is ``i < j`` (sorted by i), ``W`` = W(r_ij, h_ij) and
-    ``F`` = (dW/dr)/r per pair (so ∇_i W_ij = F (x_i − x_j)), with the periodic ``box``
+    ``F`` = (dW/dr)/r per pair (so ∇_i W_ij = F (x_i − x_j); computed on first use, or
+    by the model's pair pass when no term asked for them before it), with the periodic ``box``
     (d,) (0 along open axes) for the minimum image; ``dx``, ``r``, ``dW``, ``gW`` and
     ``h_pair`` are computed from them on first use (numpy, for terms written in numpy).
     ``ops`` is the namespace of compiled operations (:mod:`simulate.ops`; the tests
@@ -173,8 +174,6 @@ class Context:
     state: object
     i: np.ndarray
     j: np.ndarray
-    W: np.ndarray
-    F: np.ndarray          # (dW/dr)/r per pair
     h: np.ndarray          # per particle
     kernel: object         # PairKernel
     rho: np.ndarray        # current density (state's, or summation result)
@@ -193,6 +192,34 @@ class Context:
     pair_request: PairPassRequest = field(default_factory=PairPassRequest)
     pair_result: dict | None = None
     _memo: dict = field(default_factory=dict, repr=False)   # see :meth:`cached`
+    _W: np.ndarray | None = field(default=None, repr=False)
+    _F: np.ndarray | None = field(default=None, repr=False)
+    _geometry: object = field(default=None, repr=False)     # () -> (W, F, r_min)
+
+    @property
+    def W(self):
+        """W(r_ij, h_ij) per pair (computed on first use if the model deferred it)."""
+        if self._W is None:
+            self.set_geometry(*self._geometry())
+        return self._W
+
+    @property
+    def F(self):
+        """(dW/dr)/r per pair (computed on first use if the model deferred it)."""
+        if self._F is None:
+            self.set_geometry(*self._geometry())
+        return self._F
+
+    @property
+    def geometry_pending(self) -> bool:
+        """True while W, F are not computed yet: the model's pair pass then computes them
+        in its own loop (:func:`~simulate.terms.pairpass.pair_pass` with ``geometry``)."""
+        return self._W is None
+
+    def set_geometry(self, W, F, r_min):
+        """Set W, F and ``aux["r_min"]`` (the minimum pair distance)."""
+        self._W, self._F = W, F
+        self.aux["r_min"] = float(r_min)
 
     def diagnostic(self, name, default=0.0):
         """``aux[name]``, computing (once) a :attr:`deferred` diagnostic; ``default``

@@ -27,6 +27,7 @@ import numpy as np
 
 from dispersion.artificial_pressure import POSITIVE_COEFF, pair_rule
 
+from ..kernel_eval import pair_wf, uniform_h_powers
 from ..parallel import chunk_bounds, chunks, jit, pair_loop, sum_chunks
 from .pairsums import ipow, min_image_dx
 
@@ -80,11 +81,13 @@ class TensorSource:
 
 @functools.cache
 def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x,
-                 div_m=False, x_m=False):
+                 div_m=False, x_m=False, geo=None):
     """pres: None or (n_int, with_ap, wdp_per_pair, masked); visc: None or (uniform,
     always_on, masked); tens: None or (with_B, n_int, wdp_per_pair, masked); div_m, x_m:
-    the continuity rate / XSPH restricted by a kind-pair mask — compile-time constants
-    (closures of plain values only)."""
+    the continuity rate / XSPH restricted by a kind-pair mask; geo: None or the kernel's
+    piece table (breaks, uppers, C, dC), then the loop computes W and F itself (written
+    to the W, F arguments) and min r — compile-time constants (closures of plain values
+    only)."""
     w = d + 1 if has_div else d
     xo = w                                    # XSPH sums in columns xo … xo + d − 1
     w = w + d if has_x else w
@@ -96,20 +99,30 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
     p_int, p_ap, p_wpp, p_mask = pres if has_p else (0, False, False, False)
     v_uni, v_on, v_mask = visc if has_v else (True, False, False)
     t_B, t_int, t_wpp, t_mask = tens if has_t else (False, 0, False, False)
+    has_geo = geo is not None
+    breaks, uppers, C, dC = geo if has_geo else ((0.0,), (0.0, 0.0), ((0.0,), (0.0,)),
+                                                 ((0.0,), (0.0,)))
 
     @pair_loop("pass", d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x,
-               div_m, x_m, module=__name__)
+               div_m, x_m, geo, module=__name__)
     def run(m, x, v, box, i, j, W, F, coef, T, works, kind, pdata, wdp, n_exp, pos_term,
             pmask, vdata, alpha, beta, vmask, tA, tB, twdp, tn_exp, tmask, rho, eps_x,
-            dmask, xmask, nchunk):
+            dmask, xmask, h, uniform, nchunk):
         n = x.shape[0]
         npair = i.size
         buf = np.zeros((nchunk, n, w))
         # E_ap, P_ap, P_visc, mu_max, P_stress, P_as, works
         sums = np.zeros((nchunk, 6 + n_work))
+        rmin = np.full(nchunk, np.inf)
+        if has_geo:
+            hinv0, hd0, hd10 = uniform_h_powers(h, d)
+        else:
+            hinv0, hd0, hd10 = 1.0, 1.0, 1.0
         for c in numba.prange(nchunk):
             lo, hi = chunk_bounds(c, npair, nchunk)
             g = np.empty(d)
+            dx = np.empty(d)
+            rm = np.inf
             e_ap = 0.0
             w_ap = 0.0
             w_visc = 0.0
@@ -118,12 +131,21 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
             w_as = 0.0
             wk = np.zeros(max(n_work, 1))
             for p in range(lo, hi):
-                f = F[p]
                 a, b = i[p], j[p]
-                if has_x and W[p] != 0.0 and (not x_m or xmask[kind[a], kind[b]]):
+                if has_geo:
+                    # the geometry loop's W, F (simulate.kernel_eval.pair_wf), here
+                    rr, wp, f = pair_wf(x, box, a, b, per, h, uniform, hinv0, hd0, hd10,
+                                        breaks, uppers, C, dC, dx)
+                    rm = min(rm, rr)
+                    W[p] = wp
+                    F[p] = f
+                else:
+                    f = F[p]
+                    wp = W[p]
+                if has_x and wp != 0.0 and (not x_m or xmask[kind[a], kind[b]]):
                     # XSPH (4.14): W > 0 even at r = 0
                     ma, mb = m[a], m[b]
-                    sx = eps_x * W[p] / (0.5 * (rho[a] + rho[b]))
+                    sx = eps_x * wp / (0.5 * (rho[a] + rho[b]))
                     for k in range(d):
                         dvx = sx * (v[b, k] - v[a, k])
                         buf[c, a, xo + k] += mb * dvx
@@ -134,7 +156,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                 vr = 0.0
                 r2 = 0.0
                 for k in range(d):
-                    dxk = min_image_dx(x, box, a, b, k, per[k])
+                    dxk = dx[k] if has_geo else min_image_dx(x, box, a, b, k, per[k])
                     g[k] = dxk * f
                     if need_vr:
                         vr += (v[a, k] - v[b, k]) * dxk
@@ -147,10 +169,10 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                         R = _rule(pdata[a, 1], pdata[b, 1],
                                   pdata[a, 3] > 0.0 and pdata[b, 3] > 0.0,
                                   pdata[a, 2] + pdata[b, 2], pos_term)
-                        fw = W[p] / (wdp[p] if p_wpp else wdp[0])
+                        fw = wp / (wdp[p] if p_wpp else wdp[0])
                         rf = R * (ipow(fw, p_int) if p_int >= 0 else fw**n_exp)
                         pc = pc + rf
-                        e_ap += ma * mb * rf * W[p]
+                        e_ap += ma * mb * rf * wp
                         w_ap += ma * mb * rf * vg
                     cf += pc
                 if has_v and (not v_mask or vmask[kind[a], kind[b]]):
@@ -177,7 +199,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                 if has_t and (not t_mask or tmask[kind[a], kind[b]]):
                     wt = 0.0
                     if t_B:
-                        fw = W[p] / (twdp[p] if t_wpp else twdp[0])
+                        fw = wp / (twdp[p] if t_wpp else twdp[0])
                         wt = ipow(fw, t_int) if t_int >= 0 else fw**tn_exp
                     for k in range(d):
                         tg = 0.0
@@ -197,6 +219,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                     buf[c, b, d] += ma * vg
                 for q in range(n_work):
                     wk[q] += ma * mb * works[q, p] * vg
+            rmin[c] = rm
             sums[c, 0] = e_ap
             sums[c, 1] = -w_ap
             sums[c, 2] = -w_visc
@@ -212,7 +235,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                     tot[q] = max(tot[q], sums[c, q])
                 else:
                     tot[q] += sums[c, q]
-        return sum_chunks(buf, nchunk), tot
+        return sum_chunks(buf, nchunk), tot, rmin.min()
 
     return run
 
@@ -227,7 +250,7 @@ _EK = np.zeros(0, np.int8)
 
 def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
               kind=None, pressure=None, viscosity=None, tensor=None, xsph=None, rho=None,
-              div_mask=None, xsph_mask=None):
+              div_mask=None, xsph_mask=None, geometry=None):
     """One loop over the pairs (see the module docstring).
 
     Parameters
@@ -256,6 +279,12 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         Restrict the continuity sum / the XSPH sum to the kind pairs marked True (e.g.
         fluid–fluid only, so that wall particles neither change a fluid density nor drag
         its velocity); None: every pair.
+    geometry : (PairKernel, h, uniform), optional
+        Compute W and F in this loop (the geometry loop fused in: one pass over the pairs
+        instead of two) with the kernel's piece table, h_ij = h[0] if ``uniform`` else
+        (h_i + h_j)/2 — the same values as :func:`simulate.kernel_eval.pair_geometry`;
+        ``W``, ``F`` are then the arrays to write them to (None: new ones) and the result
+        has ``W``, ``F`` and ``r_min`` too.
 
     Returns
     -------
@@ -280,8 +309,19 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     n, d = x.shape
     k = 0 if works is None else len(works)
     out = {"acc": np.zeros((n, d)), "drho": None, "works": np.zeros(k)}
+    geo = None
+    if geometry is not None:
+        pk, h, uniform = geometry
+        W = np.empty(i.size) if W is None else W
+        F = np.empty(i.size) if F is None else F
+        geo = pk.table_tuples
+        h = np.ascontiguousarray(h, dtype=float)
     if coef is None and T is None and not div and k == 0 and pressure is None \
             and viscosity is None and tensor is None and xsph is None:
+        if geo is not None:
+            from ..kernel_eval import pair_geometry
+            out["W"], out["F"], out["r_min"] = pair_geometry(pk, x, box, i, j, h, uniform,
+                                                             out=(W, F))
         return out
     per = tuple(b > 0 for b in box.tolist())
     ps, vs = pressure, viscosity
@@ -297,8 +337,8 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     if kind is None and (div_m or x_m):
         kind = np.zeros(n, np.intp)                  # every particle of kind 0
     kern = _pass_kernel(d, per, coef is not None, T is not None, bool(div), k, pres, visc,
-                        tens, xsph is not None, div_m, x_m)
-    acc, tot = kern(
+                        tens, xsph is not None, div_m, x_m, geo)
+    acc, tot, rmin = kern(
         m, x, v, box, i, j, W, F, _E1 if coef is None else coef,
         _E3 if T is None else np.ascontiguousarray(T, dtype=float),
         _E2 if k == 0 else np.ascontiguousarray(works, dtype=float),
@@ -312,7 +352,8 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         _E1 if ts is None else ts.W_dp, 1.0 if ts is None else ts.n,
         _EB if ts is None or ts.mask is None else ts.mask, _E1 if xsph is None else rho,
         0.0 if xsph is None else float(xsph), div_mask if div_m else _EB,
-        xsph_mask if x_m else _EB, chunks(i.size))
+        xsph_mask if x_m else _EB, _E1 if geo is None else h,
+        True if geo is None else bool(uniform), chunks(i.size))
     out["acc"] = acc[:, :d] if (div or xsph is not None) else acc
     if div:
         out["drho"] = acc[:, d].copy()
@@ -320,6 +361,8 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         xo = d + 1 if div else d
         out["xsph"] = v + acc[:, xo:xo + d]
     out["works"] = tot[6:]
+    if geo is not None:
+        out["W"], out["F"], out["r_min"] = W, F, float(rmin)
     if ps is not None:
         out["E_ap"] = float(tot[0]) / (ps.n + 1)
         out["P_ap"] = float(tot[1])
