@@ -36,6 +36,8 @@ CASES = {
                        "simulate.run('disk', steps=300, progress=False)"),
     "expansion_1d": ("import simulate",
                      "simulate.run('expansion_1d', progress=False)"),
+    "rings to t = 8 (200 steps)": ("import simulate",
+                                   "simulate.run('rings', t_end=8.0, progress=False)"),
     "lattice_mode square": ("import simulate",
                             "simulate.run('lattice_mode', progress=False)"),
     "omega2 200 k x 16 dir x 3 eps": (

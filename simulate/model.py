@@ -382,10 +382,10 @@ class Model:
         fused = ctx.geometry_pending
         if fused:
             W, F = self._cache.pop("pass_buffers", None) or (None, None)
-            geometry = (ctx.kernel, ctx.h, ctx.uniform_h)
+            extra = {"geometry": (ctx.kernel, ctx.h, ctx.uniform_h)}
         else:
-            W, F, geometry = ctx.W, ctx.F, None
-        out = ops.pair_pass(s.m, s.x, s.v, ctx.box, ctx.i, ctx.j, W, F, geometry=geometry,
+            W, F, extra = ctx.W, ctx.F, {}
+        out = ops.pair_pass(s.m, s.x, s.v, ctx.box, ctx.i, ctx.j, W, F, **extra,
                             coef=ctx.pair_coef, T=ctx.pair_tensor, div=req.continuity,
                             works=np.stack(list(works.values())) if works else None,
                             kind=self._kind_codes(ctx.kind), pressure=req.pressure,
