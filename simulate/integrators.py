@@ -26,75 +26,65 @@ __all__ = ["leapfrog", "leapfrog1", "midpoint", "INTEGRATORS", "axpy"]
 
 @jit
 def _axpy(y, a, x, out):
-    for i in range(y.shape[0]):
-        for k in range(y.shape[1]):
-            out[i, k] = y[i, k] + a * x[i, k]
+    for k in range(y.size):
+        out[k] = y[k] + a * x[k]
     return out
 
 
 @jit
 def _axpy2(y, a, x, b, z, out):
-    for i in range(y.shape[0]):
-        for k in range(y.shape[1]):
-            out[i, k] = y[i, k] + a * x[i, k] + b * z[i, k]
+    for k in range(y.size):
+        out[k] = y[k] + a * x[k] + b * z[k]
     return out
 
 
 @jit
 def _add_diff(y, a, x, z, out):
-    for i in range(y.shape[0]):
-        for k in range(y.shape[1]):
-            out[i, k] = y[i, k] + a * (x[i, k] - z[i, k])
+    for k in range(y.size):
+        out[k] = y[k] + a * (x[k] - z[k])
     return out
 
 
-def _flat(*arrays):
-    """The arrays as 2D (leading axis, the rest) if all are float64 arrays of one shape
-    with a leading axis (views where the layout allows), else None."""
+def _flat(arrays):
+    """The arrays as flat views if all are C-contiguous float64 arrays of one non-empty
+    shape, else None (then numpy does the update)."""
     shape = arrays[0].shape
-    if len(shape) == 0 or arrays[0].size == 0:
-        return None
-    out = []
     for a in arrays:
-        if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.shape == shape):
+        if type(a) is not np.ndarray or a.dtype.char != "d" or a.shape != shape \
+                or not a.flags.c_contiguous:
             return None
-        out.append(a if a.ndim == 2 else a.reshape(shape[0], -1))
-    return out
+    if not arrays[0].size:
+        return None
+    return [a.reshape(-1) for a in arrays]
 
 
 def axpy(y, a, x, b=None, z=None, *, diff=False):
     """One compiled pass for the integrators' updates, with numpy's operations in
     numpy's order (so the same values): ``y + a x`` (``b`` None), ``y + a x + b z``, or
-    with ``diff`` ``y + a (x − z)``; a numpy expression where the arrays are not plain
-    (broadcast views, other dtypes).
+    with ``diff`` ``y + a (x − z)``; a numpy expression where the arrays are not
+    contiguous float64 arrays of one shape.
 
     Examples
     --------
     >>> y, x, z = np.ones(3), np.arange(3.0), np.full(3, 2.0)
-    >>> axpy(y, 0.5, x).tolist(), axpy(y, 0.5, x, 2.0, z).tolist(), axpy(y, 0.5, x, z=z, diff=True).tolist()
-    ([1.0, 1.5, 2.0], [5.0, 5.5, 6.0], [0.0, 0.5, 1.0])
+    >>> axpy(y, 0.5, x).tolist(), axpy(y, 0.5, x, 2.0, z).tolist()
+    ([1.0, 1.5, 2.0], [5.0, 5.5, 6.0])
+    >>> axpy(y, 0.5, x, z=z, diff=True).tolist()
+    [0.0, 0.5, 1.0]
     """
-    a = float(a)
-    if diff:
-        flat = _flat(y, x, z)
-        if flat is None:
-            return y + a * (x - z)
-        out = np.empty(y.shape)
-        _add_diff(flat[0], a, flat[1], flat[2], out.reshape(flat[0].shape))
-        return out
-    if b is None:
-        flat = _flat(y, x)
-        if flat is None:
-            return y + a * x
-        out = np.empty(y.shape)
-        _axpy(flat[0], a, flat[1], out.reshape(flat[0].shape))
-        return out
-    b = float(b)
-    flat = _flat(y, x, z)
+    flat = _flat((y, x) if b is None and not diff else (y, x, z))
     if flat is None:
-        return y + a * x + b * z
+        if diff:
+            return y + a * (x - z)
+        return y + a * x if b is None else y + a * x + b * z
     out = np.empty(y.shape)
-    _axpy2(flat[0], a, flat[1], b, flat[2], out.reshape(flat[0].shape))
+    o = out.reshape(-1)
+    if diff:
+        _add_diff(flat[0], float(a), flat[1], flat[2], o)
+    elif b is None:
+        _axpy(flat[0], float(a), flat[1], o)
+    else:
+        _axpy2(flat[0], float(a), flat[1], float(b), flat[2], o)
     return out
 
 

@@ -235,7 +235,20 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                     tot[q] = max(tot[q], sums[c, q])
                 else:
                     tot[q] += sums[c, q]
-        return sum_chunks(buf, nchunk), tot, rmin.min()
+        # acc, the continuity rate and the XSPH sum as contiguous arrays of their own
+        s = sum_chunks(buf, nchunk)
+        acc = np.empty((n, d))
+        drho = np.empty(n if has_div else 0)
+        xs = np.empty((n if has_x else 0, d))
+        for a in range(n):
+            for k in range(d):
+                acc[a, k] = s[a, k]
+            if has_div:
+                drho[a] = s[a, d]
+            if has_x:
+                for k in range(d):
+                    xs[a, k] = v[a, k] + s[a, xo + k]
+        return acc, drho, xs, tot, rmin.min()
 
     return run
 
@@ -338,7 +351,7 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         kind = np.zeros(n, np.intp)                  # every particle of kind 0
     kern = _pass_kernel(d, per, coef is not None, T is not None, bool(div), k, pres, visc,
                         tens, xsph is not None, div_m, x_m, geo)
-    acc, tot, rmin = kern(
+    acc, drho, xs, tot, rmin = kern(
         m, x, v, box, i, j, W, F, _E1 if coef is None else coef,
         _E3 if T is None else np.ascontiguousarray(T, dtype=float),
         _E2 if k == 0 else np.ascontiguousarray(works, dtype=float),
@@ -354,12 +367,11 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         0.0 if xsph is None else float(xsph), div_mask if div_m else _EB,
         xsph_mask if x_m else _EB, _E1 if geo is None else h,
         True if geo is None else bool(uniform), chunks(i.size))
-    out["acc"] = acc[:, :d] if (div or xsph is not None) else acc
+    out["acc"] = acc
     if div:
-        out["drho"] = acc[:, d].copy()
+        out["drho"] = drho
     if xsph is not None:
-        xo = d + 1 if div else d
-        out["xsph"] = v + acc[:, xo:xo + d]
+        out["xsph"] = xs
     out["works"] = tot[6:]
     if geo is not None:
         out["W"], out["F"], out["r_min"] = W, F, float(rmin)
