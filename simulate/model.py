@@ -5,7 +5,10 @@ constraints; evaluates the rates.
 kind pairs dropped, minimum image, W, dW/dr, ∇W), lets the smoothing rule finish, runs
 the terms by stage, applies the accumulated pair forces — the symmetric scalar
 coefficient of (2.1) and the symmetric tensor coefficient of (4.11) — and returns the
-:class:`~simulate.terms.Context` holding rates, derived fields and diagnostics.  The
+:class:`~simulate.terms.Context` holding rates, derived fields and diagnostics.  W and
+dW/dr are computed by the pair pass itself (one loop over the pairs instead of two)
+unless the smoothing rule or a term reads them before it, or ∇v comes out of the
+geometry loop; then by the geometry loop, on first use.  The
 term chain (every quantity a term needs provided by an earlier one) is checked when the
 Model is built; the state fields terms and constraints read by :meth:`Model.check_state`
 before a run.
@@ -380,8 +383,9 @@ class Model:
         ops, s, req = ctx.ops, ctx.state, ctx.pair_request
         works = req.works
         fused = ctx.geometry_pending
+        buffers = self._cache.pop("pass_buffers", None)
         if fused:
-            W, F = self._cache.pop("pass_buffers", None) or (None, None)
+            W, F = buffers or (None, None)
             extra = {"geometry": (ctx.kernel, ctx.h, ctx.uniform_h)}
         else:
             W, F, extra = ctx.W, ctx.F, {}

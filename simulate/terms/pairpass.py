@@ -9,7 +9,9 @@ chunk per thread, each with its own buffer) that computes
   *tensor source*: per-particle σ/ρ² and artificial stress R^ij with f^n, (4.11));
 * the continuity rate (3.2) and the XSPH velocity (4.14), if terms asked for them;
 * the rates of work of the declared scalar-channel pair forces and of the sources, the
-  artificial-pressure potential and max |μ_ab| (CFL), as sums.
+  artificial-pressure potential and max |μ_ab| (CFL), as sums;
+* with ``geometry``, W and dW/dr themselves (the geometry loop fused in, by the same
+  inlined per-pair function :func:`simulate.kernel_eval.pair_wf`) and min r.
 
 Evaluating the fluid sources in the loop instead of storing their coefficients saves two
 passes over the pairs and their arrays (1.6x on the disk); the terms
