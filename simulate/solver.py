@@ -143,16 +143,20 @@ def cfl_bound(ctx):
 
 @jit
 def _kinetic(m, v):
-    """Kinetic energy ½ Σ m |v|² and total momentum Σ m v, one pass."""
+    """Kinetic energy ½ Σ m |v|² and total momentum Σ m v (sums in particle order)."""
     n, d = v.shape
     e = 0.0
-    p = np.zeros(d)
     for a in range(n):
         s = 0.0
         for k in range(d):
             s += v[a, k] * v[a, k]
-            p[k] += m[a] * v[a, k]
         e += m[a] * s
+    p = np.zeros(d)
+    for k in range(d):                  # each component summed in particle order
+        pk = 0.0
+        for a in range(n):
+            pk += m[a] * v[a, k]
+        p[k] = pk
     return 0.5 * e, p
 
 
@@ -179,7 +183,7 @@ def _nonfinite(state, ctx, evolving=None):
 def _density_bounds(state, ctx, rho_limit):
     """A message if the density is non-positive or above ``rho_limit``, else None."""
     rho = ctx.rho
-    lo, hi = np.min(rho), np.max(rho)
+    lo, hi = rho.min(), rho.max()
     if lo <= 0:
         a = int(np.argmin(rho))
         return f"non-positive density rho = {rho[a]:.6g} at {_where(state, a)} (t = {state.t:.6g})"

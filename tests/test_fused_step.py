@@ -38,7 +38,10 @@ def test_pressure_data_equals_the_numpy_formulas():
     P, rho = rng.normal(size=3000), 0.9 + 0.2 * rng.random(3000)
     PR, rR = rng.normal(size=3000), 0.9 + 0.2 * rng.random(3000)
     P[:10] = 0.0                                       # the sign test at P = 0
-    out = _pressure_data(P, rho, PR, rR, 0.2, np.empty((3000, 4)))
+    out = _pressure_data(P, rho, PR, rR, 0.2, False, np.empty((3000, 4)))
+    local = _pressure_data(P, rho, P, rho, 0.2, True, np.empty((3000, 4)))
+    np.testing.assert_array_equal(local[:, 2], P / rho**2)
+    np.testing.assert_array_equal(local[:, 1], particle_R(P, rho, 0.2))
     np.testing.assert_array_equal(out[:, 0], P / rho**2)
     np.testing.assert_array_equal(out[:, 1], particle_R(PR, rR, 0.2))
     np.testing.assert_array_equal(out[:, 1], np.where(PR < 0, 0.2 * np.abs(PR) / rR**2, 0.0))

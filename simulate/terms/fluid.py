@@ -161,13 +161,15 @@ _rule = jit(inline="always")(particle_rule)       # (2.8), compiled from dispers
 
 
 @jit
-def _pressure_data(P, rho, PR, rR, eps, out):
+def _pressure_data(P, rho, PR, rR, eps, local, out):
     """The momentum term's per-particle data in one pass: P/ρ², R_a (2.8) of the
-    R-source pressures PR, densities rR, their P/ρ², and PR > 0 as 1.0/0.0."""
+    R-source pressures PR, densities rR, their P/ρ² (``local``: PR, rR are P, ρ, so it
+    is the first column), and PR > 0 as 1.0/0.0."""
     for a in range(P.size):
-        out[a, 0] = P[a] / rho[a]**2
+        A = P[a] / rho[a]**2
+        out[a, 0] = A
         out[a, 1] = _rule(PR[a], rR[a], eps)
-        out[a, 2] = PR[a] / rR[a]**2
+        out[a, 2] = A if local else PR[a] / rR[a]**2
         out[a, 3] = 1.0 if PR[a] > 0 else 0.0
     return out
 
@@ -307,9 +309,10 @@ class Momentum(Term):
         if with_ap and not grad_h:
             W_dp = self._W_dp(ctx)
         P, rho = _f64(P), _f64(rho)
-        PR, rR = (_f64(s.P_R), _f64(s.rho_R)) if self.R_from == "frozen" else (P, rho)
+        local = self.R_from != "frozen"
+        PR, rR = (P, rho) if local else (_f64(s.P_R), _f64(s.rho_R))
         # per particle: P/ρ², R_a (2.8), the P/ρ² of the R-source and its sign
-        pdata = _pressure_data(P, rho, PR, rR, float(self.eps), np.empty((s.n, 4)))
+        pdata = _pressure_data(P, rho, PR, rR, float(self.eps), local, np.empty((s.n, 4)))
         if grad_h:
             self._grad_h(ctx, pdata, with_ap)
             return
