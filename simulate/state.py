@@ -82,7 +82,8 @@ class State:
         x = self.fields["x"]
         n = x.shape[0]
         nb = None
-        for k, a in self.fields.items():
+        # the body fields agree with each other (checked again only if one is replaced)
+        for k, a in (self.fields.items() if any(map(is_body_field, arrays)) else ()):
             if is_body_field(k):
                 s = np.shape(a)
                 if not s:
