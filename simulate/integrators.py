@@ -45,28 +45,34 @@ def _add_diff(y, a, x, z, out):
     return out
 
 
+#: Fewest elements for the compiled update: below, numpy's temporaries cost less than the
+#: compiled call (its dispatch and checks, ~5 µs); above, they cost more (at 10⁶
+#: particles they are memory traffic).
+MIN_COMPILED = 2**14
+
+
 def _flat(arrays):
-    """The arrays as flat views if all are C-contiguous float64 arrays of one non-empty
-    shape, else None (then numpy does the update)."""
+    """The arrays as flat views if all are C-contiguous float64 arrays of one shape with
+    at least :data:`MIN_COMPILED` elements, else None (then numpy does the update)."""
     shape = arrays[0].shape
+    if arrays[0].size < MIN_COMPILED:
+        return None
     for a in arrays:
         if type(a) is not np.ndarray or a.dtype.char != "d" or a.shape != shape \
                 or not a.flags.c_contiguous:
             return None
-    if not arrays[0].size:
-        return None
     return [a.reshape(-1) for a in arrays]
 
 
 def axpy(y, a, x, b=None, z=None, *, diff=False):
     """One compiled pass for the integrators' updates, with numpy's operations in
     numpy's order (so the same values): ``y + a x`` (``b`` None), ``y + a x + b z``, or
-    with ``diff`` ``y + a (x − z)``; a numpy expression where the arrays are not
-    contiguous float64 arrays of one shape.
+    with ``diff`` ``y + a (x − z)``; a numpy expression where the arrays are small
+    (:data:`MIN_COMPILED`) or not contiguous float64 arrays of one shape.
 
     Examples
     --------
-    >>> y, x, z = np.ones(3), np.arange(3.0), np.full(3, 2.0)
+    >>> y, x, z = np.ones(3), np.arange(3.0), np.full(3, 2.0)      # (numpy: small)
     >>> axpy(y, 0.5, x).tolist(), axpy(y, 0.5, x, 2.0, z).tolist()
     ([1.0, 1.5, 2.0], [5.0, 5.5, 6.0])
     >>> axpy(y, 0.5, x, z=z, diff=True).tolist()

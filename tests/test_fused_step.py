@@ -49,7 +49,7 @@ def test_pressure_data_equals_the_numpy_formulas():
     np.testing.assert_array_equal(out[:, 3], PR > 0)
 
 
-@pytest.mark.parametrize("shape", [(500,), (500, 2), (200, 3, 3)])
+@pytest.mark.parametrize("shape", [(20000,), (20000, 2), (4000, 3, 3)])
 def test_integrator_updates_equal_numpy_bit_for_bit(shape):
     rng = np.random.default_rng(2)
     y, x, z = (rng.normal(size=shape) for _ in range(3))
