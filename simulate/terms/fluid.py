@@ -78,16 +78,17 @@ def pressure_and_speed(rho_, rho0, c0, gamma, P, c):
 def _compiled_eos(eos_name):
     """``pressure_and_speed(rho, rho0, c0, gamma, P, c)``: P and c = √max(dP/dρ, 0) per
     particle in one compiled loop, P(ρ) and dP/dρ printed by sympy (:func:`sympy.pycode`)
-    from the expression in :mod:`dispersion.eos` — the printer of the lambdified numpy
-    form (:func:`_generic_fns`), so the same operations and values (a test compares
-    them) — into a generated module (:func:`simulate.generated.generated_module`,
-    cached by numba)."""
+    from the expression in :mod:`dispersion.eos` into a generated module
+    (:func:`simulate.generated.generated_module`, cached by numba).  The printer is that
+    of the lambdified numpy form (:func:`_generic_fns`); the one change, the power the
+    two share computed once (:func:`sympy.cse`), keeps the operations of the four
+    equations of state, so their values are bit-identical (tests/test_fused_step.py
+    compares every EOS with the engine's to 4 ulp of the largest term)."""
     from sympy.printing.pycode import pycode
 
     from ..generated import generated_module
     e = get_eos(eos_name)
-    # the subexpressions P and dP/dρ share (the power (ρ/ρ0)^γ) computed once; they
-    # only name products and powers of the printed form, whose operations stay the same
+    # the subexpressions P and dP/dρ share (the power (ρ/ρ0)^γ) computed once
     subs, (P, c2) = sp.cse([e.expr, sp.diff(e.expr, _rho_sym)],
                            symbols=sp.numbered_symbols("_s"))
     body = "\n".join(f"        {x} = {pycode(v)}" for x, v in subs)
