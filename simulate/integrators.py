@@ -17,7 +17,81 @@ correction by O(Δt) in those terms.
 """
 from __future__ import annotations
 
-__all__ = ["leapfrog", "leapfrog1", "midpoint", "INTEGRATORS"]
+import numpy as np
+
+from .parallel import jit
+
+__all__ = ["leapfrog", "leapfrog1", "midpoint", "INTEGRATORS", "axpy"]
+
+
+@jit
+def _axpy(y, a, x, out):
+    for k in range(y.size):
+        out[k] = y[k] + a * x[k]
+    return out
+
+
+@jit
+def _axpy2(y, a, x, b, z, out):
+    for k in range(y.size):
+        out[k] = y[k] + a * x[k] + b * z[k]
+    return out
+
+
+@jit
+def _add_diff(y, a, x, z, out):
+    for k in range(y.size):
+        out[k] = y[k] + a * (x[k] - z[k])
+    return out
+
+
+#: Fewest elements for the compiled update: below, numpy's temporaries cost less than the
+#: compiled call (its dispatch and checks, ~5 µs); above, they cost more (at 10⁶
+#: particles they are memory traffic).
+MIN_COMPILED = 2**14
+
+
+def _flat(arrays):
+    """The arrays as flat views if all are C-contiguous float64 arrays of one shape with
+    at least :data:`MIN_COMPILED` elements, else None (then numpy does the update)."""
+    shape = arrays[0].shape
+    if arrays[0].size < MIN_COMPILED:
+        return None
+    for a in arrays:
+        if type(a) is not np.ndarray or a.dtype.char != "d" or a.shape != shape \
+                or not a.flags.c_contiguous:
+            return None
+    return [a.reshape(-1) for a in arrays]
+
+
+def axpy(y, a, x, b=None, z=None, *, diff=False):
+    """One compiled pass for the integrators' updates, with numpy's operations in
+    numpy's order (so the same values): ``y + a x`` (``b`` None), ``y + a x + b z``, or
+    with ``diff`` ``y + a (x − z)``; a numpy expression where the arrays are small
+    (:data:`MIN_COMPILED`) or not contiguous float64 arrays of one shape.
+
+    Examples
+    --------
+    >>> y, x, z = np.ones(3), np.arange(3.0), np.full(3, 2.0)      # (numpy: small)
+    >>> axpy(y, 0.5, x).tolist(), axpy(y, 0.5, x, 2.0, z).tolist()
+    ([1.0, 1.5, 2.0], [5.0, 5.5, 6.0])
+    >>> axpy(y, 0.5, x, z=z, diff=True).tolist()
+    [0.0, 0.5, 1.0]
+    """
+    flat = _flat((y, x) if b is None and not diff else (y, x, z))
+    if flat is None:
+        if diff:
+            return y + a * (x - z)
+        return y + a * x if b is None else y + a * x + b * z
+    out = np.empty(y.shape)
+    o = out.reshape(-1)
+    if diff:
+        _add_diff(flat[0], float(a), flat[1], flat[2], o)
+    elif b is None:
+        _axpy(flat[0], float(a), flat[1], o)
+    else:
+        _axpy2(flat[0], float(a), flat[1], float(b), flat[2], o)
+    return out
 
 
 def _split(model, ctx):
@@ -46,12 +120,13 @@ def _predict_correct(model, state, dt, ctx0):
     rates at the predicted state."""
     s = state
     first, pairs = _split(model, ctx0)
-    pred = {k: s.fields[k] + dt * ctx0.rates[k] for k in first}
+    pred = {k: axpy(s.fields[k], dt, ctx0.rates[k]) for k in first}
     for p, v in pairs:
-        pred[p] = s.fields[p] + dt * ctx0.rates[p] + 0.5 * dt * dt * ctx0.rates[v]
+        pred[p] = axpy(s.fields[p], dt, ctx0.rates[p], 0.5 * dt * dt, ctx0.rates[v])
     sp = model.constrain(s.replace(t=s.t + dt, **pred))
     ctx1 = model.rates(sp)
-    corr = {k: pred[k] + 0.5 * dt * (ctx1.rates[k] - ctx0.rates[k]) for k in first}
+    corr = {k: axpy(pred[k], 0.5 * dt, ctx1.rates[k], z=ctx0.rates[k], diff=True)
+            for k in first}
     corr.update(ctx1.derived)
     return sp, pred, corr, ctx1
 
@@ -64,7 +139,7 @@ def leapfrog1(model, state, dt, ctx0):
     # smoothing of the correction is neglected)
     for p, v in _split(model, ctx1)[1]:
         if v in corr:
-            ctx1.rates[p] = ctx1.rates[p] + (corr[v] - pred[v])
+            ctx1.rates[p] = axpy(ctx1.rates[p], 1.0, corr[v], z=pred[v], diff=True)
     return model.constrain(sp.replace(**corr)), ctx1
 
 
@@ -76,11 +151,11 @@ def midpoint(model, state, dt, ctx0):
     s = state
     first, pairs = _split(model, ctx0)
     keys = first + [p for p, _ in pairs]
-    half = {k: s.fields[k] + 0.5 * dt * ctx0.rates[k] for k in keys}
+    half = {k: axpy(s.fields[k], 0.5 * dt, ctx0.rates[k]) for k in keys}
     sh = model.constrain(s.replace(t=s.t + 0.5 * dt, **half))
     ctx1 = model.rates(sh)
     sh = sh.replace(**ctx1.derived)
-    new = {k: s.fields[k] + dt * ctx1.rates[k] for k in keys}
+    new = {k: axpy(s.fields[k], dt, ctx1.rates[k]) for k in keys}
     return model.constrain(sh.replace(t=s.t + dt, **new)), None
 
 
