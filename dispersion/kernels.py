@@ -264,7 +264,13 @@ def _check_shape(e, support, dim):
     if not vals[0].real > 0:
         raise ValueError(f"kernel expression {e} ({dim}D) must be positive at q = 0, got "
                          f"{vals[0].real:.6g}")
-    if sp.simplify(sp.diff(e, q)) == 0:
+    # a nonzero W' at a sample proves it is not identically zero (cheap); only a kernel
+    # whose samples all vanish is simplified (0.16 s a dimension for a Piecewise)
+    dw = sp.diff(e, q)
+    with np.errstate(all="ignore"):
+        dvals = np.broadcast_to(np.asarray(sp.lambdify(q, dw, "numpy")(qs), dtype=complex),
+                                qs.shape)
+    if not np.any(np.abs(dvals) > 0) and sp.simplify(dw) == 0:
         raise ValueError(f"kernel expression {e} ({dim}D) has W' = 0 (a top-hat): no "
                          "pressure force, omega2 = 0 at every k")
     return e
