@@ -351,13 +351,16 @@ def main(argv=None):
               source="python -m studies.critical_eps",
               param_names=parameter_names(dispersion.critical_eps))
     from figures.maps import answer_markdown, answer_table, stability_map
-    # the two figures at once (the table, 2.7 s, beside the map and the text tables)
-    tab, png = side_by_side([
-        (functools.partial(answer_table, n=a.table_n), (nc, out / "critical_eps_table.png")),
-        (functools.partial(stability_map, n=a.table_n), (nc, out / "critical_eps.png"))])
-    text = _table(ds, n=a.table_n)
-    txt = atomic_write_text(text + "\n", out / "critical_eps_table.txt")
-    md = atomic_write_text(answer_markdown(ds, n=a.table_n) + "\n",
-                           out / "critical_eps_table.md")
+
+    def here():                       # the map and the text tables, while a process of its
+        # own draws the table figure (2.7 s)
+        png = stability_map(nc, out / "critical_eps.png", n=a.table_n)
+        txt = atomic_write_text(_table(ds, n=a.table_n) + "\n", out / "critical_eps_table.txt")
+        md = atomic_write_text(answer_markdown(ds, n=a.table_n) + "\n",
+                               out / "critical_eps_table.md")
+        return png, txt, md
+    (png, txt, md), tab = side_by_side([
+        (here, ()),
+        (functools.partial(answer_table, n=a.table_n), (nc, out / "critical_eps_table.png"))])
     print(f"wrote {nc}, {png}, {tab}, {txt} and {md}")
     return ds
