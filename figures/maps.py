@@ -58,8 +58,19 @@ def fmt_set(starts, ends, *, digits=4, witnessed=None):
     return " ∪ ".join(parts) if parts else "never stable"
 
 
-def _witnessed(r, name):
-    return r[name].values if name in r else None
+def _per_h(ds, name, nh):
+    """``ds[name]`` as an array with h/Δp first (nh rows; None if ds has no such
+    variable) — one read per table block instead of a selection per row."""
+    if name not in ds:
+        return None
+    v = ds[name]
+    if "h_over_dp" in v.dims:
+        return v.transpose("h_over_dp", ...).values
+    return np.broadcast_to(v.values, (nh,) + v.shape)
+
+
+def _at(a, i):
+    return None if a is None else a[i]
 
 
 def _sel(ds, **kw):
@@ -139,20 +150,29 @@ def answer_rows(ds, *, n=None):
             f = _sel(fl, rho_ratio=rho)
             p = _sel(pl, rho_ratio=rho) if pl is not None else None
             rows = []
-            for hv in np.atleast_1d(f["h_over_dp"].values):
-                r = _sel(f, h_over_dp=hv)
-                L = r.sel(branch="longitudinal")
-                comp = fmt_set(L.stable_start_branch.values, L.stable_end_branch.values,
-                               witnessed=_witnessed(L, "end_witnessed_branch"))
-                every = fmt_set(r.stable_start.values, r.stable_end.values,
-                                witnessed=_witnessed(r, "end_witnessed"))
-                rec = float(r.eps_recommended)
-                g = float(r.growth_recommended)
-                te = float(r.efold_time_recommended)
-                dc = (float(r.sound_speed_change_recommended)
-                      if "sound_speed_change_recommended" in r else
-                      _sound_change(r.cs2_error_recommended, r.cs2_error_ap_recommended))
-                pe = float(_sel(p, h_over_dp=hv).eps_crit) if p is not None else np.nan
+            hs = np.atleast_1d(f["h_over_dp"].values)
+            L = f.sel(branch="longitudinal")
+            cols = {k: _per_h(f, k, hs.size) for k in (
+                "stable_start", "stable_end", "end_witnessed", "eps_recommended",
+                "growth_recommended", "efold_time_recommended",
+                "sound_speed_change_recommended", "cs2_error_recommended",
+                "cs2_error_ap_recommended")}
+            lcols = {k: _per_h(L, k, hs.size) for k in (
+                "stable_start_branch", "stable_end_branch", "end_witnessed_branch")}
+            pes = _per_h(p, "eps_crit", hs.size) if p is not None else None
+            for i, hv in enumerate(hs):
+                comp = fmt_set(lcols["stable_start_branch"][i], lcols["stable_end_branch"][i],
+                               witnessed=_at(lcols["end_witnessed_branch"], i))
+                every = fmt_set(cols["stable_start"][i], cols["stable_end"][i],
+                                witnessed=_at(cols["end_witnessed"], i))
+                rec = float(cols["eps_recommended"][i])
+                g = float(cols["growth_recommended"][i])
+                te = float(cols["efold_time_recommended"][i])
+                dc = (float(cols["sound_speed_change_recommended"][i])
+                      if cols["sound_speed_change_recommended"] is not None else
+                      _sound_change(cols["cs2_error_recommended"][i],
+                                    cols["cs2_error_ap_recommended"][i]))
+                pe = float(pes[i]) if pes is not None else np.nan
                 rows.append([f"{hv:.3g}", comp, every,
                              "—" if not np.isfinite(rec) else f"{rec:.4g}",
                              "—" if not np.isfinite(rec) else

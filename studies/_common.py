@@ -283,10 +283,10 @@ def local_workers():
 
 
 class SharedCores:
-    """``func`` run with the solver's threads capped at this machine's cores over the jobs
-    that run on it at once (``slots``: a number, or a dict host -> slots of a
-    dask.distributed cluster), so that worker processes × solver threads never exceed the
-    cores; picklable for process and cluster workers.
+    """``func`` run with the solver's threads and the BLAS threads capped at this
+    machine's cores over the jobs that run on it at once (``slots``: a number, or a dict
+    host -> slots of a dask.distributed cluster), so that worker processes × threads never
+    exceed the cores; picklable for process and cluster workers.
 
     Examples
     --------
@@ -305,6 +305,8 @@ class SharedCores:
         functools.update_wrapper(self, func)
 
     def __call__(self, **job):
+        from threadpoolctl import threadpool_limits
+
         from simulate.parallel import at_most, cores
 
         slots = self.slots
@@ -313,7 +315,10 @@ class SharedCores:
 
             host = get_worker().address.split("://")[-1].rsplit(":", 1)[0]
             slots = slots.get(host, 1)
-        with at_most(max(1, cores() // max(1, int(slots)))):
+        share = max(1, cores() // max(1, int(slots)))
+        # the BLAS pool too (numpy's einsum of the lattice sums): two workers each with an
+        # OpenBLAS thread per core took the main job 16.7-17.9 s against 15.2-15.4 s
+        with at_most(share), threadpool_limits(limits=share, user_api="blas"):
             return self.func(**job)
 
 
