@@ -80,11 +80,14 @@ print(json.dumps(best))
 
 
 def _commit(tree):
+    """The tree's commit: git's, else the first line of a ``.commit`` file (a ``git
+    archive REV`` unpacked has no .git: ``echo REV > DIR/.commit``), else "unknown"."""
     try:
         return subprocess.run(["git", "-C", tree, "rev-parse", "--short", "HEAD"],
                               capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+        mark = Path(tree) / ".commit"
+        return mark.read_text().split()[0] if mark.is_file() else "unknown"
 
 
 def _run_command(tree, name, env):
