@@ -1,4 +1,4 @@
-"""Study: which ε cures the tensile instability — every branch, the whole zone, square and hexagonal (default run ≈ 33 s on 2 idle cores).
+"""Study: which ε cures the tensile instability — every branch, the whole zone, square and hexagonal (default run ≈ 15 s on 2 idle cores).
 
 ``python -m studies.critical_eps`` answers, for the cubic spline on the square and the
 hexagonal lattice and each h/Δp, n and ρ̄/ρ₀: the smallest ε that stabilises the
