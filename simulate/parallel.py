@@ -316,7 +316,8 @@ def inlined_modules(module) -> tuple:
     Examples
     --------
     >>> inlined_modules("simulate.terms.pairpass")      # doctest: +NORMALIZE_WHITESPACE
-    ('dispersion.artificial_pressure', 'simulate.parallel', 'simulate.terms.pairsums')
+    ('dispersion.artificial_pressure', 'simulate.kernel_eval', 'simulate.parallel',
+     'simulate.terms.pairsums')
     """
     own = sys.modules[module]
     found = {}

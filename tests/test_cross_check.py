@@ -140,6 +140,7 @@ def test_scene_plans_the_run_and_the_study_records_it():
                 assert c <= max(8, lm.min_cells(lattice, kernel, h) + 1)
 
 
+@pytest.mark.slow        # a real cluster (20-35 s): in the slow set CI runs
 def test_local_cluster_gives_the_same_numbers():
     """The same two cases on the local process pool and on a LocalCluster(2 workers)
     give identical Datasets (wall-clock times aside).  ≈ 11 s, so not marked slow."""

@@ -17,6 +17,7 @@ TINY_ARGV = ["--n", "4", "--h", "1.2:1.5:3", "--rho", "0.95", "--k-points", "8",
              "--n-directions", "2", "--refine-iters", "5", "--quiet"]
 
 
+@pytest.mark.slow        # a real cluster (20-35 s): in the slow set CI runs
 def test_distributed_cluster_gives_identical_dataset(tmp_path):
     """The CLI with --scheduler <address> of a real 2-worker LocalCluster writes the same
     Dataset as the default local run."""

@@ -144,22 +144,28 @@ def test_real_samples_give_a_core_count_within_the_machine():
     assert 1 <= free_threads(others, parallel.cores()) <= parallel.cores()
 
 
-def _pid_after_a_nap():
+def _pid_once_both_run(folder):
+    """This worker's pid, once two tasks have started (each leaves a file; one worker
+    running both would wait here for the second until the 60 s timeout)."""
     import os
     import time
 
-    time.sleep(1.0)
+    open(os.path.join(folder, f"{os.getpid()}-{time.monotonic_ns()}"), "w").close()
+    t0 = time.monotonic()
+    while len(os.listdir(folder)) < 2 and time.monotonic() - t0 < 60:
+        time.sleep(0.02)
     return os.getpid()
 
 
-def test_process_pool_runs_two_tasks_on_two_workers():
+def test_process_pool_runs_two_tasks_on_two_workers(tmp_path):
     """dask's process pool hands out 6 ready tasks at once by default: two tasks then ran
     in one worker, one after the other (the main job on one core)."""
     import os
 
     if (os.cpu_count() or 1) < 2:
         pytest.skip("needs two cores")
-    pids = compute_chunks(_pid_after_a_nap, [{}, {}], scheduler="processes", progress=False)
+    pids = compute_chunks(_pid_once_both_run, [{"folder": str(tmp_path)}] * 2,
+                          scheduler="processes", progress=False)
     assert len(set(pids)) == 2 and os.getpid() not in pids
 
 
