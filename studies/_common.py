@@ -357,15 +357,16 @@ def side_by_side(calls):
 
 
 def _compute(tasks, sched, kw, progress):
+    import contextlib
+
     import dask
+    from dask.diagnostics import ProgressBar
 
-    if progress and sys.stderr.isatty():    # a bar in a log file is noise
-        from dask.diagnostics import ProgressBar
-
-        # on stderr (stdout carries the table)
-        with ProgressBar(minimum=1.0, out=sys.stderr, dt=0.1):
-            return list(dask.compute(*tasks, scheduler=sched, **kw))
-    return list(dask.compute(*tasks, scheduler=sched, **kw))
+    # a bar on stderr (stdout carries the table), and none in a log file (noise)
+    bar = ProgressBar(minimum=1.0, out=sys.stderr, dt=0.1) \
+        if progress and sys.stderr.isatty() else contextlib.nullcontext()
+    with bar:
+        return list(dask.compute(*tasks, scheduler=sched, **kw))
 
 
 def compute_chunks(func, jobs, *, scheduler=None, progress=True):
@@ -388,13 +389,12 @@ def compute_chunks(func, jobs, *, scheduler=None, progress=True):
         sched = scheduler or "threads"
         slots = 1 if sched == "sync" else local_workers()
         tasks = [dask.delayed(SharedCores(func, slots))(**job) for job in jobs]
+        if sched != "processes":
+            return _compute(tasks, sched, {}, progress)
         # one task per hand-out: dask's process pool otherwise batches 6 ready tasks into
         # one submission, and a map of two to six tasks ran on one worker (one core)
-        kw = {"chunksize": 1} if sched == "processes" else {}
-        if sched == "processes":
-            with dask.config.set({"multiprocessing.context": _start_method()}):
-                return _compute(tasks, sched, kw, progress)
-        return _compute(tasks, sched, kw, progress)
+        with dask.config.set({"multiprocessing.context": _start_method()}):
+            return _compute(tasks, sched, {"chunksize": 1}, progress)
     from distributed import Client
 
     def _tasks(client):
