@@ -136,18 +136,15 @@ def uniform_h_powers(h, d):
 
 
 @functools.cache
-def _geometry_kernel(d, per, breaks, uppers, C, dC, has_gv=False):
+def _geometry_kernel(d, per, breaks, uppers, C, dC):
     """The compiled pair-geometry loop of one kernel table (tuples: compile-time constants),
     one dimension and one set of periodic axes (closures capture only these constants, so
-    the disk cache recognises the compiled code in the next process); with ``has_gv`` it
-    also sums the SPH velocity gradient (4.10) into per-thread buffers."""
+    the disk cache recognises the compiled code in the next process)."""
 
-    @pair_loop("geometry", d, per, breaks, uppers, C, dC, has_gv, module=__name__)
-    def geometry(x, box, i, j, h, uniform, W, F, V, v, nchunk):
+    @pair_loop("geometry", d, per, breaks, uppers, C, dC, module=__name__)
+    def geometry(x, box, i, j, h, uniform, W, F, nchunk):
         npair = i.size
-        n = x.shape[0]
         rmin = np.full(nchunk, np.inf)
-        buf = np.zeros((nchunk if has_gv else 0, n, d * d))
         hinv0, hd0, hd10 = uniform_h_powers(h, d)
         for c in numba.prange(nchunk):
             lo, hi = chunk_bounds(c, npair, nchunk)
@@ -160,26 +157,13 @@ def _geometry_kernel(d, per, breaks, uppers, C, dC, has_gv=False):
                 rm = min(rm, r)
                 W[p] = wp
                 F[p] = f
-                if has_gv and f != 0.0:
-                    Vb, Va = V[b], V[a]
-                    for k in range(d):
-                        dv = v[b, k] - v[a, k]
-                        for qq in range(d):
-                            o = dv * (dx[qq] * f)
-                            buf[c, a, k * d + qq] += Vb * o
-                            buf[c, b, k * d + qq] += Va * o
             rmin[c] = rm
-        G = np.zeros((n if has_gv else 0, d * d))
-        if has_gv:
-            G[:] = buf[0]
-            for c in range(1, nchunk):
-                G += buf[c]
-        return W, F, rmin.min(), G
+        return W, F, rmin.min()
 
     return geometry
 
 
-def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk, out=None, grad_v=None):
+def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk, out=None):
     """W_ij and F_ij = (dW/dr)/r per pair (i, j) (0 at r = 0) of a piecewise-polynomial
     ``kernel`` (:class:`PairKernel`), minimum image along the axes with box > 0,
     h_ij = h[0] if ``uniform`` else (h_i + h_j)/2; also min r.
@@ -189,18 +173,8 @@ def pair_kernel_values(kernel, x, box, i, j, h, uniform, nchunk, out=None, grad_
     """
     per = tuple(bool(b > 0) for b in box)
     W, F = (np.empty(i.size), np.empty(i.size)) if out is None else out
-    gv = grad_v is not None
-    V, v = (grad_v[0] / grad_v[1], grad_v[2]) if gv else (_E1, _E2)    # V = m/ρ
-    W, F, rmin, G = _geometry_kernel(kernel.dim, per, *kernel.table_tuples, gv)(
-        x, box, i, j, h, bool(uniform), W, F, V, v, nchunk)
-    if gv:
-        d = kernel.dim
-        return W, F, rmin, G.reshape(-1, d, d)
-    return W, F, rmin
-
-
-_E1 = np.zeros(0)
-_E2 = np.zeros((0, 0))
+    return _geometry_kernel(kernel.dim, per, *kernel.table_tuples)(
+        x, box, i, j, h, bool(uniform), W, F, nchunk)
 
 
 class PairKernel:
@@ -301,26 +275,19 @@ def _pair_distance(x, box, i, j):
     return r
 
 
-def pair_geometry(kernel, x, box, i, j, h, uniform, out=None, grad_v=None):
+def pair_geometry(kernel, x, box, i, j, h, uniform, out=None):
     """(W, F, r_min) of the pairs (i, j): W = W(r_ij, h_ij), F = (dW/dr)/r (0 at r = 0),
     h_ij = h[0] if ``uniform`` else (h_i + h_j)/2, minimum image along box > 0.
 
     Compiled from the kernel's piece table; a kernel without one (the Gaussian) gets r
     compiled and W, dW/dr from its lambdified expression.  ``out`` = (W, F) arrays of
-    length npair to write into (the model recycles them in large runs).  With ``grad_v`` =
-    (m, ρ, v) the same loop also returns the SPH velocity gradient (4.10), (N, d, d).
+    length npair to write into (the model recycles them in large runs).
     """
     if kernel.table is not None:
-        return pair_kernel_values(kernel, x, box, i, j, h, uniform, chunks(i.size), out,
-                                  grad_v)
+        return pair_kernel_values(kernel, x, box, i, j, h, uniform, chunks(i.size), out)
     r = _pair_distance(x, box, i, j)
     hp = h[0] if uniform else 0.5 * (h[i] + h[j])
     W, dW = kernel(r, hp)
     with np.errstate(invalid="ignore", divide="ignore"):
         F = np.where(r > 0, dW / r, 0.0)
-    if grad_v is not None:
-        from .terms.pairsums import velocity_gradient
-        m, rho, v = grad_v
-        return W, F, float(np.min(r, initial=np.inf)), velocity_gradient(m, rho, v, x, box,
-                                                                          F, i, j)
     return W, F, float(np.min(r, initial=np.inf))

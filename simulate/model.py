@@ -47,10 +47,11 @@ def search_radius(support, skin):
 def _check_chain(ordered, smoothing):
     """ValueError naming the producer when a term needs what no earlier term provides."""
     available = set(MODEL_PROVIDES) | set(smoothing.provides)
+    from_pass = {"accel"}                                # the pair forces, and requested sums
     applied = False
     for t in ordered:
         if t.stage in ("body", "position") and not applied:
-            available.add("accel")                       # the pair forces, applied here
+            available |= from_pass                       # the pair pass runs here
             applied = True
         for q in t.needs:
             if q not in available:
@@ -61,6 +62,7 @@ def _check_chain(ordered, smoothing):
                 raise ValueError(f"term {t.name!r} needs {q!r}, which no earlier term of the "
                                  f"model provides; {hint}")
         available |= set(t.provides)
+        from_pass |= set(t.pass_provides)
 
 
 @dataclass(frozen=True)
@@ -157,15 +159,9 @@ class Model:
         _check_chain(self._cache["ordered"], rule)
         rule.check(self)
         self._cache["solves_h"] = rule.solves(self)     # h solved with ρ (grad-h, ...)
-        # ∇v (4.10) can come out of the geometry loop when nothing changes ρ before the
-        # field stage (no summation density) and it is wanted over every pair
-        self._cache["geometry_grad_v"] = (
-            any(t.name == "velocity_gradient" and t.on is None for t in self.terms)
-            and not any(t.stage == "density" and t.name == "summation_density"
-                        for t in self.terms))
         # W, F left to the pair pass (one loop over the pairs instead of two) unless a
         # term or the smoothing rule reads them before it (then computed on first use)
-        self._cache["fuse_geometry"] = (self.ops is None and not self._cache["geometry_grad_v"]
+        self._cache["fuse_geometry"] = (self.ops is None
                                         and self._cache["kernel"].table is not None)
 
     def _check_kinds(self):
@@ -334,7 +330,6 @@ class Model:
             h, i, j = solved.h, solved.i, solved.j
             uniform = bool(h.min() == h.max())
         # pairs of the Verlet skin beyond the support stay: W = F = 0 there
-        gv = (state.m, state.rho, state.v) if self._cache["geometry_grad_v"] else None
         buffers = self._pair_buffers(i.size)
         ctx = Context(state=state, i=i, j=j, h=h, kernel=pk, rho=state.rho,
                       box=box[1], ops=ops, uniform_h=uniform, kind=kind, kinds=self.kinds)
@@ -343,10 +338,7 @@ class Model:
                                                       out=buffers)[:3]
             self._cache["pass_buffers"] = buffers
         else:
-            geo = ops.pair_geometry(pk, x, box[1], i, j, h, uniform, out=buffers, grad_v=gv)
-            ctx.set_geometry(*geo[:3])
-            if gv is not None:
-                ctx.aux["grad_v"] = geo[3]              # (4.10) from the geometry loop
+            ctx.set_geometry(*ops.pair_geometry(pk, x, box[1], i, j, h, uniform, out=buffers))
         if solved is not None:
             ctx.aux.update(solved.aux)
             ctx.aux["h_iterations"] = solved.iterations
@@ -377,8 +369,8 @@ class Model:
     def _apply_pairs(self, ctx):
         """The pair pass (:func:`simulate.terms.pairpass.pair_pass`) of what the terms asked
         for in ``ctx.pair_request`` (:class:`~simulate.terms.PairPassRequest`): scalar
-        channel with the fluid sources, tensor channel, continuity rate and XSPH velocity
-        (if asked for) and the rates of work of the declared pair forces, in one loop over
+        channel with the fluid sources, tensor channel, continuity rate, XSPH velocity
+        and velocity gradient (if asked for) and the rates of work of the declared pair forces, in one loop over
         the pairs; its output is ``ctx.pair_result``."""
         ops, s, req = ctx.ops, ctx.state, ctx.pair_request
         works = req.works
@@ -395,7 +387,8 @@ class Model:
                             kind=self._kind_codes(ctx.kind), pressure=req.pressure,
                             viscosity=req.viscosity, tensor=req.tensor,
                             xsph=req.xsph, rho=ctx.rho,
-                            div_mask=req.continuity_mask, xsph_mask=req.xsph_mask)
+                            div_mask=req.continuity_mask, xsph_mask=req.xsph_mask,
+                            grad_v=req.grad_v, grad_v_mask=req.grad_v_mask)
         if fused:
             ctx.set_geometry(out["W"], out["F"], out["r_min"])
         ctx.add_rate("v", out["acc"])
@@ -403,6 +396,8 @@ class Model:
             ctx.add_rate("rho", out["drho"])
         if req.xsph is not None:
             ctx.rates["x"] = out["xsph"]
+        if req.grad_v:
+            ctx.aux["grad_v"] = out["grad_v"]
         for name, value in zip(works, out["works"]):
             ctx.aux[name] = float(value)
         for key in ("E_ap", "P_ap", "P_visc", "mu_max", "P_stress", "P_as"):

@@ -109,17 +109,13 @@ def kernel_values(kernel, r, h):
     return W / h**d, dW / h ** (d + 1)
 
 
-def pair_geometry(kernel, x, box, i, j, h, uniform, out=None, grad_v=None):
+def pair_geometry(kernel, x, box, i, j, h, uniform, out=None):
     dx = _dx(x, box, i, j)
     r = np.sqrt(np.einsum("kp,kp->p", dx, dx))
     hp = h[0] if uniform else 0.5 * (np.take(h, i) + np.take(h, j))
     W, dW = kernel_values(kernel, r, hp)
     with np.errstate(invalid="ignore", divide="ignore"):
         F = np.where(r > 0, dW / r, 0.0)
-    if grad_v is not None:
-        m, rho, v = grad_v
-        return (W, F, float(np.min(r, initial=np.inf)),
-                velocity_gradient(m, rho, v, x, box, F, i, j))
     return W, F, float(np.min(r, initial=np.inf))
 
 
@@ -264,7 +260,7 @@ def viscosity_Pi(src, v, x, box, F, i, j):
 
 def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
               kind=None, pressure=None, viscosity=None, tensor=None, xsph=None, rho=None,
-              div_mask=None, xsph_mask=None):
+              div_mask=None, xsph_mask=None, grad_v=False, grad_v_mask=None):
     n, d = x.shape
     live = F != 0                                      # interacting pairs
     total = np.zeros(i.size) if coef is None else coef.copy()
@@ -319,6 +315,10 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         mk = _kind_mask(xsph_mask, kind, i, j)
         out["xsph"] = xsph_velocity(v, m, rho, W if mk is None else np.where(mk, W, 0.0), i, j,
                                     eps_x=xsph)
+    if grad_v:
+        mk = _kind_mask(grad_v_mask, kind, i, j)
+        out["grad_v"] = velocity_gradient(m, rho, v, x, box,
+                                          F if mk is None else np.where(mk, F, 0.0), i, j)
     out["works"] = np.array([pair_power(m, w, v, x, box, F, i, j)
                              for w in (works if works is not None else [])])
     return out

@@ -41,12 +41,17 @@ def _random_state(n=120, L=8.0, seed=0, dim=2, **extra):
 # --------------------------------------------------------------------------- the chain
 @dataclass(frozen=True)
 class _NeedsGradV(Term):
-    stage = "pair"
+    stage = "body"
     name = "needs_grad_v"
     needs = ("grad_v",)
 
     def __call__(self, ctx):
-        pass
+        assert ctx.aux["grad_v"].shape == (ctx.state.n, 2, 2)
+
+
+@dataclass(frozen=True)
+class _NeedsGradVInPairStage(_NeedsGradV):
+    stage = "pair"
 
 
 def test_missing_producer_is_named_when_the_model_is_built():
@@ -54,9 +59,14 @@ def test_missing_producer_is_named_when_the_model_is_built():
         Model(kernel="cubic_spline", dim=2, terms=(ContinuityDensity(), Momentum()))
     with pytest.raises(ValueError, match=r"needs 'grad_v'.*'velocity_gradient'"):
         Model(kernel="cubic_spline", dim=2, terms=(ContinuityDensity(), _NeedsGradV()))
+    # grad_v comes out of the pair pass: not there for another pair-stage term
+    with pytest.raises(ValueError, match=r"needs 'grad_v'.*'velocity_gradient'"):
+        Model(kernel="cubic_spline", dim=2,
+              terms=(VelocityGradient(), _NeedsGradVInPairStage(), ContinuityDensity()))
     # provided by an earlier stage: fine, whatever the list order
-    Model(kernel="cubic_spline", dim=2,
-          terms=(_NeedsGradV(), VelocityGradient(), ContinuityDensity()))
+    m = Model(kernel="cubic_spline", dim=2,
+              terms=(_NeedsGradV(), VelocityGradient(), ContinuityDensity()))
+    m.rates(_random_state(30, L=4.0))
 
 
 def test_missing_state_field_is_named_before_any_work():

@@ -4,7 +4,9 @@ A term is a frozen dataclass with a ``stage`` and ``__call__(ctx)``; it declares
 
 * ``needs`` — context quantities it reads (``"P"``, ``"c"``, ``"grad_v"``, ``"sigma"``…)
   that an earlier term (or the model: :data:`MODEL_PROVIDES`) must provide;
-* ``provides`` — context quantities it writes (into ``ctx.aux``);
+* ``provides`` — context quantities it writes (into ``ctx.aux``); ``pass_provides`` —
+  those the model's pair pass computes at its request (available from the ``body`` stage
+  on, e.g. ``"grad_v"``);
 * ``reads`` — state fields it reads beyond x, v, rho, m, h (checked against the state at
   the start of a run);
 * ``rates`` — state fields it gives a rate (``"v"``, ``"rho"``, ``"S"``, ``"body_v"``…);
@@ -20,10 +22,12 @@ A term is a frozen dataclass with a ``stage`` and ``__call__(ctx)``; it declares
 :class:`~simulate.model.Model` checks the chain when it is built: a term that needs a
 quantity no earlier term provides raises ValueError naming the terms that provide it.
 Stages run in the order of :data:`STAGES`: ``density`` → ``eos`` → ``field``
-(per-particle quantities from pair sums: ∇v, σ, R^ij) → ``pair`` (the scalar
-coefficient and tensor channels of the pair force) → [the model applies the pair forces,
-providing ``"accel"``] → ``body`` (forces per particle or per body, e.g. gravity, a rigid
-body's summed force) → ``position`` (dx/dt, e.g. XSPH).
+(per-particle quantities the pair forces need: σ, R^ij) → ``pair`` (the scalar
+coefficient and tensor channels of the pair force and the sums asked of the pair pass:
+continuity, XSPH, ∇v) → [the model's pair pass applies the pair forces, providing
+``"accel"`` and the requested sums] → ``body`` (forces per particle or per body, e.g.
+gravity, a rigid body's summed force; rates from the pass's sums, e.g. the stress rate
+from ∇v) → ``position`` (dx/dt).
 """
 from __future__ import annotations
 
@@ -63,8 +67,8 @@ def producers(quantity):
     """
     out = []
     for name, cls in sorted(TERMS.items()):
-        prov = cls.__dict__.get("provides", getattr(cls, "provides", ()))
-        if isinstance(prov, tuple) and quantity in prov:
+        prov = [getattr(cls, k, ()) for k in ("provides", "pass_provides")]
+        if any(isinstance(q, tuple) and quantity in q for q in prov):
             out.append(name)
     return out
 
@@ -115,6 +119,10 @@ class PairPassRequest:
         Add the continuity rate (3.2) to the rate of rho.
     continuity_mask : (K, K) bool array or None
         Kind pairs of the continuity sum (None: every pair).
+    grad_v : bool
+        Sum the SPH velocity gradient (4.10) into ``aux["grad_v"]``.
+    grad_v_mask : (K, K) bool array or None
+        Kind pairs of the ∇v sum (None: every pair).
     works : dict
         Diagnostic name -> per-pair coefficient of a scalar-channel force whose rate of
         work the pass sums into ``aux[name]``.
@@ -130,6 +138,8 @@ class PairPassRequest:
     xsph_mask: np.ndarray | None = None
     continuity: bool = False
     continuity_mask: np.ndarray | None = None
+    grad_v: bool = False
+    grad_v_mask: np.ndarray | None = None
     works: dict = field(default_factory=dict)
 
     def add_source(self, name, source):
@@ -262,6 +272,13 @@ class Context:
         summed over the kind pairs of the K×K ``mask`` (None: every pair)."""
         self.pair_request.continuity = True
         self.pair_request.continuity_mask = mask
+
+    def request_grad_v(self, mask=None):
+        """Have the model's pair pass sum the SPH velocity gradient (4.10) into
+        ``aux["grad_v"]`` (N, d, d), over the kind pairs of the K×K ``mask`` (None: every
+        pair); it is there for the terms of the ``body`` stage on."""
+        self.pair_request.grad_v = True
+        self.pair_request.grad_v_mask = mask
 
     def add_pair_work(self, name, coef):
         """Declare the diagnostic ``name`` = rate of work of the scalar-channel pair force
@@ -401,6 +418,7 @@ class Term:
     name = "term"
     needs = ()
     provides = ()
+    pass_provides = ()          # computed by the model's pair pass at this term's request
     reads = ()
     rates = ()
     potential = None

@@ -6,8 +6,8 @@ The solid (the conventions :mod:`dispersion.elastic` linearises):
 * σ = −P I + S (4.6), P from the EOS (P = c₀²(ρ − ρ₀), (4.7), for the rings) — the EOS
   term provides P;
 * :class:`StressRate` — (4.8) with the SPH velocity gradient of (4.10)
-  L_a = Σ_b (m_b/ρ_b)(v_b − v_a) ⊗ ∇_a W_ab (``grad_v``, summed in the model's geometry
-  loop), ε̇ = sym L, Ω = antisym L:
+  L_a = Σ_b (m_b/ρ_b)(v_b − v_a) ⊗ ∇_a W_ab (``grad_v``, summed in the model's pair
+  pass), ε̇ = sym L, Ω = antisym L:
   dS/dt = 2μ(ε̇ − t_f tr ε̇ I) + S Ωᵀ + Ω S;
 * :class:`ElasticMomentum` — (4.11) through the pair pass's tensor source:
   dv_a/dt = Σ_b m_b (σ_a/ρ_a² + σ_b/ρ_b² + (R_a + R_b) f_ab^n − Π_ab I)·∇_a W_ab,
@@ -259,7 +259,7 @@ class StressRate(Term):
 
     mu: float = 0.22             # shear modulus μ (ρ₀c₀²)
     trace_factor: float = 1 / 3  # t_f of (4.8): 1/3 plane strain (printed), 1/2 strictly 2D
-    stage = "field"
+    stage = "body"              # after the pair pass, which sums grad_v
     name = "stress_rate"
     needs = ("grad_v",)
     reads = ("S",)

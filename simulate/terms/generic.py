@@ -109,22 +109,16 @@ class XSPH(Term):
 @dataclass(frozen=True)
 class VelocityGradient(Term):
     """The SPH velocity gradient (4.10), provided as ``grad_v`` (N, d, d), [a, k, l] =
-    (∂v^k/∂x^l)_a, over the kind pairs ``on``.  Without ``on`` and without summation
-    density the model sums it in its geometry loop (no loop of its own)."""
+    (∂v^k/∂x^l)_a, over the kind pairs ``on``: summed in the model's pair pass (no loop
+    of its own), so it is there for the ``body`` stage on (the stress rate)."""
 
-    stage = "field"
+    stage = "pair"
     name = "velocity_gradient"
-    provides = ("grad_v",)
+    pass_provides = ("grad_v",)
     on_kind = "pairs"
 
     def __call__(self, ctx):
-        if "grad_v" in ctx.aux:                 # the model's geometry loop summed it
-            return
-        s = ctx.state
-        mask = ctx.pair_mask(self.on)
-        F = ctx.F if mask is None else np.where(mask, ctx.F, 0.0)
-        ctx.aux["grad_v"] = ctx.ops.velocity_gradient(s.m, ctx.rho, s.v, s.x, ctx.box, F,
-                                                      ctx.i, ctx.j)
+        ctx.request_grad_v(ctx.kind_pair_matrix(self.on))
 
 
 @register

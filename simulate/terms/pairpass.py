@@ -7,7 +7,8 @@ chunk per thread, each with its own buffer) that computes
   *sources* evaluated in the loop: pressure + artificial pressure (2.1)–(2.9) and
   Monaghan's viscosity Π_ab) and from the tensor channel (a per-pair array, and the
   *tensor source*: per-particle σ/ρ² and artificial stress R^ij with f^n, (4.11));
-* the continuity rate (3.2) and the XSPH velocity (4.14), if terms asked for them;
+* the continuity rate (3.2), the XSPH velocity (4.14) and the SPH velocity gradient
+  (4.10), if terms asked for them;
 * the rates of work of the declared scalar-channel pair forces and of the sources, the
   artificial-pressure potential and max |μ_ab| (CFL), as sums;
 * with ``geometry``, W and dW/dr themselves (the geometry loop fused in, by the same
@@ -83,21 +84,24 @@ class TensorSource:
 
 @functools.cache
 def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x,
-                 div_m=False, x_m=False, geo=None):
+                 div_m=False, x_m=False, geo=None, has_gv=False, gv_m=False):
     """pres: None or (n_int, with_ap, wdp_per_pair, masked); visc: None or (uniform,
-    always_on, masked); tens: None or (with_B, n_int, wdp_per_pair, masked); div_m, x_m:
-    the continuity rate / XSPH restricted by a kind-pair mask; geo: None or the kernel's
+    always_on, masked); tens: None or (with_B, n_int, wdp_per_pair, masked); has_gv: the
+    velocity gradient (4.10); div_m, x_m, gv_m: the continuity rate / XSPH / ∇v restricted
+    by a kind-pair mask; geo: None or the kernel's
     piece table (breaks, uppers, C, dC), then the loop computes W and F itself (written
     to the W, F arguments) and min r — compile-time constants (closures of plain values
     only)."""
     w = d + 1 if has_div else d
     xo = w                                    # XSPH sums in columns xo … xo + d − 1
     w = w + d if has_x else w
+    go = w                                    # ∇v sums in columns go … go + d² − 1
+    w = w + d * d if has_gv else w
     need_vr = has_div or n_work > 0 or visc is not None or pres is not None
     has_p = pres is not None
     has_v = visc is not None
     has_t = tens is not None
-    need_vr = need_vr or has_t
+    need_vr = need_vr or has_t or has_gv
     p_int, p_ap, p_wpp, p_mask = pres if has_p else (0, False, False, False)
     v_uni, v_on, v_mask = visc if has_v else (True, False, False)
     t_B, t_int, t_wpp, t_mask = tens if has_t else (False, 0, False, False)
@@ -106,10 +110,10 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                                                  ((0.0,), (0.0,)))
 
     @pair_loop("pass", d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has_x,
-               div_m, x_m, geo, module=__name__)
+               div_m, x_m, geo, has_gv, gv_m, module=__name__)
     def run(m, x, v, box, i, j, W, F, coef, T, works, kind, pdata, wdp, n_exp, pos_term,
             pmask, vdata, alpha, beta, vmask, tA, tB, twdp, tn_exp, tmask, rho, eps_x,
-            dmask, xmask, h, uniform, nchunk):
+            dmask, xmask, V, gvmask, h, uniform, nchunk):
         n = x.shape[0]
         npair = i.size
         buf = np.zeros((nchunk, n, w))
@@ -219,6 +223,15 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
                 if has_div and (not div_m or dmask[kind[a], kind[b]]):
                     buf[c, a, d] += mb * vg
                     buf[c, b, d] += ma * vg
+                if has_gv and (not gv_m or gvmask[kind[a], kind[b]]):
+                    # (4.10): L_a += V_b (v_b − v_a) ⊗ ∇_a W_ab, and the same for b
+                    Va, Vb = V[a], V[b]
+                    for k in range(d):
+                        dv = v[b, k] - v[a, k]
+                        for q in range(d):
+                            o = dv * g[q]
+                            buf[c, a, go + k * d + q] += Vb * o
+                            buf[c, b, go + k * d + q] += Va * o
                 for q in range(n_work):
                     wk[q] += ma * mb * works[q, p] * vg
             rmin[c] = rm
@@ -242,6 +255,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
         acc = np.empty((n, d))
         drho = np.empty(n if has_div else 0)
         xs = np.empty((n if has_x else 0, d))
+        gv = np.empty((n if has_gv else 0, d * d))
         for a in range(n):
             for k in range(d):
                 acc[a, k] = s[a, k]
@@ -250,7 +264,10 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
             if has_x:
                 for k in range(d):
                     xs[a, k] = v[a, k] + s[a, xo + k]
-        return acc, drho, xs, tot, rmin.min()
+            if has_gv:
+                for k in range(d * d):
+                    gv[a, k] = s[a, go + k]
+        return acc, drho, xs, gv, tot, rmin.min()
 
     return run
 
@@ -265,7 +282,7 @@ _EK = np.zeros(0, np.int8)
 
 def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=None,
               kind=None, pressure=None, viscosity=None, tensor=None, xsph=None, rho=None,
-              div_mask=None, xsph_mask=None, geometry=None):
+              div_mask=None, xsph_mask=None, grad_v=False, grad_v_mask=None, geometry=None):
     """One loop over the pairs (see the module docstring).
 
     Parameters
@@ -290,10 +307,13 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     xsph, rho : float, (N,) array, optional
         ε_X and the density: also the XSPH velocity (4.14),
         v_a + ε_X Σ_b m_b/ρ̄_ab (v_b − v_a) W_ab, ρ̄_ab = (ρ_a + ρ_b)/2.
-    div_mask, xsph_mask : (K, K) bool arrays, optional
-        Restrict the continuity sum / the XSPH sum to the kind pairs marked True (e.g.
-        fluid–fluid only, so that wall particles neither change a fluid density nor drag
-        its velocity); None: every pair.
+    grad_v : bool
+        Also the SPH velocity gradient (4.10), L_a = Σ_b (m_b/ρ_b)(v_b − v_a) ⊗ ∇_a W_ab
+        (needs ``rho``).
+    div_mask, xsph_mask, grad_v_mask : (K, K) bool arrays, optional
+        Restrict the continuity sum / the XSPH sum / the ∇v sum to the kind pairs marked
+        True (e.g. fluid–fluid only, so that wall particles neither change a fluid density
+        nor drag its velocity); None: every pair.
     geometry : (PairKernel, h, uniform), optional
         Compute W and F in this loop (the geometry loop fused in: one pass over the pairs
         instead of two) with the kernel's piece table, h_ij = h[0] if ``uniform`` else
@@ -305,7 +325,7 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
     -------
     dict with ``acc`` (N, d), ``drho`` (N,) or None, ``works`` (k,), and per source
     ``E_ap``, ``P_ap`` (pressure), ``P_visc``, ``mu_max`` (viscosity) and ``P_stress``,
-    ``P_as`` (tensor), ``xsph`` (N, d).
+    ``P_as`` (tensor), ``xsph`` (N, d), ``grad_v`` (N, d, d), [a, k, l] = (∂v^k/∂x^l)_a.
 
     Examples
     --------
@@ -332,7 +352,7 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         geo = pk.table_tuples
         h = np.ascontiguousarray(h, dtype=float)
     if coef is None and T is None and not div and k == 0 and pressure is None \
-            and viscosity is None and tensor is None and xsph is None:
+            and viscosity is None and tensor is None and xsph is None and not grad_v:
         if geo is not None:
             from ..kernel_eval import pair_geometry
             out["W"], out["F"], out["r_min"] = pair_geometry(pk, x, box, i, j, h, uniform,
@@ -349,11 +369,14 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         ts.B is not None, int(ts.n) if float(ts.n).is_integer() and 0 <= ts.n <= 16 else -1,
         ts.W_dp.size > 1, ts.mask is not None)
     div_m, x_m = bool(div) and div_mask is not None, xsph is not None and xsph_mask is not None
-    if kind is None and (div_m or x_m):
+    gv_m = bool(grad_v) and grad_v_mask is not None
+    if kind is None and (div_m or x_m or gv_m):
         kind = np.zeros(n, np.intp)                  # every particle of kind 0
+    if (xsph is not None or grad_v) and rho is None:
+        raise ValueError("pair_pass: xsph and grad_v need rho")
     kern = _pass_kernel(d, per, coef is not None, T is not None, bool(div), k, pres, visc,
-                        tens, xsph is not None, div_m, x_m, geo)
-    acc, drho, xs, tot, rmin = kern(
+                        tens, xsph is not None, div_m, x_m, geo, bool(grad_v), gv_m)
+    acc, drho, xs, gv, tot, rmin = kern(
         m, x, v, box, i, j, W, F, _E1 if coef is None else coef,
         _E3 if T is None else np.ascontiguousarray(T, dtype=float),
         _E2 if k == 0 else np.ascontiguousarray(works, dtype=float),
@@ -367,13 +390,16 @@ def pair_pass(m, x, v, box, i, j, W, F, *, coef=None, T=None, div=False, works=N
         _E1 if ts is None else ts.W_dp, 1.0 if ts is None else ts.n,
         _EB if ts is None or ts.mask is None else ts.mask, _E1 if xsph is None else rho,
         0.0 if xsph is None else float(xsph), div_mask if div_m else _EB,
-        xsph_mask if x_m else _EB, _E1 if geo is None else h,
+        xsph_mask if x_m else _EB, m / rho if grad_v else _E1,
+        grad_v_mask if gv_m else _EB, _E1 if geo is None else h,
         True if geo is None else bool(uniform), chunks(i.size))
     out["acc"] = acc
     if div:
         out["drho"] = drho
     if xsph is not None:
         out["xsph"] = xs
+    if grad_v:
+        out["grad_v"] = gv.reshape(n, d, d)
     out["works"] = tot[6:]
     if geo is not None:
         out["W"], out["F"], out["r_min"] = W, F, float(rmin)
