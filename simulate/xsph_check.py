@@ -13,14 +13,20 @@ import warnings
 
 import numpy as np
 
+from .parallel import jit
+
 __all__ = ["xsph_factor_min", "warn_xsph_sign", "SAMPLE"]
 
 #: Most particles whose χ is evaluated (evenly spaced indices).
 SAMPLE = 2000
 
 
-def _wavevectors(dim, r_min):
-    """Directions over a half sphere times |k| from 0.1 to 1.5 π/r_min: (K, dim)."""
+#: |k| of the sample, in units of π/r_min: 0.1, 0.15, …, 1.5 (evenly spaced).
+K_FIRST, K_STEP, K_COUNT = 0.1, 0.05, 29
+
+
+def _directions(dim):
+    """Directions over a half sphere: (D, dim)."""
     if dim == 1:
         dirs = np.ones((1, 1))
     elif dim == 2:
@@ -32,8 +38,47 @@ def _wavevectors(dim, r_min):
         phi = np.arange(n) * np.pi * (3.0 - np.sqrt(5.0))
         s = np.sqrt(1.0 - z**2)
         dirs = np.stack([s * np.cos(phi), s * np.sin(phi), z], 1)
-    mags = np.linspace(0.1, 1.5, 29) * np.pi / r_min
-    return (dirs[:, None, :] * mags[None, :, None]).reshape(-1, dim)
+    return dirs
+
+
+@jit
+def _chi_sums(x, box, vol, i, j, W, stride, dirs, k0, dk, nk):
+    """s[row, q·nk + m] = Σ_b V_b W_ab (1 − cos k·r_ab) of the sampled particles a
+    (a % stride = 0, row a // stride), k = (k0 + m dk) dirs[q]: the cosines of the nk
+    evenly spaced |k| of one direction by the angle-addition recurrence (two sin/cos per
+    pair and direction)."""
+    n, d = x.shape
+    nd = dirs.shape[0]
+    s = np.zeros(((n + stride - 1) // stride, nd * nk))
+    r = np.empty(d)
+    for p in range(i.size):
+        a, b = i[p], j[p]
+        ta, tb = a % stride == 0, b % stride == 0
+        w = W[p]
+        if not (ta or tb) or w <= 0.0:
+            continue
+        for k in range(d):
+            rk = x[a, k] - x[b, k]
+            if box[k] > 0:
+                rk -= box[k] * np.round(rk / box[k])
+            r[k] = rk
+        wa, wb = vol[b] * w, vol[a] * w
+        ra, rb = a // stride, b // stride
+        for q in range(nd):
+            proj = 0.0
+            for k in range(d):
+                proj += dirs[q, k] * r[k]
+            c, sn = np.cos(k0 * proj), np.sin(k0 * proj)
+            cd, sd = np.cos(dk * proj), np.sin(dk * proj)
+            o = q * nk
+            for m in range(nk):
+                om = 1.0 - c
+                if ta:
+                    s[ra, o + m] += wa * om
+                if tb:
+                    s[rb, o + m] += wb * om
+                c, sn = c * cd - sn * sd, sn * cd + c * sd
+    return s
 
 
 def xsph_factor_min(x, m, rho, i, j, W, eps_x, box=None, r_min=None):
@@ -66,23 +111,18 @@ def xsph_factor_min(x, m, rho, i, j, W, eps_x, box=None, r_min=None):
     if i.size == 0 or eps_x == 0:
         return 1.0
     stride = max(1, int(np.ceil(n / SAMPLE)))
-    sel = (i % stride == 0) | (j % stride == 0)
-    i, j, W = i[sel], j[sel], W[sel]
-    r = x[i] - x[j]
-    if box is not None:
-        L = np.broadcast_to(np.asarray(box, float), (dim,))
-        per = L > 0
-        r[:, per] -= L[per] * np.round(r[:, per] / L[per])
+    box = np.zeros(dim) if box is None else np.broadcast_to(np.asarray(box, float), (dim,))
     if r_min is None:
+        r = x[i] - x[j]
+        per = box > 0
+        r[:, per] -= box[per] * np.round(r[:, per] / box[per])
         r_min = float(np.min(np.linalg.norm(r, axis=1)))
-    k = _wavevectors(dim, r_min)
+    unit = np.pi / r_min
     vol = np.asarray(m, float) / np.asarray(rho, float)
-    one_minus_cos = 1.0 - np.cos(r @ k.T)                      # (P, K)
-    s = np.zeros((n, k.shape[0]))
-    np.add.at(s, i, (vol[j] * W)[:, None] * one_minus_cos)
-    np.add.at(s, j, (vol[i] * W)[:, None] * one_minus_cos)
-    rows = np.arange(0, n, stride)
-    return float(np.min(1.0 - eps_x * s[rows]))
+    s = _chi_sums(x, np.ascontiguousarray(box, dtype=float), vol, i.astype(np.intp),
+                  j.astype(np.intp), W, stride, _directions(dim), K_FIRST * unit,
+                  K_STEP * unit, K_COUNT)
+    return float(np.min(1.0 - eps_x * s))
 
 
 def warn_xsph_sign(model, ctx):
