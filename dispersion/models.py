@@ -91,6 +91,22 @@ class OperatorModel:
         return op.assemble_xsph(sums, coef, self.terms(local_R), lay, chi=chi,
                                 summation=self.phys.density == "summation")
 
+    def gradient_bound(self, tables, offsets, coef, local_R, order=1):
+        """L ≥ ‖∂D/∂k‖₂ (H ≥ ‖∂²D/∂k²‖₂ for ``order`` 2) over the whole zone
+        (:func:`dispersion.operator.gradient_bound`), (nh·nn, ne, nr, ng); without XSPH
+        (ValueError with it)."""
+        return op.gradient_bound(tables, offsets, coef, self._no_xsph_terms(local_R), order)
+
+    def gradient_at(self, tables, offsets, kvec, coef, local_R):
+        """∂D/∂k_j at ``kvec`` (:func:`dispersion.operator.gradient_at`); without XSPH."""
+        return op.gradient_at(tables, offsets, kvec, coef, self._no_xsph_terms(local_R))
+
+    def _no_xsph_terms(self, local_R):
+        if self.phys.xsph != 0.0:
+            raise ValueError("the k-derivatives of D with XSPH (xsph != 0) are not bounded "
+                             "here")
+        return self.terms(local_R)
+
     def attrs(self):
         p = self.phys
         out = {"h_mode": p.h_mode, "density": p.density}

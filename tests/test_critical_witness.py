@@ -212,59 +212,54 @@ def test_no_cap_on_the_number_of_stable_intervals():
 
 
 @pytest.mark.slow
-def test_grid_sees_every_instability_deeper_than_L_times_covering_radius():
-    """The stated guarantee for symmetric D (R frozen): an instability of depth
-    −λ_min > L·r_cov (L ≥ ‖∂D/∂k‖₂, r_cov the grid's covering radius) is seen by a grid
-    point.  L is estimated here from a 33 × 33 sample of the wedge (the largest
-    ‖ΔD‖₂/|Δk| over neighbour pairs, ×1.5 for safety); at 4 ε the deepest instability of
-    a dense brute force (public dynamical_matrix, 0.25° × k_BZ/400) is compared with the
-    eigenvalues on the search's default grid (k_points = 64, r_cov ≈ 0.07/Δp)."""
+def test_grid_sees_every_instability_deeper_than_its_taylor_bound():
+    """The stated guarantee for symmetric D (R frozen): an unstable wavevector k with
+    −λ_min(k) > G_i ρ + ½Hρ² is seen by its nearest grid point k_i (ρ = |k − k_i|,
+    G_i = (Σ_j ‖∂_jD(k_i)‖²)^½ from the exact derivative sums, H the proven bound on
+    ‖∂²D‖: :func:`dispersion.operator.gradient_at`, :func:`~dispersion.operator.
+    gradient_bound`).  At 4 ε every unstable point of a dense brute force of the wedge
+    (public dynamical_matrix, 0.25° × k_BZ/400) is checked against the eigenvalues at the
+    search's default grid (k_points = 64); the claim must be put to the test (≥ 100 deep
+    points)."""
+    from scipy.spatial import cKDTree
+
+    from dispersion.api import coefficients
     from dispersion.critical.zone import ZoneGrid
     kw = dict(kernel="cubic_spline", lattice="square", h_over_dp=1.3, rho_ratio=0.95, n=4.0,
               local_R=False)
     lat = dispersion.get_lattice("square")
     grid = ZoneGrid.build(lat, k_points=64)
     kv = grid.kvec
-    # covering radius: half the longest cell diagonal of the (s, θ) grid
-    j = np.arange(grid.K).reshape(grid.ndir, grid.ns)
-    a, b = kv[j[:-1, :-1]], kv[j[1:, 1:]]
-    c, d = kv[j[1:, :-1]], kv[j[:-1, 1:]]
-    r_cov = 0.5 * max(np.linalg.norm(a - b, axis=-1).max(), np.linalg.norm(c - d, axis=-1).max())
-
-    def D_at(kk, ang, eps):
-        return dispersion.dynamical_matrix(kk, direction=ang, eps=eps, **kw).values
-
+    eps_all = [0.0, 1.0, 5.0, 10.0]
+    st = dispersion.prepare([1.0], eps=eps_all, **kw)
+    c = coefficients(st, False)
+    H = st.model.gradient_bound(st.tables, st.offsets, c, False, order=2).ravel()
+    G = st.model.gradient_at(st.tables, st.offsets, kv, c, False).reshape(len(kv),
+                                                                          len(eps_all), 2, 2, 2)
+    Gi = np.sqrt((np.linalg.norm(G, ord=2, axis=(-2, -1)) ** 2).sum(axis=-1))  # (K, ne)
+    lam_grid = np.stack([np.linalg.eigvalsh(dispersion.dynamical_matrix(
+        grid.kbz[i] * grid.s, direction=float(grid.dirs[i]), eps=eps_all, **kw)
+        .transpose("k", "eps", ...).values)[..., 0] for i in range(grid.ndir)])
+    lam_grid = lam_grid.reshape(len(kv), len(eps_all))
     kb = lat.brillouin_kmax(np.array([[1.0, 1.0]]) / np.sqrt(2))[0]
-    k_f = np.linspace(1e-3, kb, 33)
-    th_f = np.linspace(0, np.pi / 4, 33)
-    seen = []
-    for eps in (0.0, 1.0, 5.0, 10.0):
-        Df = D_at(k_f, th_f, eps)                                   # (nk, nth, 2, 2)
-        P = k_f[:, None, None] * np.stack([np.cos(th_f), np.sin(th_f)], -1)[None]
-        inside = np.linalg.norm(P, axis=-1) <= lat.brillouin_kmax(
-            P.reshape(-1, 2) / np.linalg.norm(P.reshape(-1, 2), axis=1)[:, None]).reshape(
-            P.shape[:2]) * (1 + 1e-12)
-        L = 0.0
-        for ax in (0, 1):
-            dD = np.diff(Df, axis=ax)
-            dk = np.linalg.norm(np.diff(P, axis=ax), axis=-1)
-            ok = np.delete(inside, -1, axis=ax) & np.delete(inside, 0, axis=ax)
-            L = max(L, (np.linalg.norm(dD, ord=2, axis=(-2, -1)) / dk)[ok].max())
-        L *= 1.5
-        kd = np.linspace(1e-3, kb, 401)
-        thd = np.radians(np.linspace(0, 45, 181))
-        Dd = D_at(kd, thd, eps)
-        Pd = kd[:, None, None] * np.stack([np.cos(thd), np.sin(thd)], -1)[None]
-        ud = Pd.reshape(-1, 2) / np.linalg.norm(Pd.reshape(-1, 2), axis=1)[:, None]
-        ins = (np.linalg.norm(Pd.reshape(-1, 2), axis=1)
-               <= lat.brillouin_kmax(ud) * (1 + 1e-12))
-        depth = -np.linalg.eigvalsh(Dd.reshape(-1, 2, 2))[ins, 0].min()
-        lam_grid = min(np.linalg.eigvalsh(D_at(grid.kbz[i] * grid.s, float(grid.dirs[i]),
-                                               eps))[..., 0].min() for i in range(grid.ndir))
-        seen.append((depth > L * r_cov, lam_grid < 0))
-    # the claim, and that it was put to the test: deep instabilities occur and are seen
-    assert all(g for deep, g in seen if deep), seen
-    assert sum(deep for deep, _ in seen) >= 2
+    kd = np.linspace(1e-3, kb, 401)
+    thd = np.radians(np.linspace(0, 45, 181))
+    Dd = dispersion.dynamical_matrix(kd, direction=thd, eps=eps_all, **kw)
+    lam_d = np.linalg.eigvalsh(Dd.transpose("k", "direction", "eps", ...).values)[..., 0]
+    Pd = (kd[:, None, None] * np.stack([np.cos(thd), np.sin(thd)], -1)[None]).reshape(-1, 2)
+    lam_d = lam_d.reshape(-1, len(eps_all))
+    ins = np.linalg.norm(Pd, axis=1) <= lat.brillouin_kmax(
+        Pd / np.linalg.norm(Pd, axis=1)[:, None]) * (1 + 1e-12)
+    rho, near = cKDTree(kv).query(Pd[ins])
+    deep = 0
+    for e in range(len(eps_all)):
+        lam = lam_d[ins, e]
+        bound = Gi[near, e] * rho + 0.5 * H[e] * rho**2
+        qualifies = -lam > bound
+        assert np.all(lam_grid[near[qualifies], e] < 0), eps_all[e]
+        deep += int(qualifies.sum())
+    print("deep unstable points checked:", deep)
+    assert deep >= 100, deep
 
 
 #: A band thin in k that closes onto the θ = 0 mirror line near |k| = 2.81 as ε falls to
