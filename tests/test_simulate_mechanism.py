@@ -401,6 +401,32 @@ def test_velocity_gradient_equals_the_brute_force_double_sum():
     np.testing.assert_allclose(ctx.aux["grad_v"], G, rtol=0, atol=1e-12 * np.max(np.abs(G)))
 
 
+def test_velocity_gradient_over_kind_pairs_equals_the_double_sum_over_those_pairs():
+    """VelocityGradient(on=(("fluid", "fluid"),)) sums (4.10) over fluid–fluid pairs only
+    (in the pair pass, by its kind-pair mask): the brute-force double sum restricted to
+    fluid neighbours at fluid particles, and zero at the walls, to 1e-12."""
+    n = 120
+    rng = np.random.default_rng(5)
+    kind = (rng.random(n) < 0.35).astype(np.int8)
+    s = _random_state(n, L=6.0, kind=kind)
+    ctx = Model(kernel="cubic_spline", dim=2, kinds=("fluid", "wall"),
+                terms=(ContinuityDensity(), VelocityGradient(on=(("fluid", "fluid"),)))
+                ).rates(s)
+    from dispersion import get_kernel
+    k = get_kernel("cubic_spline")
+    x, v, m, rho = s.x, s.v, s.m, ctx.rho
+    G = np.zeros((n, 2, 2))
+    fl = kind == 0
+    for a in np.flatnonzero(fl):                          # the definition, pair by pair
+        d = x[a] - x[fl]
+        r = np.linalg.norm(d, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gW = np.where(r[:, None] > 0, k.dW(r, 1.3, dim=2)[:, None] * d / r[:, None], 0.0)
+        G[a] = np.einsum("b,bk,bl->kl", (m / rho)[fl], v[fl] - v[a], gW)
+    np.testing.assert_allclose(ctx.aux["grad_v"], G, rtol=0, atol=1e-12 * np.max(np.abs(G)))
+    assert np.all(ctx.aux["grad_v"][~fl] == 0)
+
+
 def test_velocity_gradient_of_rotation_and_expansion_on_a_square_lattice():
     """On a square lattice the lattice sum L is λI by symmetry: the gradient of a rigid
     rotation is λ times the rotation and of a uniform expansion λ times it, to 1e-12, at
