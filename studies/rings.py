@@ -202,6 +202,19 @@ def _dp_list(text):
                                          f"got {text!r}") from None
 
 
+def _eps_list(text):
+    """``--eps``: a comma list of ε ≥ 0."""
+    try:
+        out = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--eps takes numbers, e.g. 0.2 or 0.2,0.3; got "
+                                         f"{text!r}") from None
+    bad = [v for v in out if not (np.isfinite(v) and v >= 0)]
+    if not out or bad:
+        raise argparse.ArgumentTypeError(f"--eps takes numbers >= 0, got {text!r}")
+    return out
+
+
 def resolution_lines(rows):
     """The resolution table: per Δp and ε (principal rule, XSPH 0.5), whether the rings stay
     whole, and from which ε on they do (text lines)."""
@@ -248,14 +261,17 @@ def jobs(*, cases="all", quick=False, dp=None, t_end=None, eps=None):
     if cases == "resolution":            # the ε that keeps the rings whole, per Δp
         out = []
         for d in (dps if dp is not None else [0.1, 0.05, 0.025]):
-            for e in RESOLUTION_EPS:
+            for e in (RESOLUTION_EPS if eps is None else eps):
                 label = _label(e, "principal", 0.5, 0.0) + f"_dp{d:g}"
                 out.append(dict(case=label, file=f"rings_{label}.nc",
                                 params=dict(base, dp=d, eps=e, stress_rule="principal",
                                             xsph=0.5, rotate=0.0)))
         return out
     if len(dps) > 1:
-        raise ValueError(f"several --dp values ({dp!r}) go with --cases resolution only")
+        raise ValueError(f"several --dp values ({','.join(f'{v:g}' for v in dps)}) go "
+                         "with --cases resolution only")
+    if eps is not None and cases == "key":
+        raise ValueError("--eps goes with --cases all or resolution (key has its own ε)")
     if dps[0] is not None:
         base["dp"] = dps[0]
     if cases == "all":
@@ -433,6 +449,9 @@ def main(argv=None):
     ap.add_argument("--dp", type=_dp_list, default=None,
                     help="grid spacing (cm; default 0.1); with --cases resolution a comma "
                          "list, e.g. 0.1,0.05")
+    ap.add_argument("--eps", type=_eps_list, default=None,
+                    help="artificial-stress coefficients, a comma list, e.g. 0.2,0.3 "
+                         "(default: the case set's; resolution: 0.1,0.15,0.2)")
     ap.add_argument("--t-end", type=float, default=None, help="end time (cm/c0; default 140)")
     ap.add_argument("--threads", type=int, default=1, help="threads of each run (default 1)")
     ap.add_argument("--no-explain", action="store_true",
@@ -443,7 +462,6 @@ def main(argv=None):
     add_common_args(ap, name="rings", local="processes")
     args = ap.parse_args(argv)
     try:
-        folder = output_dir(args.out)
         for name in ("dp", "t_end"):
             for v in np.atleast_1d(getattr(args, name) if getattr(args, name) is not None
                                    else []):
@@ -452,13 +470,12 @@ def main(argv=None):
                                      f"number, got {v!r}")
         if args.threads < 1:
             raise ValueError(f"--threads must be >= 1, got {args.threads!r}")
-        if args.dp is not None and len(args.dp) > 1 and args.cases != "resolution":
-            raise ValueError(f"several --dp values ({','.join(map(str, args.dp))}) go with "
-                             "--cases resolution only")
+        todo = jobs(cases=args.cases, quick=args.quick, dp=args.dp, t_end=args.t_end,
+                    eps=args.eps)
+        folder = output_dir(args.out)
         scheduler = connect(args.scheduler or "processes")
     except ValueError as exc:
         fail(ap, exc)
-    todo = jobs(cases=args.cases, quick=args.quick, dp=args.dp, t_end=args.t_end)
     with closing(scheduler):
         rows = compute_chunks(run_job, [dict(j, folder=str(folder), threads=args.threads,
                                              reuse=args.reuse)

@@ -373,6 +373,15 @@ def test_resolution_case_set_and_its_table():
     with pytest.raises(SystemExit) as exc:
         main(["--cases", "resolution", "--dp", "0.1,-1", "--quiet"])
     assert exc.value.code == 2
+    # --eps: other ε at each Δp (the resolution set), refused with the key set
+    js = jobs(cases="resolution", dp=[0.2], eps=[0.3, 0.4])
+    assert [j["params"]["eps"] for j in js] == [0.3, 0.4]
+    assert [j["case"] for j in js] == ["eps0.3_principal_xsph0.5_dp0.2",
+                                       "eps0.4_principal_xsph0.5_dp0.2"]
+    for argv in (["--cases", "key", "--eps", "0.3"], ["--eps", "-0.1"], ["--eps", "x"]):
+        with pytest.raises(SystemExit) as exc:
+            main(argv + ["--quiet"])
+        assert exc.value.code == 2, argv
 
 
 def test_fragments_figure_names_each_resolution():
