@@ -101,7 +101,7 @@ def _pass_kernel(d, per, has_coef, has_T, has_div, n_work, pres, visc, tens, has
     has_p = pres is not None
     has_v = visc is not None
     has_t = tens is not None
-    need_vr = need_vr or has_t or has_gv
+    need_vr = need_vr or has_t
     p_int, p_ap, p_wpp, p_mask = pres if has_p else (0, False, False, False)
     v_uni, v_on, v_mask = visc if has_v else (True, False, False)
     t_B, t_int, t_wpp, t_mask = tens if has_t else (False, 0, False, False)
