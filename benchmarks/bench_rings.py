@@ -73,8 +73,9 @@ def profile(t_end, top=18):
 SCALE_DP = (0.1, 0.05, 0.025)
 
 
-def scale(steps, out, cmd=None):
-    """Short runs at each Δp of :data:`SCALE_DP`: the cost of a run to t = 140 cm/c₀."""
+def scale(steps, out, cmd=None, threads=1):
+    """Short runs at each Δp of :data:`SCALE_DP` on ``threads`` threads: the cost of a run
+    to t = 140 cm/c₀ (CPU and wall time per particle-step)."""
     import json
 
     import numpy as np
@@ -83,27 +84,29 @@ def scale(steps, out, cmd=None):
     from simulate.scenes.rings import Params, build
 
     rows = []
-    print(f"\nscale: one thread, {steps} steps each, extrapolated to t = 140 cm/c0")
+    print(f"\nscale: {threads} thread(s), {steps} steps each, extrapolated to t = 140 cm/c0")
     print(f"{'dp cm':>6s} {'particles':>9s} {'dt':>8s} {'steps@140':>9s} {'cpu/p-step':>10s} "
-          f"{'p-steps/s':>10s} {'est. cpu min':>12s} {'load':>5s}")
+          f"{'p-steps/s':>10s} {'est. cpu min':>12s} {'est. wall min':>13s} {'load':>5s}")
     for dp in SCALE_DP:
         dt = build(Params(dp=dp)).run["dt"]
         load = _load()
         kw = dict(dp=dp, eps=0.2, stress_rule="principal", xsph=0.5,
                   snapshot_every=steps * dt)
-        wall, cpu, done, n = time_rings(1, steps * dt * (1 - 1e-9), 1, **kw)
+        wall, cpu, done, n = time_rings(threads, steps * dt * (1 - 1e-9), 1, **kw)
         per = cpu / (n * done)
         total = int(np.ceil(140.0 / dt))
         row = {"dp": dp, "N": n, "dt": dt, "steps_140": total, "steps_timed": done,
                "wall": wall, "cpu": cpu, "cpu_per_particle_step": per,
                "cpu_particle_steps_per_s": 1 / per, "wall_particle_steps_per_s": n * done / wall,
-               "estimated_cpu_s_140": per * n * total, "load": load}
+               "estimated_cpu_s_140": per * n * total,
+               "estimated_wall_s_140": wall / done * total, "threads": threads, "load": load}
         rows.append(row)
         print(f"{dp:6.3f} {n:9d} {dt:8.4f} {total:9d} {per:10.3g} {1 / per:10.3g} "
-              f"{row['estimated_cpu_s_140'] / 60:12.1f} {load:5.1f}", flush=True)
-    write_atomic(out, {"note": "CPU time per particle-step of a short one-thread run; "
-                       "estimates assume it stays constant over the run", "command": cmd,
-                       "rows": rows})
+              f"{row['estimated_cpu_s_140'] / 60:12.1f} "
+              f"{row['estimated_wall_s_140'] / 60:13.1f} {load:5.1f}", flush=True)
+    write_atomic(out, {"note": f"CPU and wall time per particle-step of a short run on "
+                       f"{threads} thread(s); estimates assume it stays constant over the "
+                       "run", "command": cmd, "threads": threads, "rows": rows})
     print(f"results written to {out}")
     return json.dumps(rows)
 
@@ -119,13 +122,15 @@ def main(argv=None):
     ap.add_argument("--scale", action="store_true",
                     help="estimate the cost at dp, dp/2, dp/4 to t = 140 (only that)")
     ap.add_argument("--scale-steps", type=int, default=30)
+    ap.add_argument("--scale-threads", type=int, default=1,
+                    help="threads of each --scale run (default 1)")
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                   "results", "rings_scale.json"))
     a = ap.parse_args(argv)
     if a.scale:
-        if a.scale_steps < 1:
-            ap.exit(2, "bench_rings: --scale-steps must be positive\n")
-        scale(a.scale_steps, a.out, command("benchmarks.bench_rings", argv))
+        if a.scale_steps < 1 or a.scale_threads < 1:
+            ap.exit(2, "bench_rings: --scale-steps and --scale-threads must be positive\n")
+        scale(a.scale_steps, a.out, command("benchmarks.bench_rings", argv), a.scale_threads)
         return
     if a.repeat < 1 or not a.t_end > 0 or any(t < 1 for t in a.threads):
         ap.exit(2, "bench_rings: --repeat, --t-end and --threads must be positive\n")

@@ -197,20 +197,26 @@ def _vs_pysph(name, d):
 
 
 def _rings_scale(name, d):
+    threads = int(d.get("threads", 1))
     rows = [[_g(r["dp"]), str(r["N"]), _g(r["dt"]), str(r["steps_timed"]), _f(r["wall"]),
              _f(r["cpu"]), _g(r["cpu_per_particle_step"] * 1e6), str(r["steps_140"]),
-             _g(r["estimated_cpu_s_140"] / 60), _f(r["load"], 1)] for r in d["rows"]]
+             _g(r["estimated_cpu_s_140"] / 60),
+             _g(r["estimated_wall_s_140"] / 60) if "estimated_wall_s_140" in r else "—",
+             _f(r["load"], 1)] for r in d["rows"]]
     steps = d["rows"][0]["steps_timed"] if d["rows"] else 30
     cmd = ["python", "-m", "benchmarks.bench_rings", "--scale"]
     if steps != 30:
         cmd += ["--scale-steps", str(steps)]
+    if threads != 1:
+        cmd += ["--scale-threads", str(threads)]
     what = ("The cost of the rubber rings (ε = 0.2, principal rule, XSPH 0.5) at Δp, Δp/2 "
-            "and Δp/4 to t = 140 cm/c₀, estimated from a short one-thread run at each "
-            "resolution: CPU time per particle-step, times particles, times the steps to "
-            "t = 140 (dt ∝ Δp).  The file's note: " + d.get("note", "") + ".")
+            f"and Δp/4 to t = 140 cm/c₀, estimated from a short run on {threads} thread(s) "
+            "at each resolution: CPU (wall) time per particle-step, times particles, times "
+            "the steps to t = 140 (dt ∝ Δp).  The file's note: " + d.get("note", "") + ".")
     table = _table(["Δp cm", "particles", "dt cm/c₀", "steps timed", "wall s", "CPU s",
                     "CPU µs per particle-step", "steps to t = 140",
-                    "estimated CPU min to t = 140", "load"], rows)
+                    "estimated CPU min to t = 140", "estimated wall min to t = 140",
+                    "load"], rows)
     return (f"## Rubber rings at finer resolution: `{name}`\n\n{_para(what)}\n\n{table}\n\n"
             f"{_source(name, d, shlex.join(cmd))}\n")
 
