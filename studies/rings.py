@@ -242,6 +242,17 @@ def _label(eps, rule, xsph, rotate):
     return f"eps{eps:g}_{rule}_xsph{xsph:g}" + (f"_rot{rotate:g}" if rotate else "")
 
 
+def check_case_options(cases, dp, eps):
+    """ValueError unless ``dp`` (several spacings: the resolution set only) and ``eps``
+    (not with the key set, which has its own) fit the case set."""
+    dps = [] if dp is None else np.atleast_1d(dp)
+    if len(dps) > 1 and cases != "resolution":
+        raise ValueError(f"several --dp values ({','.join(f'{float(v):g}' for v in dps)}) go "
+                         "with --cases resolution only")
+    if eps is not None and cases == "key":
+        raise ValueError("--eps goes with --cases all or resolution (key has its own ε)")
+
+
 def jobs(*, cases="all", quick=False, dp=None, t_end=None, eps=None):
     """The runs of the study: a list of ``run_job`` keyword dicts (without ``folder``).
 
@@ -267,11 +278,7 @@ def jobs(*, cases="all", quick=False, dp=None, t_end=None, eps=None):
                                 params=dict(base, dp=d, eps=e, stress_rule="principal",
                                             xsph=0.5, rotate=0.0)))
         return out
-    if len(dps) > 1:
-        raise ValueError(f"several --dp values ({','.join(f'{v:g}' for v in dps)}) go "
-                         "with --cases resolution only")
-    if eps is not None and cases == "key":
-        raise ValueError("--eps goes with --cases all or resolution (key has its own ε)")
+    check_case_options(cases, dp, eps)
     if dps[0] is not None:
         base["dp"] = dps[0]
     if cases == "all":
@@ -462,6 +469,7 @@ def main(argv=None):
     add_common_args(ap, name="rings", local="processes")
     args = ap.parse_args(argv)
     try:
+        folder = output_dir(args.out)
         for name in ("dp", "t_end"):
             for v in np.atleast_1d(getattr(args, name) if getattr(args, name) is not None
                                    else []):
@@ -470,12 +478,12 @@ def main(argv=None):
                                      f"number, got {v!r}")
         if args.threads < 1:
             raise ValueError(f"--threads must be >= 1, got {args.threads!r}")
-        todo = jobs(cases=args.cases, quick=args.quick, dp=args.dp, t_end=args.t_end,
-                    eps=args.eps)
-        folder = output_dir(args.out)
+        check_case_options(args.cases, args.dp, args.eps)
         scheduler = connect(args.scheduler or "processes")
     except ValueError as exc:
         fail(ap, exc)
+    todo = jobs(cases=args.cases, quick=args.quick, dp=args.dp, t_end=args.t_end,
+                eps=args.eps)
     with closing(scheduler):
         rows = compute_chunks(run_job, [dict(j, folder=str(folder), threads=args.threads,
                                              reuse=args.reuse)
