@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import k_derivatives as kd
 from . import operator as op
 from .lattice_sums import LATTICE_SUMS, h_tables, radial_tables
 from .physics import Resolved
@@ -93,13 +94,13 @@ class OperatorModel:
 
     def gradient_bound(self, tables, offsets, coef, local_R, order=1):
         """L ≥ ‖∂D/∂k‖₂ (H ≥ ‖∂²D/∂k²‖₂ for ``order`` 2) over the whole zone
-        (:func:`dispersion.operator.gradient_bound`), (nh·nn, ne, nr, ng); without XSPH
+        (:func:`dispersion.k_derivatives.gradient_bound`), (nh·nn, ne, nr, ng); without XSPH
         (ValueError with it)."""
-        return op.gradient_bound(tables, offsets, coef, self._no_xsph_terms(local_R), order)
+        return kd.gradient_bound(tables, offsets, coef, self._no_xsph_terms(local_R), order)
 
     def gradient_at(self, tables, offsets, kvec, coef, local_R):
-        """∂D/∂k_j at ``kvec`` (:func:`dispersion.operator.gradient_at`); without XSPH."""
-        return op.gradient_at(tables, offsets, kvec, coef, self._no_xsph_terms(local_R))
+        """∂D/∂k_j at ``kvec`` (:func:`dispersion.k_derivatives.gradient_at`); without XSPH."""
+        return kd.gradient_at(tables, offsets, kvec, coef, self._no_xsph_terms(local_R))
 
     def _no_xsph_terms(self, local_R):
         if self.phys.xsph != 0.0:

@@ -216,7 +216,7 @@ def test_grid_sees_every_instability_deeper_than_its_taylor_bound():
     """The stated guarantee for symmetric D (R frozen): an unstable wavevector k with
     −λ_min(k) > G_i ρ + ½Hρ² is seen by its nearest grid point k_i (ρ = |k − k_i|,
     G_i = (Σ_j ‖∂_jD(k_i)‖²)^½ from the exact derivative sums, H the proven bound on
-    ‖∂²D‖: :func:`dispersion.operator.gradient_at`, :func:`~dispersion.operator.
+    ‖∂²D‖: :func:`dispersion.k_derivatives.gradient_at`, :func:`~dispersion.k_derivatives.
     gradient_bound`).  At 4 ε every unstable point of a dense brute force of the wedge
     (public dynamical_matrix, 0.25° × k_BZ/400) is checked against the eigenvalues at the
     search's default grid (k_points = 64); the claim must be put to the test (≥ 100 deep

@@ -1,6 +1,6 @@
 """The bound L ≥ ‖∂D/∂k‖₂ behind the whole-zone search's grid guarantee.
 
-:func:`dispersion.operator.gradient_bound` bounds the k-derivative of every lattice sum
+:func:`dispersion.k_derivatives.gradient_bound` bounds the k-derivative of every lattice sum
 by absolute sums over the offsets (a proof, see its docstring).  Checked here against
 the engine's own D(k) (the public ``dynamical_matrix``): the largest chord slope
 ‖D(k) − D(k′)‖₂ / |k − k′| over a dense sample of the zone — along the radial lines, and
