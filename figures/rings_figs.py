@@ -215,8 +215,10 @@ def fragments_figure(paths):
     ax.set_xlabel("time after impact [μs]")
     ax.set_ylabel("fragments of the more broken ring (dimensionless)")
     ax.legend(fontsize=6, ncol=2)
-    ax.set_title("XSPH 0.5; solid: component rule, dashed: principal (offset 0.04)",
-                 fontsize=9)
+    rules = {d.attrs["param_stress_rule"] for d in runs}
+    ax.set_title("XSPH 0.5; solid: component rule, dashed: principal (offset 0.04)"
+                 if len(rules) > 1 else f"XSPH 0.5, {rules.pop()} rule"
+                 + ("; finer Δp thinner" if len(dps) > 1 else ""), fontsize=9)
     for (rule, xs, dp), pts in sorted(summary.items()):
         pts.sort()
         ax2.plot([p[0] for p in pts], [p[1] for p in pts],
